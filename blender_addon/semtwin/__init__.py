@@ -1,0 +1,44 @@
+"""semtwin: a digital twin of a nanomanipulation station inside a scanning electron microscope.
+
+`import semtwin` works in plain Python (Debian's python3) and inside Blender: the numeric core is
+the compiled extension `semtwin._native`; everything that needs `bpy` lives in `semtwin.blender`
+and is imported only when the add-on registers. Lengths are millimetres, angles degrees.
+"""
+
+bl_info = {
+    "name": "semtwin",
+    "author": "semtwin developers",
+    "version": (0, 1, 0),
+    "blender": (3, 4, 0),
+    "location": "3D Viewport > Sidebar > semtwin",
+    "description": "Digital twin of an SEM nanomanipulation station: rig, virtual IR camera, mapping",
+    "category": "3D View",
+}
+
+try:
+    from . import _native
+except ImportError as error:  # the extension is built into this folder by CMake
+    raise ImportError(
+        "semtwin's compiled core (semtwin/_native*.so) is missing or does not match this Python; "
+        "run scripts/setup to build it (" + str(error) + ")"
+    ) from error
+
+from ._native import (  # noqa: E402  (re-exported API)
+    Error,
+    Kinematics,
+    Setup,
+    load_setup,
+    parse_setup,
+)
+
+
+def register():
+    from . import blender
+
+    blender.register()
+
+
+def unregister():
+    from . import blender
+
+    blender.unregister()

@@ -1,0 +1,35 @@
+# The C++ core: one static library, each area in its own folder adding its units and tests.
+add_library(semtwin_core STATIC)
+target_include_directories(semtwin_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(semtwin_core PRIVATE -Wall -Wextra -Wpedantic)
+target_link_libraries(semtwin_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} OpenImageIO::OpenImageIO
+                                          nlohmann_json::nlohmann_json)
+
+# semtwin_add_test(<name> <source>...): a GoogleTest binary registered with CTest. Tests find the
+# project's data through SEMTWIN_SOURCE_DIR.
+function(semtwin_add_test name)
+  if(NOT SEMTWIN_BUILD_TESTS)
+    return()
+  endif()
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE semtwin_core GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE SEMTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_test(NAME ${name} COMMAND ${name})
+endfunction()
+
+# semtwin_add_benchmark(<name> <source>...): a Google Benchmark binary (not run by the tests).
+function(semtwin_add_benchmark name)
+  if(NOT SEMTWIN_BUILD_BENCHMARKS)
+    return()
+  endif()
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE semtwin_core benchmark::benchmark)
+  target_compile_definitions(${name} PRIVATE SEMTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endfunction()
+
+foreach(area core image features geometry setup kinematics collision mapping)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${area}/CMakeLists.txt)
+    add_subdirectory(src/${area})
+  endif()
+endforeach()
+add_subdirectory(python)

@@ -1,0 +1,8 @@
+#include "bindings.hpp"
+
+PYBIND11_MODULE(_native, m) {
+  m.doc() = "semtwin's C++ core: set-up, kinematics, features and geometry (mm, degrees).";
+  semtwin::python::bind_errors(m);
+  semtwin::python::bind_setup(m);
+  semtwin::python::bind_kinematics(m);
+}

@@ -1,0 +1,2 @@
+target_sources(semtwin_core PRIVATE json_reader.cpp setup.cpp)
+semtwin_add_test(setup_test setup_test.cpp)

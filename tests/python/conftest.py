@@ -1,0 +1,11 @@
+"""Plain-Python tests of the core: import semtwin from the source tree (the extension is built
+into blender_addon/semtwin/ by CMake)."""
+import os
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(ROOT, "blender_addon"))
+
+# Shared test data lives beside the project: ../shared/data from the project root.
+DATA = os.path.join(os.path.dirname(ROOT), "shared", "data")
+OPENCV_DATA = "/usr/share/doc/opencv-doc/examples/data"

@@ -100,12 +100,12 @@ Configuration KinematicTree::quantised(const Configuration& q) const {
   Configuration out(dof());
   for (int i = 0; i < dof(); ++i) {
     const Joint& j = joint(i);
-    double v = j.wraps ? wrap_turn(q[i], j.lower) : std::clamp(q[i], j.lower, j.upper);
-    const double steps_to_upper = std::floor((j.upper - j.lower) / j.step + 1e-9);
-    double k = std::clamp(std::round((v - j.lower) / j.step), 0.0, steps_to_upper);
-    v = j.lower + k * j.step;
-    if (j.wraps && v >= j.upper - 1e-12) v = j.lower;
-    out[i] = v;
+    // The step grid is anchored at zero: an actuator's k-th step from its zero position.
+    const double v = j.wraps ? wrap_turn(q[i], j.lower) : std::clamp(q[i], j.lower, j.upper);
+    const double k_min = std::ceil(j.lower / j.step - 1e-9), k_max = std::floor(j.upper / j.step + 1e-9);
+    double snapped = std::clamp(std::round(v / j.step), k_min, k_max) * j.step;
+    if (j.wraps && snapped >= j.upper - 1e-12) snapped = j.lower;
+    out[i] = snapped;
   }
   return out;
 }

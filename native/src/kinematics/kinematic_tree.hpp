@@ -34,7 +34,7 @@ class KinematicTree {
   void check_limits(const Configuration& q) const;
   // Full-turn joints brought into [lower, lower + 360); other values unchanged.
   Configuration wrapped(const Configuration& q) const;
-  // Each value wrapped (full-turn joints) and snapped to its joint's step grid, lower + k * step,
+  // Each value wrapped (full-turn joints) and snapped to its joint's step grid, k * step,
   // never beyond the limits. Call check_limits first: out-of-range values are clamped here.
   Configuration quantised(const Configuration& q) const;
   // check_limits, then quantised: what every path that moves the twin should apply.

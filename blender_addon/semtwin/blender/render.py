@@ -1,0 +1,149 @@
+"""Virtual photographs from the rig's IR camera: Cycles on the CPU, deterministic, grey PNG or EXR,
+with optional per-pixel passes (object index, chamber position, depth) and a JSON sidecar that
+records the camera model and joint values the picture was taken with."""
+
+import json
+import os
+import time
+
+import bpy
+import numpy as np
+
+from . import rig as rig_module
+
+PASSES = ("index", "position", "depth")
+_PASS_SOCKETS = {"index": "IndexOB", "position": "Position", "depth": "Depth"}
+DEFAULT_SAMPLES = 16
+
+
+def configure_cycles(scene, samples=DEFAULT_SAMPLES, seed=0):
+    """Cycles on the CPU with fixed sampling, so the same configuration renders the same pixels."""
+    scene.render.engine = "CYCLES"
+    cycles = scene.cycles
+    cycles.device = "CPU"
+    cycles.samples = int(samples)
+    cycles.use_adaptive_sampling = False
+    cycles.use_denoising = False  # Debian's Blender has no OpenImageDenoise
+    cycles.seed = int(seed)
+    cycles.use_animated_seed = False
+    cycles.max_bounces = 4
+    cycles.diffuse_bounces = 2
+    cycles.glossy_bounces = 2
+    cycles.transmission_bounces = 0
+    cycles.transparent_max_bounces = 2
+    cycles.caustics_reflective = False
+    cycles.caustics_refractive = False
+    cycles.pixel_filter_type = "BLACKMAN_HARRIS"
+    cycles.filter_width = 1.5
+    scene.render.use_persistent_data = True  # later renders of the same scene skip the scene export
+    scene.render.film_transparent = False
+    scene.view_settings.view_transform = "Standard"  # linear radiance to sRGB, no filmic curve
+    scene.view_settings.look = "None"
+    scene.view_settings.exposure = 0.0
+    scene.view_settings.gamma = 1.0
+    scene.display_settings.display_device = "sRGB"
+
+
+def _output_format(path, bit_depth):
+    ext = os.path.splitext(path)[1].lower()
+    if ext == ".png":
+        if bit_depth not in (8, 16):
+            raise ValueError(f"--bit-depth must be 8 or 16 for PNG, got {bit_depth}")
+        return "PNG", str(bit_depth)
+    if ext == ".exr":
+        return "OPEN_EXR", "32"
+    raise ValueError(f"{path}: the output must be a .png or .exr file")
+
+
+def _compositor_for_passes(scene, directory, stem, passes):
+    """Render layers into the composite output, and each pass into its own EXR file."""
+    scene.use_nodes = True
+    tree = scene.node_tree
+    tree.nodes.clear()
+    layers = tree.nodes.new("CompositorNodeRLayers")
+    composite = tree.nodes.new("CompositorNodeComposite")
+    tree.links.new(layers.outputs["Image"], composite.inputs["Image"])
+    if not passes:
+        return None
+    out = tree.nodes.new("CompositorNodeOutputFile")
+    out.base_path = directory
+    out.format.file_format = "OPEN_EXR"
+    out.format.color_depth = "32"
+    out.format.exr_codec = "ZIP"
+    out.file_slots.clear()
+    for name in passes:
+        out.file_slots.new(f"{stem}_{name}_")
+        slot_input = out.inputs[-1]
+        tree.links.new(layers.outputs[_PASS_SOCKETS[name]], slot_input)
+    return out
+
+
+def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMPLES, camera=None):
+    """Renders the rig's camera (or `camera`) to out_path (.png grey 8/16-bit or .exr float) and
+    the chosen passes beside it. Returns a dict: image, passes {name: path}, sidecar, seconds, K."""
+    scene = scene or bpy.context.scene
+    rig = rig_module.find_rig(scene)
+    if rig is None:
+        raise ValueError("the scene holds no semtwin rig: build one first")
+    unknown = [p for p in passes if p not in PASSES]
+    if unknown:
+        raise ValueError(f"unknown pass {unknown[0]!r} (passes: {', '.join(PASSES)})")
+    file_format, depth = _output_format(out_path, bit_depth)
+    setup, kin = rig_module.setup_of(rig)
+    if camera is not None:
+        scene.camera = camera
+    elif scene.camera is None or not scene.camera.name.startswith("camera:" + setup.camera.name):
+        scene.camera = scene.objects["camera:" + setup.camera.name]
+
+    out_path = os.path.abspath(out_path)
+    directory, filename = os.path.split(out_path)
+    stem = os.path.splitext(filename)[0]
+    os.makedirs(directory, exist_ok=True)
+
+    configure_cycles(scene, samples=samples)
+    view_layer = scene.view_layers[0]
+    view_layer.use_pass_object_index = "index" in passes
+    view_layer.use_pass_position = "position" in passes
+    view_layer.use_pass_z = "depth" in passes
+    _compositor_for_passes(scene, directory, stem, passes)
+    settings = scene.render.image_settings
+    settings.file_format = file_format
+    settings.color_mode = "BW"
+    settings.color_depth = depth
+    if file_format == "PNG":
+        settings.compression = 15
+    scene.render.filepath = out_path
+    scene.render.use_file_extension = False
+
+    started = time.perf_counter()
+    bpy.ops.render.render(write_still=True, scene=scene.name)
+    seconds = time.perf_counter() - started
+
+    pass_paths = {}
+    for name in passes:
+        written = os.path.join(directory, f"{stem}_{name}_{scene.frame_current:04d}")
+        if not os.path.exists(written):
+            written += ".exr"
+        final = os.path.join(directory, f"{stem}_{name}.exr")
+        os.replace(written, final)
+        pass_paths[name] = final
+
+    joints = rig_module.joint_values(rig)
+    K = setup.camera.K
+    sidecar = {
+        "image": out_path,
+        "passes": pass_paths,
+        "setup": rig.get(rig_module.SETUP_PATH, ""),
+        "joints": joints,
+        "K": np.asarray(K).tolist(),
+        "chamber_from_camera": np.asarray(kin.chamber_from_camera(joints)).tolist(),
+        "resolution": [setup.camera.width, setup.camera.height],
+        "body_of_index": {str(i + 1): b.name for i, b in enumerate(setup.bodies)},
+        "samples": int(samples),
+        "render_seconds": seconds,
+        "camera": scene.camera.name,
+    }
+    sidecar_path = os.path.join(directory, stem + ".json")
+    with open(sidecar_path, "w", encoding="utf-8") as f:
+        json.dump(sidecar, f, indent=1)
+    return {"image": out_path, "passes": pass_paths, "sidecar": sidecar_path, "seconds": seconds, "K": K}

@@ -1,0 +1,141 @@
+"""`scripts/semtwin`: the command line, run inside `blender --background` (see scripts/semtwin).
+
+    semtwin build  --setup S --out scene.blend [--joints stage.x=12.5,...]
+    semtwin render --setup S --joints stage.x=12.5,stage.tilt=10 --out frame.png
+                   [--bit-depth 8|16] [--passes index,position,depth] [--samples N] [--view ir|overview]
+    semtwin demo   [--setup S] [--out-dir DIR]
+"""
+
+import argparse
+import os
+import sys
+
+import numpy as np
+
+from .joint_args import parse_joint_assignments
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+REFERENCE_SETUP = os.path.join(ROOT, "scenes", "hitachi_s4500.json")
+
+
+def _say(*lines):
+    for line in lines:
+        print(line, flush=True)
+
+
+def _format_K(K):
+    rows = ["  [" + ", ".join(f"{v:12.6f}" for v in row) + "]" for row in np.asarray(K)]
+    return "K (pixels, OpenCV convention: pixel centres at integers) =\n" + "\n".join(rows)
+
+
+def _rig_at(setup_path, joints_text):
+    from .blender import rig as rig_module
+
+    rig = rig_module.build_rig(setup_path)
+    values = parse_joint_assignments(joints_text)
+    if values:
+        rig_module.set_joints(rig, values)
+    return rig
+
+
+def cmd_build(args):
+    import bpy
+
+    rig = _rig_at(args.setup, args.joints)
+    out = os.path.abspath(args.out)
+    os.makedirs(os.path.dirname(out), exist_ok=True)
+    bpy.ops.wm.save_as_mainfile(filepath=out, check_existing=False)
+    _say(f"scene: {out}", f"joints: {_joint_line(rig)}")
+
+
+def _joint_line(rig):
+    from .blender import rig as rig_module
+
+    return ", ".join(f"{k}={v:g}" for k, v in rig_module.joint_values(rig).items())
+
+
+def _render(args, rig):
+    import bpy
+
+    from .blender import render
+
+    passes = [p.strip() for p in (args.passes or "").split(",") if p.strip()]
+    camera = None
+    if args.view == "overview":
+        camera = bpy.context.scene.objects["camera:overview"]
+    result = render.render_ir(args.out, bit_depth=args.bit_depth, passes=passes, samples=args.samples,
+                              camera=camera)
+    _say(f"image: {result['image']}")
+    for name, path in result["passes"].items():
+        _say(f"{name} pass: {path}")
+    _say(f"sidecar: {result['sidecar']}",
+         f"render: {result['seconds']:.2f} s, {args.samples} samples, Cycles CPU, "
+         f"{bpy.context.scene.render.resolution_x}x{bpy.context.scene.render.resolution_y}")
+    if camera is None:
+        _say(_format_K(result["K"]))
+    return result
+
+
+def cmd_render(args):
+    rig = _rig_at(args.setup, args.joints)
+    _say(f"joints: {_joint_line(rig)}")
+    _render(args, rig)
+
+
+def cmd_demo(args):
+    import bpy
+
+    out_dir = os.path.abspath(args.out_dir)
+    os.makedirs(out_dir, exist_ok=True)
+    rig = _rig_at(args.setup, "")
+    blend = os.path.join(out_dir, "chamber.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=blend, check_existing=False)
+    _say(f"set-up: {args.setup}", f"scene: {blend}", f"joints (home): {_joint_line(rig)}")
+    args.out, args.passes, args.view = os.path.join(out_dir, "ir_home.png"), "index,position,depth", "ir"
+    _render(args, rig)
+    args.out, args.passes, args.view = os.path.join(out_dir, "overview.png"), "", "overview"
+    _render(args, rig)
+
+
+def _parser():
+    p = argparse.ArgumentParser(prog="semtwin", description="semtwin: digital twin of an SEM nanomanipulation station")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def common(sp):
+        sp.add_argument("--setup", default=REFERENCE_SETUP, help="set-up description (JSON); default: the reference")
+        sp.add_argument("--joints", default="", help="joint values, e.g. stage.x=12.5,stage.tilt=10 (mm, degrees); "
+                                                      "joints not named stay at home")
+
+    def rendering(sp):
+        sp.add_argument("--bit-depth", type=int, default=8, choices=(8, 16), help="PNG bit depth")
+        sp.add_argument("--passes", default="", help="extra EXR passes: any of index,position,depth")
+        sp.add_argument("--samples", type=int, default=16, help="Cycles samples per pixel")
+
+    b = sub.add_parser("build", help="build the rigged chamber and save it as a .blend")
+    common(b)
+    b.add_argument("--out", required=True, help="the .blend to write")
+    b.set_defaults(run=cmd_build)
+
+    r = sub.add_parser("render", help="render the virtual IR camera at a configuration")
+    common(r)
+    rendering(r)
+    r.add_argument("--out", required=True, help="output image: .png (grey) or .exr (float)")
+    r.add_argument("--view", default="ir", choices=("ir", "overview"), help="the IR camera or a free overview")
+    r.set_defaults(run=cmd_render)
+
+    d = sub.add_parser("demo", help="the main job on the reference set-up")
+    d.add_argument("--setup", default=REFERENCE_SETUP)
+    d.add_argument("--out-dir", default=os.path.join(ROOT, "out", "demo"))
+    rendering(d)
+    d.set_defaults(run=cmd_demo)
+    return p
+
+
+def main(argv=None):
+    args = _parser().parse_args(argv)
+    try:
+        args.run(args)
+    except ValueError as error:  # bad input: say what was wrong, no traceback
+        print(f"semtwin: error: {error}", file=sys.stderr, flush=True)
+        return 2
+    return 0

@@ -82,3 +82,10 @@ def project(K, camera_from_world, points_world):
         raise ValueError("project: a point lies behind the camera")
     uv = pc @ np.asarray(K, dtype=float).T
     return uv[:, :2] / uv[:, 2:3]
+
+
+def opencv_image_from_blender_pixels(pixels, width, height, channels=4):
+    """A Blender image's flat pixel buffer (rows from the bottom) as an H x W x channels array
+    with OpenCV's row order (rows from the top)."""
+    image = np.asarray(pixels, dtype=np.float32).reshape(height, width, channels)
+    return image[::-1].copy()

@@ -1,0 +1,100 @@
+"""The semtwin tab in the 3D viewport's sidebar: set-up, joints with units and limits, camera."""
+
+import bpy
+
+from . import rig as rig_module
+from .limits_handler import last_error
+
+
+class SEMTWIN_PT_main(bpy.types.Panel):
+    bl_idname = "SEMTWIN_PT_main"
+    bl_label = "semtwin"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "semtwin"
+
+    def draw(self, context):
+        layout = self.layout
+        scene = context.scene
+        layout.prop(scene, "semtwin_setup_path", text="Set-up")
+        layout.operator("semtwin.build_rig", icon="FILE_REFRESH")
+        rig = rig_module.find_rig(scene)
+        if rig is None:
+            layout.label(text="No rig in this scene yet", icon="INFO")
+            return
+        error = last_error()
+        if error:
+            box = layout.box()
+            box.alert = True
+            box.label(text=error, icon="ERROR")
+
+
+class SEMTWIN_PT_joints(bpy.types.Panel):
+    bl_idname = "SEMTWIN_PT_joints"
+    bl_label = "Joints"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "semtwin"
+    bl_parent_id = "SEMTWIN_PT_main"
+
+    @classmethod
+    def poll(cls, context):
+        return rig_module.find_rig(context.scene) is not None
+
+    def draw(self, context):
+        layout = self.layout
+        rig = rig_module.find_rig(context.scene)
+        setup, _ = rig_module.setup_of(rig)
+        row = layout.row(align=True)
+        row.operator("semtwin.home", icon="HOME")
+        row.operator("semtwin.set_joints", text="Type values")
+        group = None
+        for joint in setup.joints:
+            if not joint.movable:
+                continue
+            assembly = joint.name.split(".")[0]
+            if assembly != group:
+                group = assembly
+                col = layout.box().column(align=True)
+                col.label(text=assembly)
+            suffix = " °" if joint.unit == "deg" else ""
+            col.prop(rig, f'["{joint.name}"]', text=joint.name.split(".", 1)[1] + suffix)
+
+
+class SEMTWIN_PT_camera(bpy.types.Panel):
+    bl_idname = "SEMTWIN_PT_camera"
+    bl_label = "Virtual IR camera"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "semtwin"
+    bl_parent_id = "SEMTWIN_PT_main"
+
+    @classmethod
+    def poll(cls, context):
+        return rig_module.find_rig(context.scene) is not None
+
+    def draw(self, context):
+        layout = self.layout
+        setup, _ = rig_module.setup_of(rig_module.find_rig(context.scene))
+        cam = setup.camera
+        K = cam.K
+        col = layout.column(align=True)
+        col.label(text=f"{cam.width} x {cam.height} px, f = {cam.focal_length_mm:g} mm, {cam.frame_rate_hz:g} Hz")
+        col.label(text=f"fx {K[0][0]:.2f}  fy {K[1][1]:.2f} px")
+        col.label(text=f"cx {K[0][2]:.2f}  cy {K[1][2]:.2f} px")
+        row = layout.row(align=True)
+        row.operator("semtwin.look_through_ir_camera", icon="CAMERA_DATA")
+        row.operator("semtwin.render_ir", icon="RENDER_STILL")
+
+
+CLASSES = (SEMTWIN_PT_main, SEMTWIN_PT_joints, SEMTWIN_PT_camera)
+
+
+def register():
+    for cls in CLASSES:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)

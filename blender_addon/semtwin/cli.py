@@ -59,20 +59,19 @@ def _render(args, rig):
 
     from .blender import render
 
-    passes = [p.strip() for p in (args.passes or "").split(",") if p.strip()]
-    camera = None
     if args.view == "overview":
-        camera = bpy.context.scene.objects["camera:overview"]
-    result = render.render_ir(args.out, bit_depth=args.bit_depth, passes=passes, samples=args.samples,
-                              camera=camera)
+        result = render.render_overview(args.out, samples=max(args.samples, 32))
+        _say(f"overview: {result['image']} ({result['seconds']:.1f} s)")
+        return result
+    passes = [p.strip() for p in (args.passes or "").split(",") if p.strip()]
+    result = render.render_ir(args.out, bit_depth=args.bit_depth, passes=passes, samples=args.samples)
     _say(f"image: {result['image']}")
     for name, path in result["passes"].items():
         _say(f"{name} pass: {path}")
     _say(f"sidecar: {result['sidecar']}",
          f"render: {result['seconds']:.2f} s, {args.samples} samples, Cycles CPU, "
          f"{bpy.context.scene.render.resolution_x}x{bpy.context.scene.render.resolution_y}")
-    if camera is None:
-        _say(_format_K(result["K"]))
+    _say(_format_K(result["K"]))
     return result
 
 

@@ -9,3 +9,6 @@ sys.path.insert(0, os.path.join(ROOT, "blender_addon"))
 # Shared test data lives beside the project: ../shared/data from the project root.
 DATA = os.path.join(os.path.dirname(ROOT), "shared", "data")
 OPENCV_DATA = "/usr/share/doc/opencv-doc/examples/data"
+
+# OpenCV reads EXR (the render passes) only when asked to, before its first EXR read.
+os.environ.setdefault("OPENCV_IO_ENABLE_OPENEXR", "1")

@@ -8,6 +8,7 @@ import time
 
 import bpy
 import numpy as np
+from mathutils import Vector
 
 from . import rig as rig_module
 
@@ -78,8 +79,8 @@ def _compositor_for_passes(scene, directory, stem, passes):
     return out
 
 
-def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMPLES, camera=None):
-    """Renders the rig's camera (or `camera`) to out_path (.png grey 8/16-bit or .exr float) and
+def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMPLES):
+    """Renders the rig's IR camera to out_path (.png grey 8/16-bit or .exr float) and
     the chosen passes beside it. Returns a dict: image, passes {name: path}, sidecar, seconds, K."""
     scene = scene or bpy.context.scene
     rig = rig_module.find_rig(scene)
@@ -90,10 +91,7 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
         raise ValueError(f"unknown pass {unknown[0]!r} (passes: {', '.join(PASSES)})")
     file_format, depth = _output_format(out_path, bit_depth)
     setup, kin = rig_module.setup_of(rig)
-    if camera is not None:
-        scene.camera = camera
-    elif scene.camera is None or not scene.camera.name.startswith("camera:" + setup.camera.name):
-        scene.camera = scene.objects["camera:" + setup.camera.name]
+    scene.camera = scene.objects["camera:" + setup.camera.name]
 
     out_path = os.path.abspath(out_path)
     directory, filename = os.path.split(out_path)
@@ -147,3 +145,52 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
     with open(sidecar_path, "w", encoding="utf-8") as f:
         json.dump(sidecar, f, indent=1)
     return {"image": out_path, "passes": pass_paths, "sidecar": sidecar_path, "seconds": seconds, "K": K}
+
+
+def render_overview(out_path, scene=None, samples=32, resolution=(800, 600)):
+    """A picture of the chamber for people, from the free overview camera, lit by a temporary key
+    light beside it and a soft grey surrounding (the closed chamber itself is dark). The IR camera's
+    settings are restored afterwards. The chamber's walls are left out so that the surrounding
+    light reaches in."""
+    scene = scene or bpy.context.scene
+    camera = scene.objects.get("camera:overview")
+    if camera is None:
+        raise ValueError("the scene holds no semtwin rig: build one first")
+    background = scene.world.node_tree.nodes["Background"].inputs
+    saved_world = (tuple(background["Color"].default_value), background["Strength"].default_value)
+    background["Color"].default_value = (0.6, 0.62, 0.65, 1.0)
+    background["Strength"].default_value = 0.6
+    walls = [o for o in scene.objects if o.get("semtwin_role") == "chamber" and not o.hide_render]
+    for wall in walls:
+        wall.hide_render = True
+    saved = (scene.camera, scene.render.resolution_x, scene.render.resolution_y,
+             scene.render.pixel_aspect_x, scene.render.pixel_aspect_y)
+    light_data = bpy.data.lights.new("semtwin_overview_key", "AREA")
+    light_data.energy = 0.4 * rig_module.LIGHT_POWER_SCALE
+    light_data.size = 120.0
+    key = bpy.data.objects.new("semtwin_overview_key", light_data)
+    scene.collection.objects.link(key)
+    key.matrix_world = camera.matrix_world
+    key.location = camera.matrix_world @ Vector((-60.0, 60.0, 0.0))
+    key.visible_camera = False
+    try:
+        scene.render.resolution_x, scene.render.resolution_y = resolution
+        scene.render.pixel_aspect_x = scene.render.pixel_aspect_y = 1.0
+        configure_cycles(scene, samples=samples)
+        _compositor_for_passes(scene, os.path.dirname(os.path.abspath(out_path)), "overview", ())
+        settings = scene.render.image_settings
+        settings.file_format, settings.color_mode, settings.color_depth = "PNG", "RGB", "8"
+        scene.camera = camera
+        scene.render.filepath = os.path.abspath(out_path)
+        started = time.perf_counter()
+        bpy.ops.render.render(write_still=True, scene=scene.name)
+        seconds = time.perf_counter() - started
+    finally:
+        bpy.data.objects.remove(key)
+        bpy.data.lights.remove(light_data)
+        background["Color"].default_value, background["Strength"].default_value = saved_world
+        for wall in walls:
+            wall.hide_render = False
+        (scene.camera, scene.render.resolution_x, scene.render.resolution_y,
+         scene.render.pixel_aspect_x, scene.render.pixel_aspect_y) = saved
+    return {"image": os.path.abspath(out_path), "seconds": seconds}

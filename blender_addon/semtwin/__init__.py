@@ -29,6 +29,7 @@ from ._native import (  # noqa: E402  (re-exported API)
     Setup,
     load_setup,
     parse_setup,
+    simulate_ir_capture,
 )
 
 

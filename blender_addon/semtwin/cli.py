@@ -64,7 +64,8 @@ def _render(args, rig):
         _say(f"overview: {result['image']} ({result['seconds']:.1f} s)")
         return result
     passes = [p.strip() for p in (args.passes or "").split(",") if p.strip()]
-    result = render.render_ir(args.out, bit_depth=args.bit_depth, passes=passes, samples=args.samples)
+    result = render.render_ir(args.out, bit_depth=args.bit_depth, passes=passes, samples=args.samples,
+                              sensor=getattr(args, "sensor", None), sensor_seed=getattr(args, "sensor_seed", 1))
     _say(f"image: {result['image']}")
     for name, path in result["passes"].items():
         _say(f"{name} pass: {path}")
@@ -120,6 +121,9 @@ def _parser():
     rendering(r)
     r.add_argument("--out", required=True, help="output image: .png (grey) or .exr (float)")
     r.add_argument("--view", default="ir", choices=("ir", "overview"), help="the IR camera or a free overview")
+    r.add_argument("--sensor", choices=("ir",), default=None,
+                   help="pass the render through the analogue IR camera model: a realistic 'captured' frame")
+    r.add_argument("--sensor-seed", type=int, default=1, help="noise seed of the sensor model")
     r.set_defaults(run=cmd_render)
 
     d = sub.add_parser("demo", help="the main job on the reference set-up")

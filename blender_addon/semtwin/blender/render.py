@@ -79,9 +79,13 @@ def _compositor_for_passes(scene, directory, stem, passes):
     return out
 
 
-def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMPLES):
+def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMPLES, sensor=None, sensor_seed=1):
     """Renders the rig's IR camera to out_path (.png grey 8/16-bit or .exr float) and
-    the chosen passes beside it. Returns a dict: image, passes {name: path}, sidecar, seconds, K."""
+    the chosen passes beside it. Returns a dict: image, passes {name: path}, sidecar, seconds, K.
+
+    sensor="ir" passes the linear render through the analogue IR camera model
+    (semtwin.simulate_ir_capture, seeded by sensor_seed) before writing a PNG: a "captured" frame,
+    for tests and demos, never for the twin's own reference."""
     scene = scene or bpy.context.scene
     rig = rig_module.find_rig(scene)
     if rig is None:
@@ -90,6 +94,10 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
     if unknown:
         raise ValueError(f"unknown pass {unknown[0]!r} (passes: {', '.join(PASSES)})")
     file_format, depth = _output_format(out_path, bit_depth)
+    if sensor not in (None, "ir"):
+        raise ValueError(f"unknown sensor model {sensor!r} (known: ir)")
+    if sensor and file_format != "PNG":
+        raise ValueError("a captured frame (--sensor ir) is written as PNG")
     setup, kin = rig_module.setup_of(rig)
     scene.camera = scene.objects["camera:" + setup.camera.name]
 
@@ -105,17 +113,23 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
     view_layer.use_pass_z = "depth" in passes
     _compositor_for_passes(scene, directory, stem, passes)
     settings = scene.render.image_settings
+    render_path = out_path
+    if sensor:  # the sensor model wants linear radiance
+        render_path = os.path.join(directory, f".{stem}_linear.exr")
+        file_format, depth = "OPEN_EXR", "32"
     settings.file_format = file_format
     settings.color_mode = "BW"
     settings.color_depth = depth
     if file_format == "PNG":
         settings.compression = 15
-    scene.render.filepath = out_path
+    scene.render.filepath = render_path
     scene.render.use_file_extension = False
 
     started = time.perf_counter()
     bpy.ops.render.render(write_still=True, scene=scene.name)
     seconds = time.perf_counter() - started
+    if sensor:
+        _capture_through_sensor(render_path, out_path, bit_depth, sensor_seed)
 
     pass_paths = {}
     for name in passes:
@@ -140,11 +154,30 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
         "samples": int(samples),
         "render_seconds": seconds,
         "camera": scene.camera.name,
+        "sensor": {"model": sensor, "seed": int(sensor_seed)} if sensor else None,
     }
     sidecar_path = os.path.join(directory, stem + ".json")
     with open(sidecar_path, "w", encoding="utf-8") as f:
         json.dump(sidecar, f, indent=1)
     return {"image": out_path, "passes": pass_paths, "sidecar": sidecar_path, "seconds": seconds, "K": K}
+
+
+def _capture_through_sensor(linear_path, out_path, bit_depth, seed):
+    import cv2
+
+    from .. import _native
+    from ..conventions import opencv_image_from_blender_pixels
+
+    image = bpy.data.images.load(linear_path)
+    try:
+        w, h = image.size
+        linear = opencv_image_from_blender_pixels(image.pixels[:], w, h, image.channels)[..., 0]
+    finally:
+        bpy.data.images.remove(image)
+        os.remove(linear_path)
+    captured = _native.simulate_ir_capture(np.ascontiguousarray(linear), seed=int(seed), bit_depth=int(bit_depth))
+    if not cv2.imwrite(out_path, captured):
+        raise OSError(f"could not write {out_path}")
 
 
 def render_overview(out_path, scene=None, samples=32, resolution=(800, 600)):

@@ -1,0 +1,49 @@
+#include <pybind11/numpy.h>
+
+#include <cstring>
+
+#include "bindings.hpp"
+#include "core/error.hpp"
+#include "sensor/ir_camera_model.hpp"
+
+namespace py = pybind11;
+
+namespace semtwin::python {
+
+void bind_sensor(py::module_& m) {
+  m.def(
+      "simulate_ir_capture",
+      [](py::array image, std::uint64_t seed, double blur_sigma_px, double vignetting, double gain,
+         double black_level, double shot_noise, double read_noise, double line_jitter_px, double gamma,
+         int bit_depth) {
+        if (image.ndim() != 2 || !py::isinstance<py::array_t<float>>(image))
+          throw InvalidInput("simulate_ir_capture: expected a 2-D float32 array of linear radiance, got " +
+                             std::to_string(image.ndim()) + "-D " + std::string(py::str(image.dtype())));
+        auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(image);
+        const cv::Mat linear(int(a.shape(0)), int(a.shape(1)), CV_32F, const_cast<float*>(a.data()));
+        IrCameraModel model{blur_sigma_px, vignetting, gain, black_level, shot_noise, read_noise,
+                            line_jitter_px, gamma, bit_depth, seed};
+        cv::Mat out;
+        {
+          py::gil_scoped_release release;
+          out = simulate_ir_capture(linear, model);
+        }
+        if (bit_depth == 8) {
+          py::array_t<std::uint8_t> result({out.rows, out.cols});
+          std::memcpy(result.mutable_data(), out.data, out.total());
+          return py::array(result);
+        }
+        py::array_t<std::uint16_t> result({out.rows, out.cols});
+        std::memcpy(result.mutable_data(), out.data, out.total() * 2);
+        return py::array(result);
+      },
+      py::arg("image"), py::arg("seed") = 1, py::arg("blur_sigma_px") = 0.7, py::arg("vignetting") = 0.25,
+      py::arg("gain") = 1.0, py::arg("black_level") = 0.02, py::arg("shot_noise") = 0.004,
+      py::arg("read_noise") = 0.008, py::arg("line_jitter_px") = 0.15, py::arg("gamma") = 1.0 / 2.2,
+      py::arg("bit_depth") = 8,
+      "A render (2-D float32, linear radiance about 0..1) as an analogue IR chamber camera would capture "
+      "it: blur, vignetting, gain, shot and read noise, line jitter, gamma, quantisation. Deterministic "
+      "per seed; returns uint8 or uint16.");
+}
+
+}  // namespace semtwin::python

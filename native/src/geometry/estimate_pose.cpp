@@ -1,0 +1,140 @@
+#include "geometry/estimate_pose.hpp"
+
+#include <Eigen/Dense>
+#include <cmath>
+
+#include "core/error.hpp"
+#include "geometry/point_checks.hpp"
+
+namespace semtwin::geometry {
+
+const char* to_string(PoseStatus s) {
+  switch (s) {
+    case PoseStatus::ok: return "ok";
+    case PoseStatus::too_few_points: return "too_few_points";
+    case PoseStatus::not_finite: return "not_finite";
+    case PoseStatus::repeated_points: return "repeated_points";
+    case PoseStatus::collinear_points: return "collinear_points";
+    case PoseStatus::behind_camera: return "behind_camera";
+    case PoseStatus::not_converged: return "not_converged";
+    case PoseStatus::poor_fit: return "poor_fit";
+  }
+  return "unknown";
+}
+
+namespace {
+
+PoseEstimate fail(PoseStatus s, std::string message) {
+  PoseEstimate e;
+  e.status = s;
+  e.message = std::move(message);
+  return e;
+}
+
+struct Candidate {
+  Pose pose;
+  double rms = std::numeric_limits<double>::infinity();
+  RefinedPose refined;
+  bool refined_ok = false;
+  bool valid = false;
+};
+
+}  // namespace
+
+PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& image, const Camera& cam,
+                           const EstimatePoseOptions& o, const std::optional<Pose>& previous) {
+  if (X.cols() != image.cols())
+    throw InvalidInput("estimate_pose: object and image points differ in number (" + std::to_string(X.cols()) +
+                       " vs " + std::to_string(image.cols()) + ")");
+  if (!(o.ambiguity_ratio >= 1)) throw InvalidInput("estimate_pose: ambiguity_ratio must be >= 1");
+  if (!(o.max_rms_px > 0)) throw InvalidInput("estimate_pose: max_rms_px must be positive");
+  if (!(o.refinement.loss_scale_px > 0)) throw InvalidInput("estimate_pose: loss_scale_px must be positive");
+  if (previous && (!previous->R.allFinite() || !previous->t.allFinite()))
+    throw InvalidInput("estimate_pose: previous pose must be finite");
+  const Eigen::Index n = X.cols();
+  if (n < 4) return fail(PoseStatus::too_few_points, "needs at least 4 points, got " + std::to_string(n));
+  if (!X.allFinite() || !image.allFinite()) return fail(PoseStatus::not_finite, "points must be finite");
+  if (count_repeated(X) > 0) return fail(PoseStatus::repeated_points, "repeated object points");
+  if (count_repeated(image) > 0) return fail(PoseStatus::repeated_points, "repeated image points");
+  const Spread object_spread = spread(X, 1e-3);
+  if (object_spread < Spread::plane) return fail(PoseStatus::collinear_points, "object points are collinear");
+  if (spread(image, 1e-3) < Spread::plane) return fail(PoseStatus::collinear_points, "image points are collinear");
+
+  Eigen::Matrix2Xd ideal(2, n), normal(2, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    normal.col(i) = cam.undistort(cam.normalised(image.col(i)));
+    ideal.col(i) = cam.distortion.any() ? cam.pixel(normal.col(i)) : Eigen::Vector2d(image.col(i));
+  }
+
+  PoseEstimate out;
+  out.coplanar = spread(X, o.planar_tolerance) != Spread::volume;
+  const PositResult pr = out.coplanar ? detail::posit_coplanar_normalised(X, normal, cam.fx, cam.fy, o.posit)
+                                      : detail::posit_normalised(X, normal, cam.fx, cam.fy, o.posit);
+  if (!pr.branches[0].valid)
+    return fail(PoseStatus::behind_camera, "no POSIT branch puts every point in front of the camera");
+  out.posit_iterations = pr.branches[0].iterations + pr.branches[1].iterations;
+
+  Candidate c[2];
+  for (int b = 0; b < 2; ++b) {
+    if (!pr.branches[b].valid) continue;
+    c[b].valid = true;
+    c[b].pose = pr.branches[b].pose;
+    const Eigen::Matrix2Xd r = detail::residuals(X, ideal, cam, c[b].pose);
+    c[b].rms = std::sqrt(r.squaredNorm() / double(n));
+  }
+  const bool try_both = c[1].valid && c[1].rms <= o.ambiguity_ratio * c[0].rms + 1e-9;
+  if (o.refine) {
+    for (int b = 0; b < (try_both ? 2 : 1); ++b) {
+      c[b].refined = detail::refine_pose_ideal(X, ideal, cam, c[b].pose, o.refinement);
+      if (!c[b].refined.in_front) continue;
+      c[b].refined_ok = true;
+      c[b].pose = c[b].refined.pose;
+      c[b].rms = c[b].refined.rms_px;
+      out.refine_iterations += c[b].refined.iterations;
+    }
+  }
+  int best = (c[1].valid && c[1].rms < c[0].rms) ? 1 : 0;
+  const int other = 1 - best;
+  out.ambiguous = c[other].valid && c[other].rms <= o.ambiguity_ratio * c[best].rms + 1e-9;
+  if (out.ambiguous && previous) {
+    const double d_best = rotation_angle_deg(previous->R, c[best].pose.R);
+    const double d_other = rotation_angle_deg(previous->R, c[other].pose.R);
+    if (d_other < d_best) best = other;
+  }
+  const Candidate& chosen = c[best];
+  const Candidate& alt = c[1 - best];
+  out.pose = chosen.pose;
+  if (alt.valid) {
+    out.has_alternative = true;
+    out.alternative = alt.pose;
+    out.alternative_rms_px = alt.rms;
+  }
+  const Eigen::Matrix2Xd r = detail::residuals(X, ideal, cam, out.pose);
+  out.errors_px = r.colwise().norm().transpose();
+  out.rms_px = std::sqrt(r.squaredNorm() / double(n));
+  if (chosen.refined_ok) out.covariance = chosen.refined.covariance;
+
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (!((out.pose.R * X.col(i) + out.pose.t).z() > 0)) {
+      out.status = PoseStatus::behind_camera;
+      out.message = "the pose puts object point " + std::to_string(i) + " behind the camera";
+      return out;
+    }
+  const bool converged = o.refine ? (chosen.refined_ok && chosen.refined.converged)
+                                  : pr.branches[best].converged;
+  if (!std::isfinite(out.rms_px) || !out.pose.R.allFinite() || !out.pose.t.allFinite()) {
+    out.status = PoseStatus::not_converged;
+    out.message = "the estimate is not finite";
+  } else if (out.rms_px > o.max_rms_px) {
+    out.status = PoseStatus::poor_fit;
+    out.message = "reprojection RMS " + std::to_string(out.rms_px) + " px exceeds max_rms_px";
+  } else if (!converged) {
+    out.status = PoseStatus::not_converged;
+    out.message = "refinement did not converge";
+  } else {
+    out.status = PoseStatus::ok;
+  }
+  return out;
+}
+
+}  // namespace semtwin::geometry

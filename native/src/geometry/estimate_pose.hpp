@@ -1,0 +1,68 @@
+// The one pose entry the mapper calls: marker points and their images -> camera_from_marker.
+//
+//   1. input faults of the data (fewer than 4 points, NaN/inf, repeated points, collinear object
+//      or image points) give a status, never a pose; malformed arguments (sizes, K) throw;
+//   2. distortion is removed from the image points once;
+//   3. coplanar object points: coplanar POSIT, both branches; others: classic POSIT;
+//   4. Levenberg-Marquardt refinement of the better branch, and of the other one too when its
+//      POSIT error is within `ambiguity_ratio` of the better (otherwise it is returned unrefined);
+//   5. the branch with the smaller reprojection RMS is chosen, except that when both fit
+//      (RMS within ambiguity_ratio) and a previous pose is given the one nearer to it wins;
+//   6. a final check: every point in front of the camera, the RMS below max_rms_px.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+
+#include "geometry/camera.hpp"
+#include "geometry/pose.hpp"
+#include "geometry/posit.hpp"
+#include "geometry/refine_pose.hpp"
+
+namespace semtwin::geometry {
+
+enum class PoseStatus {
+  ok,
+  too_few_points,    // fewer than 4 correspondences
+  not_finite,        // NaN or infinite coordinates
+  repeated_points,   // an object or image point occurs twice
+  collinear_points,  // object or image points on one line (no unique pose)
+  behind_camera,     // no pose puts every point in front of the camera
+  not_converged,     // POSIT and refinement did not settle
+  poor_fit,          // converged, but the reprojection RMS exceeds max_rms_px
+};
+
+const char* to_string(PoseStatus status);
+
+struct EstimatePoseOptions {
+  bool refine = true;
+  RefineOptions refinement;          // loss, iterations
+  PositOptions posit{100, 1e-6};     // refinement finishes the job: POSIT need not be tight
+  double ambiguity_ratio = 1.5;      // branches whose RMS are within this factor are both plausible
+  double max_rms_px = 5.0;           // above: status poor_fit (the pose is still returned)
+  double planar_tolerance = 1e-4;    // out-of-plane / in-plane spread below which coplanar POSIT is used
+};
+
+struct PoseEstimate {
+  PoseStatus status = PoseStatus::too_few_points;
+  std::string message;               // what was wrong, for status != ok
+  Pose pose;                         // camera_from_marker (meaningful for ok and poor_fit)
+  double rms_px = 0;
+  Eigen::VectorXd errors_px;         // reprojection error per point at `pose`
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();  // see RefinedPose
+  bool has_alternative = false;      // coplanar: the other POSIT branch
+  Pose alternative;
+  double alternative_rms_px = 0;
+  bool ambiguous = false;            // both branches fit within ambiguity_ratio
+  bool coplanar = false;
+  int posit_iterations = 0;
+  int refine_iterations = 0;
+};
+
+// object: 3 x N marker mm; image: 2 x N measured pixels; K 3x3. Throws InvalidInput only for
+// arguments that are malformed whatever the data (sizes differ, K or options invalid).
+PoseEstimate estimate_pose(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& image_px, const Camera& camera,
+                           const EstimatePoseOptions& options = {}, const std::optional<Pose>& previous = std::nullopt);
+
+}  // namespace semtwin::geometry

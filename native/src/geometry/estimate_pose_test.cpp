@@ -1,0 +1,160 @@
+#include "geometry/estimate_pose.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "core/error.hpp"
+#include "geometry/synthetic_scene.hpp"
+
+namespace semtwin::geometry {
+namespace {
+
+using testing::make_pose;
+using testing::marker_grid;
+using testing::paper_camera;
+using testing::project;
+
+TEST(EstimatePose, ExactViewGivesExactPose) {
+  const Camera cam = paper_camera();
+  const Eigen::Matrix3Xd X = marker_grid();
+  const Pose truth = make_pose(35, 120, 250, {4, -3, 98});
+  const PoseEstimate e = estimate_pose(X, project(cam, truth, X), cam);
+  ASSERT_EQ(e.status, PoseStatus::ok) << e.message;
+  EXPECT_TRUE(e.coplanar);
+  EXPECT_LT(rotation_angle_deg(e.pose.R, truth.R), 1e-8);
+  EXPECT_LT((e.pose.t - truth.t).norm(), 1e-8);
+  EXPECT_LT(e.errors_px.maxCoeff(), 1e-7);
+  EXPECT_TRUE(e.has_alternative);
+  EXPECT_GT(e.alternative_rms_px, 1.0);
+  EXPECT_FALSE(e.ambiguous);
+}
+
+TEST(EstimatePose, NoisyViewsMatchTheRefinedOptimum) {
+  // estimate_pose must land on the reprojection-error optimum: refining its answer again from the
+  // truth gives the same pose.
+  const Camera cam = paper_camera();
+  const Eigen::Matrix3Xd X = marker_grid();
+  std::mt19937_64 rng(21);
+  for (int k = 0; k < 50; ++k) {
+    const Pose truth = testing::random_paper_pose(rng);
+    const Eigen::Matrix2Xd x = testing::add_noise(project(cam, truth, X), 0.5, rng);
+    const PoseEstimate e = estimate_pose(X, x, cam);
+    ASSERT_EQ(e.status, PoseStatus::ok) << e.message;
+    const RefinedPose from_truth = refine_pose(X, x, cam, truth);
+    if (testing::flipped(truth, e.pose)) continue;  // a genuinely ambiguous view
+    EXPECT_LT(rotation_angle_deg(e.pose.R, from_truth.pose.R), 1e-5);
+    EXPECT_LE(e.rms_px, from_truth.rms_px + 1e-9);
+    EXPECT_GT(e.covariance(0, 0), 0);
+  }
+}
+
+TEST(EstimatePose, DistortedImagesAndNonCoplanarObjects) {
+  Camera cam = paper_camera();
+  cam.distortion = {-0.25, 0.08, 5e-4, -1e-3, 0.0};
+  Eigen::Matrix3Xd X(3, 10);
+  std::mt19937_64 rng(22);
+  std::uniform_real_distribution<double> u(-5, 5);
+  for (int i = 0; i < 10; ++i) X.col(i) << u(rng), u(rng), u(rng);
+  const Pose truth = make_pose(30, 20, 40, {3, 3, 110});
+  const PoseEstimate e = estimate_pose(X, project(cam, truth, X), cam);
+  ASSERT_EQ(e.status, PoseStatus::ok) << e.message;
+  EXPECT_FALSE(e.coplanar);
+  EXPECT_FALSE(e.has_alternative);
+  EXPECT_LT(rotation_angle_deg(e.pose.R, truth.R), 1e-7);
+  EXPECT_LT((e.pose.t - truth.t).norm(), 1e-7);
+}
+
+TEST(EstimatePose, PreviousPoseChoosesBetweenAmbiguousBranches) {
+  // A small, distant, slightly tilted marker with noisy corners: the two branches fit about as
+  // well, and only continuity with the previous pose can tell them apart.
+  Camera cam = paper_camera();
+  const Eigen::Matrix3Xd X = marker_grid(4, 2.0);
+  const Pose truth = make_pose(12, 30, 0, {0, 0, 300});
+  std::mt19937_64 rng(23);
+  const Eigen::Matrix2Xd x = testing::add_noise(project(cam, truth, X), 0.3, rng);
+  const PoseEstimate free = estimate_pose(X, x, cam);
+  ASSERT_EQ(free.status, PoseStatus::ok) << free.message;
+  ASSERT_TRUE(free.ambiguous);
+  ASSERT_TRUE(free.has_alternative);
+  const PoseEstimate toward_alt = estimate_pose(X, x, cam, {}, free.alternative);
+  EXPECT_LT(rotation_angle_deg(toward_alt.pose.R, free.alternative.R), 1e-9);
+  EXPECT_LT(rotation_angle_deg(toward_alt.alternative.R, free.pose.R), 1e-9);
+  const PoseEstimate toward_truth = estimate_pose(X, x, cam, {}, truth);
+  EXPECT_FALSE(testing::flipped(truth, toward_truth.pose));
+  // Without ambiguity the previous pose does not override a clearly better fit.
+  const Pose clear = make_pose(40, 30, 0, {0, 0, 100});
+  const Eigen::Matrix3Xd big = marker_grid();
+  const Eigen::Matrix2Xd xc = project(cam, clear, big);
+  const PoseEstimate first = estimate_pose(big, xc, cam);
+  const PoseEstimate second = estimate_pose(big, xc, cam, {}, first.alternative);
+  EXPECT_LT(rotation_angle_deg(second.pose.R, clear.R), 1e-8);
+}
+
+TEST(EstimatePose, DegenerateDataGivesAStatusNotAPose) {
+  const Camera cam = paper_camera();
+  const Eigen::Matrix3Xd X = marker_grid();
+  const Eigen::Matrix2Xd x = project(cam, make_pose(20, 0, 0, {0, 0, 100}), X);
+  EXPECT_EQ(estimate_pose(X.leftCols(3), x.leftCols(3), cam).status, PoseStatus::too_few_points);
+  Eigen::Matrix2Xd nan = x;
+  nan(0, 3) = NAN;
+  EXPECT_EQ(estimate_pose(X, nan, cam).status, PoseStatus::not_finite);
+  Eigen::Matrix3Xd inf = X;
+  inf(2, 0) = INFINITY;
+  EXPECT_EQ(estimate_pose(inf, x, cam).status, PoseStatus::not_finite);
+  Eigen::Matrix3Xd rep = X;
+  rep.col(5) = rep.col(6);
+  EXPECT_EQ(estimate_pose(rep, x, cam).status, PoseStatus::repeated_points);
+  Eigen::Matrix2Xd rep_img = x;
+  rep_img.col(5) = rep_img.col(6);
+  EXPECT_EQ(estimate_pose(X, rep_img, cam).status, PoseStatus::repeated_points);
+  Eigen::Matrix3Xd line(3, 6);
+  line << 0, 1, 2, 3, 4, 5, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0;
+  EXPECT_EQ(estimate_pose(line, x.leftCols(6), cam).status, PoseStatus::collinear_points);
+  // The marker seen edge-on: its image is a line.
+  const Eigen::Matrix2Xd edge_on = project(cam, make_pose(90, 0, 0, {0, 0, 100}), X);
+  const PoseEstimate e = estimate_pose(X, edge_on, cam);
+  EXPECT_TRUE(e.status == PoseStatus::collinear_points || e.status == PoseStatus::repeated_points)
+      << to_string(e.status);
+}
+
+TEST(EstimatePose, PointsBehindTheCameraAreReported) {
+  // Half of a box behind the camera: no pose may be reported as ok.
+  const Camera cam = paper_camera();
+  Eigen::Matrix3Xd X(3, 8);
+  for (int i = 0; i < 8; ++i) X.col(i) << (i & 1 ? 5 : -5), (i & 2 ? 5 : -5), (i & 4 ? 50 : -50);
+  const Pose truth = make_pose(0, 0, 0, {0.5, 0.3, 0});
+  Eigen::Matrix2Xd x(2, 8);
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3d p = truth * Eigen::Vector3d(X.col(i));
+    x.col(i) = cam.pixel(p.head<2>() / p.z());
+  }
+  const PoseEstimate e = estimate_pose(X, x, cam);
+  EXPECT_NE(e.status, PoseStatus::ok) << e.rms_px;
+}
+
+TEST(EstimatePose, WrongCorrespondencesAreAPoorFit) {
+  const Camera cam = paper_camera();
+  const Eigen::Matrix3Xd X = marker_grid();
+  Eigen::Matrix2Xd x = project(cam, make_pose(20, 0, 0, {0, 0, 100}), X);
+  std::mt19937_64 rng(24);
+  for (int i = 35; i > 0; --i) x.col(i).swap(x.col(std::uniform_int_distribution<int>(0, i)(rng)));
+  const PoseEstimate e = estimate_pose(X, x, cam);
+  EXPECT_NE(e.status, PoseStatus::ok);
+}
+
+TEST(EstimatePose, MalformedArgumentsThrow) {
+  const Camera cam = paper_camera();
+  const Eigen::Matrix3Xd X = marker_grid();
+  const Eigen::Matrix2Xd x = project(cam, make_pose(20, 0, 0, {0, 0, 100}), X);
+  EXPECT_THROW(estimate_pose(X, x.leftCols(20), cam), InvalidInput);
+  EstimatePoseOptions o;
+  o.ambiguity_ratio = 0.5;
+  EXPECT_THROW(estimate_pose(X, x, cam, o), InvalidInput);
+  Pose nan;
+  nan.t.x() = NAN;
+  EXPECT_THROW(estimate_pose(X, x, cam, {}, nan), InvalidInput);
+}
+
+}  // namespace
+}  // namespace semtwin::geometry

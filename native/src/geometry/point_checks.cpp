@@ -1,0 +1,83 @@
+#include "geometry/point_checks.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <numeric>
+#include <vector>
+
+namespace semtwin::geometry {
+
+bool all_finite(const Eigen::MatrixXd& points) { return points.allFinite(); }
+
+namespace {
+
+template <int D>
+Eigen::Matrix<double, D, D> scatter(const Eigen::Matrix<double, D, Eigen::Dynamic>& p,
+                                    Eigen::Matrix<double, D, 1>* mean_out) {
+  const Eigen::Matrix<double, D, 1> mean = p.rowwise().mean();
+  Eigen::Matrix<double, D, D> s = Eigen::Matrix<double, D, D>::Zero();
+  for (Eigen::Index i = 0; i < p.cols(); ++i) {
+    const Eigen::Matrix<double, D, 1> d = p.col(i) - mean;
+    s.noalias() += d * d.transpose();
+  }
+  if (mean_out) *mean_out = mean;
+  return s / std::max<double>(1.0, double(p.cols()));
+}
+
+template <int D>
+Eigen::Matrix<double, D, 1> sigmas(const Eigen::Matrix<double, D, Eigen::Dynamic>& p) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, D, D>> es(scatter<D>(p, nullptr));
+  Eigen::Matrix<double, D, 1> ev = es.eigenvalues().reverse().cwiseMax(0.0).cwiseSqrt();
+  return ev;
+}
+
+template <int D>
+int repeated(const Eigen::Matrix<double, D, Eigen::Dynamic>& p, double rel_tol) {
+  const Eigen::Index n = p.cols();
+  if (n < 2) return 0;
+  const double extent = sigmas<D>(p)(0);
+  const double tol = rel_tol * extent;
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return p(0, a) < p(0, b); });
+  int count = 0;
+  for (Eigen::Index a = 0; a < n; ++a) {
+    // Only points within tol in x can coincide; scan backwards over that window.
+    for (Eigen::Index b = a - 1; b >= 0 && p(0, order[a]) - p(0, order[b]) <= tol; --b) {
+      if ((p.col(order[a]) - p.col(order[b])).template lpNorm<Eigen::Infinity>() <= tol) {
+        ++count;
+        break;
+      }
+    }
+  }
+  return count;
+}
+
+template <int D>
+Spread spread_of(const Eigen::Matrix<double, D, Eigen::Dynamic>& p, double rel_tol) {
+  if (p.cols() < 2) return Spread::point;
+  const Eigen::Matrix<double, D, 1> s = sigmas<D>(p);
+  if (!(s(0) > 0)) return Spread::point;
+  if (s(1) < rel_tol * s(0)) return Spread::line;
+  if (D == 2 || s(D - 1) < rel_tol * s(0)) return Spread::plane;
+  return Spread::volume;
+}
+
+}  // namespace
+
+int count_repeated(const Eigen::Matrix2Xd& p, double rel_tol) { return repeated<2>(p, rel_tol); }
+int count_repeated(const Eigen::Matrix3Xd& p, double rel_tol) { return repeated<3>(p, rel_tol); }
+Spread spread(const Eigen::Matrix2Xd& p, double rel_tol) { return spread_of<2>(p, rel_tol); }
+Spread spread(const Eigen::Matrix3Xd& p, double rel_tol) { return spread_of<3>(p, rel_tol); }
+
+Eigen::Matrix3d principal_axes(const Eigen::Matrix3Xd& p, Eigen::Vector3d* sigma, Eigen::Vector3d* centroid) {
+  Eigen::Vector3d mean;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(scatter<3>(p, &mean));
+  Eigen::Matrix3d axes = es.eigenvectors().rowwise().reverse();
+  if (axes.determinant() < 0) axes.col(2) = -axes.col(2);
+  if (sigma) *sigma = es.eigenvalues().reverse().cwiseMax(0.0).cwiseSqrt();
+  if (centroid) *centroid = mean;
+  return axes;
+}
+
+}  // namespace semtwin::geometry

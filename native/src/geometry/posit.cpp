@@ -1,0 +1,299 @@
+#include "geometry/posit.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <Eigen/Dense>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "core/error.hpp"
+#include "geometry/point_checks.hpp"
+
+namespace semtwin::geometry {
+
+namespace {
+
+constexpr double kPlanarTolerance = 1e-4;  // out-of-plane spread / in-plane spread
+
+// What every iteration needs, computed once per call.
+struct Setup {
+  int n = 0;
+  int ref = 0;                 // index of M0
+  Eigen::Matrix3Xd a;          // a_i = M_i - M0
+  Eigen::Matrix3Xd b;          // columns of B (pseudo-)inverse: I0 = sum_i b_i xi_i
+  Eigen::Vector3d b_sum;       // sum_i b_i
+  Eigen::Vector3d u;           // plane normal (coplanar)
+  Eigen::Vector3d M0;
+  // The iteration runs in a virtual camera rotated by Q so that M0's line of sight is its optical
+  // axis (the scaled orthographic model holds best there); mv are the image points in it. Image
+  // errors are measured in the real camera, on m.
+  Eigen::Matrix3d Q = Eigen::Matrix3d::Identity();
+  Eigen::Matrix2Xd mv;
+  const Eigen::Matrix2Xd* m = nullptr;
+  double fx = 1, fy = 1;
+};
+
+// The rotation taking the ray through (x, y) to the optical axis (0, 0, 1), about their common normal.
+Eigen::Matrix3d rotation_to_axis(double x, double y) {
+  const Eigen::Vector3d r = Eigen::Vector3d(x, y, 1).normalized();
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d axis = r.cross(z);
+  const double s = axis.norm(), c = r.dot(z);
+  if (s < 1e-15) return Eigen::Matrix3d::Identity();
+  return Eigen::AngleAxisd(std::atan2(s, c), axis / s).toRotationMatrix();
+}
+
+struct Candidate {
+  Eigen::Matrix3d R;
+  Eigen::Vector3d T0;  // camera position of M0
+  double s = 0;        // 1 / Z0
+  double error = std::numeric_limits<double>::infinity();
+  bool valid = false;
+};
+
+Setup make_setup(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& m, double fx, double fy, bool coplanar) {
+  Setup st;
+  st.n = int(object.cols());
+  st.m = &m;
+  st.fx = fx, st.fy = fy;
+  const Eigen::Vector3d c = object.rowwise().mean();
+  (object.colwise() - c).colwise().squaredNorm().minCoeff(&st.ref);
+  st.M0 = object.col(st.ref);
+  st.Q = rotation_to_axis(m(0, st.ref), m(1, st.ref));
+  st.mv.resize(2, st.n);
+  for (int i = 0; i < st.n; ++i) st.mv.col(i) = (st.Q * Eigen::Vector3d(m(0, i), m(1, i), 1)).hnormalized();
+  st.a = object.colwise() - st.M0;
+  const Eigen::Matrix3d S = st.a * st.a.transpose();
+  Eigen::Matrix3d P;
+  if (coplanar) {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(S);
+    const Eigen::Matrix3d& V = es.eigenvectors();
+    const Eigen::Vector3d& e = es.eigenvalues();
+    st.u = V.col(0);
+    P = V.col(1) * V.col(1).transpose() / e(1) + V.col(2) * V.col(2).transpose() / e(2);
+  } else {
+    P = S.inverse();
+    st.u.setZero();
+  }
+  st.b = P * st.a;
+  st.b_sum = st.b.rowwise().sum();
+  return st;
+}
+
+// Mean image distance (px) of a candidate; invalid if a point is at or behind the camera.
+void evaluate(const Setup& st, Candidate* c) {
+  const Eigen::Matrix2Xd& m = *st.m;
+  const Eigen::Matrix3d R = st.Q.transpose() * c->R;
+  const Eigen::Vector3d T0 = st.Q.transpose() * c->T0;
+  double sum = 0;
+  for (int i = 0; i < st.n; ++i) {
+    const Eigen::Vector3d p = R * st.a.col(i) + T0;
+    if (!(p.z() > 0)) {
+      c->valid = false;
+      c->error = std::numeric_limits<double>::infinity();
+      return;
+    }
+    const double iz = 1.0 / p.z();
+    sum += std::hypot(st.fx * (p.x() * iz - m(0, i)), st.fy * (p.y() * iz - m(1, i)));
+  }
+  c->valid = std::isfinite(sum);
+  c->error = c->valid ? sum / st.n : std::numeric_limits<double>::infinity();
+}
+
+// I0 = B xi, J0 = B eta for the current eps.
+void solve_IJ(const Setup& st, const Eigen::VectorXd& eps, Eigen::Vector3d* I0, Eigen::Vector3d* J0) {
+  const Eigen::Matrix2Xd& m = st.mv;
+  Eigen::Vector3d sx = Eigen::Vector3d::Zero(), sy = Eigen::Vector3d::Zero();
+  for (int i = 0; i < st.n; ++i) {
+    const double w = 1 + eps(i);
+    sx += st.b.col(i) * (m(0, i) * w);
+    sy += st.b.col(i) * (m(1, i) * w);
+  }
+  const double x0 = m(0, st.ref), y0 = m(1, st.ref);
+  *I0 = sx - x0 * st.b_sum;
+  *J0 = sy - y0 * st.b_sum;
+}
+
+Candidate from_IJ(const Setup& st, const Eigen::Vector3d& I, const Eigen::Vector3d& J, bool orthonormalise) {
+  Candidate c;
+  const double ni = I.norm(), nj = J.norm();
+  if (!(ni > 0) || !(nj > 0) || !std::isfinite(ni) || !std::isfinite(nj)) return c;
+  c.s = std::sqrt(ni * nj);
+  const Eigen::Vector3d i = I / ni, j = J / nj;
+  Eigen::Vector3d k = i.cross(j);
+  const double nk = k.norm();
+  if (!(nk > 0)) return c;
+  k /= nk;
+  c.R.row(0) = i;
+  c.R.row(1) = j;
+  c.R.row(2) = k;
+  if (orthonormalise) c.R = nearest_rotation(c.R);
+  const double Z0 = 1.0 / c.s;
+  c.T0 = Eigen::Vector3d(st.mv(0, st.ref) * Z0, st.mv(1, st.ref) * Z0, Z0);
+  evaluate(st, &c);
+  return c;
+}
+
+// The two coplanar solutions for the current eps.
+void coplanar_candidates(const Setup& st, const Eigen::VectorXd& eps, Candidate out[2]) {
+  Eigen::Vector3d I0, J0;
+  solve_IJ(st, eps, &I0, &J0);
+  double lambda, mu;
+  detail::coplanar_lambda_mu(I0, J0, &lambda, &mu);
+  out[0] = from_IJ(st, I0 + lambda * st.u, J0 + mu * st.u, false);
+  out[1] = from_IJ(st, I0 - lambda * st.u, J0 - mu * st.u, false);
+}
+
+void update_eps(const Setup& st, const Candidate& c, Eigen::VectorXd* eps) {
+  const Eigen::Vector3d k = c.R.row(2).transpose();
+  eps->noalias() = c.s * (st.a.transpose() * k);
+}
+
+PositBranch to_branch(const Setup& st, const Candidate& c, int iterations, bool converged) {
+  PositBranch b;
+  b.pose.R = st.Q.transpose() * c.R;
+  b.pose.t = st.Q.transpose() * c.T0 - b.pose.R * st.M0;
+  b.error_px = c.error;
+  b.iterations = iterations;
+  b.converged = converged;
+  b.valid = c.valid;
+  return b;
+}
+
+void order(PositResult* r) {
+  if (!r->branches[0].valid || (r->branches[1].valid && r->branches[1].error_px < r->branches[0].error_px))
+    std::swap(r->branches[0], r->branches[1]);
+}
+
+// Runs one branch from its first candidate until eps settles.
+PositBranch iterate_coplanar(const Setup& st, Candidate c, const PositOptions& o) {
+  Eigen::VectorXd eps(st.n), eps_new(st.n);
+  update_eps(st, c, &eps);
+  int it = 1;
+  bool converged = false;
+  Candidate cand[2];
+  while (it < o.max_iterations) {
+    coplanar_candidates(st, eps, cand);
+    ++it;
+    int pick;
+    if (o.branch_choice == BranchChoice::by_error) {
+      pick = (cand[1].valid && cand[1].error < cand[0].error) ? 1 : 0;
+    } else {
+      const Eigen::Vector3d k = c.R.row(2).transpose();
+      const double d0 = cand[0].valid ? cand[0].R.row(2).dot(k) : -2, d1 = cand[1].valid ? cand[1].R.row(2).dot(k) : -2;
+      pick = d1 > d0 ? 1 : 0;
+    }
+    if (!cand[pick].valid) break;  // both solutions put points behind the camera: keep the last valid pose
+    c = cand[pick];
+    update_eps(st, c, &eps_new);
+    const double delta = (eps_new - eps).lpNorm<Eigen::Infinity>();
+    eps.swap(eps_new);
+    if (delta < o.tolerance) {
+      converged = true;
+      break;
+    }
+  }
+  return to_branch(st, c, it, converged);
+}
+
+void check(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& image, const char* who) {
+  const std::string w(who);
+  if (object.cols() != image.cols())
+    throw InvalidInput(w + ": object and image points differ in number (" + std::to_string(object.cols()) + " vs " +
+                       std::to_string(image.cols()) + ")");
+  if (object.cols() < 4) throw InvalidInput(w + ": needs at least 4 points, got " + std::to_string(object.cols()));
+  if (!object.allFinite() || !image.allFinite()) throw InvalidInput(w + ": points must be finite");
+  if (count_repeated(object) > 0) throw InvalidInput(w + ": repeated object points");
+  if (count_repeated(image) > 0) throw InvalidInput(w + ": repeated image points");
+  if (spread(object) < Spread::plane) throw InvalidInput(w + ": object points are collinear");
+  if (spread(image) < Spread::plane) throw InvalidInput(w + ": image points are collinear");
+}
+
+Eigen::Matrix2Xd normalise(const Eigen::Matrix2Xd& px, const Camera& cam) {
+  Eigen::Matrix2Xd n(2, px.cols());
+  for (Eigen::Index i = 0; i < px.cols(); ++i) n.col(i) = cam.undistort(cam.normalised(px.col(i)));
+  return n;
+}
+
+}  // namespace
+
+namespace detail {
+
+void coplanar_lambda_mu(const Eigen::Vector3d& I0, const Eigen::Vector3d& J0, double* lambda, double* mu) {
+  const double re = J0.squaredNorm() - I0.squaredNorm();
+  const double im = -2 * I0.dot(J0);
+  const double rho = std::sqrt(std::sqrt(re * re + im * im));
+  const double theta = 0.5 * std::atan2(im, re);
+  *lambda = rho * std::cos(theta);
+  *mu = rho * std::sin(theta);
+}
+
+PositResult posit_coplanar_normalised(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& m, double fx, double fy,
+                                      const PositOptions& o) {
+  const Setup st = make_setup(object, m, fx, fy, true);
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(st.n);
+  Candidate first[2];
+  coplanar_candidates(st, zero, first);
+  PositResult r;
+  for (int b = 0; b < 2; ++b)
+    if (first[b].valid) r.branches[b] = iterate_coplanar(st, first[b], o);
+  order(&r);
+  return r;
+}
+
+PositResult posit_normalised(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& m, double fx, double fy,
+                             const PositOptions& o) {
+  const Setup st = make_setup(object, m, fx, fy, false);
+  Eigen::VectorXd eps = Eigen::VectorXd::Zero(st.n), eps_new(st.n);
+  Candidate c;
+  int it = 0;
+  bool converged = false;
+  while (it < o.max_iterations) {
+    Eigen::Vector3d I, J;
+    solve_IJ(st, eps, &I, &J);
+    Candidate next = from_IJ(st, I, J, true);
+    ++it;
+    if (!next.valid) break;
+    c = next;
+    update_eps(st, c, &eps_new);
+    const double delta = (eps_new - eps).lpNorm<Eigen::Infinity>();
+    eps.swap(eps_new);
+    if (delta < o.tolerance) {
+      converged = true;
+      break;
+    }
+  }
+  PositResult r;
+  if (c.valid) r.branches[0] = to_branch(st, c, it, converged);
+  return r;
+}
+
+}  // namespace detail
+
+PositResult posit_coplanar(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& image, const Camera& cam,
+                           const PositOptions& o) {
+  check(object, image, "posit_coplanar");
+  if (spread(object, kPlanarTolerance) == Spread::volume)
+    throw InvalidInput("posit_coplanar: object points are not coplanar (use posit)");
+  return detail::posit_coplanar_normalised(object, normalise(image, cam), cam.fx, cam.fy, o);
+}
+
+PositResult posit(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& image, const Camera& cam,
+                  const PositOptions& o) {
+  check(object, image, "posit");
+  if (spread(object, kPlanarTolerance) != Spread::volume)
+    throw InvalidInput("posit: object points are coplanar (use posit_coplanar)");
+  return detail::posit_normalised(object, normalise(image, cam), cam.fx, cam.fy, o);
+}
+
+PositResult pose_scaled_orthographic(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& image, const Camera& cam) {
+  check(object, image, "pose_scaled_orthographic");
+  PositOptions once;
+  once.max_iterations = 1;
+  const Eigen::Matrix2Xd m = normalise(image, cam);
+  if (spread(object, kPlanarTolerance) == Spread::volume) return detail::posit_normalised(object, m, cam.fx, cam.fy, once);
+  return detail::posit_coplanar_normalised(object, m, cam.fx, cam.fy, once);
+}
+
+}  // namespace semtwin::geometry

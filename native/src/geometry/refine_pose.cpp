@@ -1,0 +1,204 @@
+#include "geometry/refine_pose.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
+#include <cmath>
+#include <string>
+
+#include "core/error.hpp"
+
+namespace semtwin::geometry {
+
+namespace {
+
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+
+inline double weight(Loss loss, double r2, double c) {
+  switch (loss) {
+    case Loss::squared: return 1.0;
+    case Loss::huber: return r2 <= c * c ? 1.0 : c / std::sqrt(r2);
+    case Loss::cauchy: return 1.0 / (1.0 + r2 / (c * c));
+  }
+  return 1.0;
+}
+
+inline double rho(Loss loss, double r2, double c) {
+  switch (loss) {
+    case Loss::squared: return r2;
+    case Loss::huber: {
+      const double r = std::sqrt(r2);
+      return r <= c ? r2 : 2 * c * r - c * c;
+    }
+    case Loss::cauchy: return c * c * std::log1p(r2 / (c * c));
+  }
+  return r2;
+}
+
+struct Linearisation {
+  Mat6 JtJ;
+  Vec6 Jtr;
+  double cost = 0;      // sum rho
+  bool in_front = true;
+};
+
+// One pass over the points: robust cost, and (if wanted) the weighted normal equations.
+void linearise(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& x, const Camera& cam, const Pose& P,
+               const RefineOptions& o, bool jacobian, Linearisation* L) {
+  L->cost = 0;
+  L->in_front = true;
+  if (jacobian) L->JtJ.setZero(), L->Jtr.setZero();
+  Eigen::Matrix<double, 6, 1> ju, jv;
+  for (Eigen::Index i = 0; i < X.cols(); ++i) {
+    const Eigen::Vector3d p = P.R * X.col(i) + P.t;
+    if (!(p.z() > 0)) {
+      L->in_front = false;
+      L->cost = std::numeric_limits<double>::infinity();
+      return;
+    }
+    const double iz = 1.0 / p.z();
+    const double xn = p.x() * iz, yn = p.y() * iz;
+    const double ru = cam.fx * xn + cam.skew * yn + cam.cx - x(0, i);
+    const double rv = cam.fy * yn + cam.cy - x(1, i);
+    const double r2 = ru * ru + rv * rv;
+    L->cost += rho(o.loss, r2, o.loss_scale_px);
+    if (!jacobian) continue;
+    const double w = weight(o.loss, r2, o.loss_scale_px);
+    // d(xn, yn)/dp, then dp/d(w, v) = [-[p]x, I].
+    const double dxn_dx = iz, dxn_dz = -xn * iz, dyn_dy = iz, dyn_dz = -yn * iz;
+    // du/dp = fx dxn/dp + skew dyn/dp ; dv/dp = fy dyn/dp
+    const Eigen::Vector3d gu(cam.fx * dxn_dx, cam.skew * dyn_dy, cam.fx * dxn_dz + cam.skew * dyn_dz);
+    const Eigen::Vector3d gv(0, cam.fy * dyn_dy, cam.fy * dyn_dz);
+    // g^T (-[p]x) = (p x g)^T
+    ju.head<3>() = p.cross(gu);
+    ju.tail<3>() = gu;
+    jv.head<3>() = p.cross(gv);
+    jv.tail<3>() = gv;
+    L->JtJ.selfadjointView<Eigen::Lower>().rankUpdate(ju, w);
+    L->JtJ.selfadjointView<Eigen::Lower>().rankUpdate(jv, w);
+    L->Jtr += w * (ju * ru + jv * rv);
+  }
+}
+
+Pose apply_step(const Pose& P, const Vec6& d) {
+  const Eigen::Matrix3d dR = rotation_from_vector(d.head<3>());
+  return {dR * P.R, dR * P.t + d.tail<3>()};
+}
+
+}  // namespace
+
+namespace detail {
+
+Eigen::Matrix2Xd residuals(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& x, const Camera& cam, const Pose& P) {
+  Eigen::Matrix2Xd r(2, X.cols());
+  for (Eigen::Index i = 0; i < X.cols(); ++i) {
+    const Eigen::Vector3d p = P.R * X.col(i) + P.t;
+    const double xn = p.x() / p.z(), yn = p.y() / p.z();
+    r(0, i) = cam.fx * xn + cam.skew * yn + cam.cx - x(0, i);
+    r(1, i) = cam.fy * yn + cam.cy - x(1, i);
+  }
+  return r;
+}
+
+RefinedPose refine_pose_ideal(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& x, const Camera& cam,
+                              const Pose& initial, const RefineOptions& o) {
+  RefinedPose out;
+  Pose P = initial;
+  Linearisation L, Ln;
+  linearise(X, x, cam, P, o, true, &L);
+  double lambda = 1e-6;
+  int it = 0;
+  bool converged = false;
+  if (L.in_front) {
+    for (; it < o.max_iterations; ++it) {
+      Mat6 A = L.JtJ.selfadjointView<Eigen::Lower>();
+      A.diagonal() *= 1 + lambda;
+      A.diagonal().array() += 1e-12;
+      const Vec6 d = A.ldlt().solve(-L.Jtr);
+      if (!d.allFinite()) break;
+      // Gauss-Newton's predicted decrease of the cost: when it is at rounding level, we are there.
+      const Mat6 JtJ = L.JtJ.selfadjointView<Eigen::Lower>();
+      const double predicted = -(d.dot(L.Jtr) + 0.5 * d.dot(JtJ * d));
+      if (predicted <= 1e-15 * L.cost || predicted <= 0) {
+        converged = true;
+        break;
+      }
+      const Pose Pn = apply_step(P, d);
+      linearise(X, x, cam, Pn, o, true, &Ln);
+      const bool small = d.head<3>().norm() < o.step_tolerance &&
+                         d.tail<3>().norm() < o.step_tolerance * std::max(1.0, P.t.norm());
+      if (Ln.in_front && Ln.cost <= L.cost) {
+        P = Pn;
+        std::swap(L, Ln);
+        lambda = std::max(lambda * 0.1, 1e-12);
+        if (small || L.cost > (1 - 1e-12) * Ln.cost) {  // no step left, or no decrease left
+          converged = true;
+          ++it;
+          break;
+        }
+      } else {
+        if (small) {
+          converged = true;  // no smaller step can improve: at the optimum to rounding
+          ++it;
+          break;
+        }
+        lambda = lambda < 1e-4 ? 1e-4 : lambda * 10;
+        if (lambda > 1e8) break;
+      }
+    }
+  }
+  out.pose = P;
+  out.iterations = it;
+  out.converged = converged;
+  out.in_front = L.in_front;
+  const Eigen::Matrix2Xd r = residuals(X, x, cam, P);
+  out.errors_px = r.colwise().norm().transpose();
+  const Eigen::Index n = X.cols();
+  out.rms_px = std::sqrt(r.squaredNorm() / double(n));
+  if (L.in_front && 2 * n > 6) {
+    // sigma^2 from the weighted residuals; covariance of (w, v), then of (w in degrees, t).
+    double wsum = 0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double r2 = r.col(i).squaredNorm();
+      wsum += weight(o.loss, r2, o.loss_scale_px) * r2;
+    }
+    const double sigma2 = wsum / double(2 * n - 6);
+    const Mat6 JtJ = L.JtJ.selfadjointView<Eigen::Lower>();
+    Eigen::LDLT<Mat6> ldlt(JtJ);
+    if (ldlt.info() == Eigen::Success && ldlt.isPositive()) {
+      const Mat6 C = sigma2 * ldlt.solve(Mat6::Identity());
+      // t = exp(w) t0 + v  =>  dt = -[t]x w + v;  w in degrees.
+      Mat6 G = Mat6::Zero();
+      G.topLeftCorner<3, 3>() = Eigen::Matrix3d::Identity() * (180.0 / M_PI);
+      Eigen::Matrix3d tx;
+      tx << 0, -P.t.z(), P.t.y(), P.t.z(), 0, -P.t.x(), -P.t.y(), P.t.x(), 0;
+      G.bottomLeftCorner<3, 3>() = -tx;
+      G.bottomRightCorner<3, 3>().setIdentity();
+      out.covariance = G * C * G.transpose();
+    }
+  }
+  return out;
+}
+
+}  // namespace detail
+
+RefinedPose refine_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& image, const Camera& cam,
+                        const Pose& initial, const RefineOptions& o) {
+  if (X.cols() != image.cols())
+    throw InvalidInput("refine_pose: object and image points differ in number (" + std::to_string(X.cols()) +
+                       " vs " + std::to_string(image.cols()) + ")");
+  if (X.cols() < 4) throw InvalidInput("refine_pose: needs at least 4 points, got " + std::to_string(X.cols()));
+  if (!X.allFinite() || !image.allFinite()) throw InvalidInput("refine_pose: points must be finite");
+  if (!(o.loss_scale_px > 0)) throw InvalidInput("refine_pose: loss_scale_px must be positive");
+  if (!initial.R.allFinite() || !initial.t.allFinite()) throw InvalidInput("refine_pose: initial pose must be finite");
+  if ((initial.R.transpose() * initial.R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || initial.R.determinant() < 0)
+    throw InvalidInput("refine_pose: initial R is not a rotation");
+  for (Eigen::Index i = 0; i < X.cols(); ++i)
+    if (!((initial.R * X.col(i) + initial.t).z() > 0))
+      throw InvalidInput("refine_pose: initial pose puts object point " + std::to_string(i) + " behind the camera");
+  Eigen::Matrix2Xd ideal(2, image.cols());
+  for (Eigen::Index i = 0; i < image.cols(); ++i) ideal.col(i) = cam.ideal_pixel(image.col(i));
+  return detail::refine_pose_ideal(X, ideal, cam, initial, o);
+}
+
+}  // namespace semtwin::geometry

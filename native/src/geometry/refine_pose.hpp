@@ -1,0 +1,50 @@
+// Pose refinement: Levenberg-Marquardt on the reprojection error in (ideal) pixels,
+//   min over (R, t) of sum_i rho(|K (R X_i + t) / z - x_i|^2),
+// with the pose perturbed on the left (R <- exp(w) R, t <- exp(w) t + v), an optional robust loss
+// (Huber or Cauchy, by iteratively re-weighted least squares) and, at the optimum, the 6x6
+// covariance sigma^2 (J^T W J)^-1 with sigma^2 = sum w_i r_i^2 / (2N - 6) estimated from the fit.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "geometry/camera.hpp"
+#include "geometry/pose.hpp"
+
+namespace semtwin::geometry {
+
+enum class Loss { squared, huber, cauchy };
+
+struct RefineOptions {
+  int max_iterations = 50;
+  Loss loss = Loss::squared;
+  double loss_scale_px = 1.0;   // residual norm where the robust loss starts to discount
+  double step_tolerance = 1e-10;  // stop when |w| (rad) and |v| / |t| fall below this
+};
+
+struct RefinedPose {
+  Pose pose;                    // camera_from_marker
+  double rms_px = 0;            // sqrt(mean |r_i|^2) over all points (unweighted)
+  Eigen::VectorXd errors_px;    // |r_i| per point
+  // Covariance of (rotation vector about the camera axes in degrees, t in mm), in that order:
+  // the rotation part is that of a small rotation applied on the left, R_true = exp(d) R.
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  int iterations = 0;
+  bool converged = false;
+  bool in_front = true;         // every point has z > 0 at the returned pose
+};
+
+// Throws InvalidInput for N < 4, size mismatch, non-finite input, loss_scale_px <= 0, or an
+// initial pose that is not finite, not a rotation, or puts a point at or behind the camera.
+RefinedPose refine_pose(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& image_px, const Camera& camera,
+                        const Pose& initial, const RefineOptions& options = {});
+
+namespace detail {
+// On ideal pixels (distortion already removed, inputs already checked).
+RefinedPose refine_pose_ideal(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& ideal_px, const Camera& camera,
+                              const Pose& initial, const RefineOptions& options);
+// Residuals r_i = projection - x_i (2 x N) of a pose on ideal pixels.
+Eigen::Matrix2Xd residuals(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& ideal_px, const Camera& camera,
+                           const Pose& pose);
+}  // namespace detail
+
+}  // namespace semtwin::geometry

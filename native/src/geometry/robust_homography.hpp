@@ -1,0 +1,51 @@
+// A homography robust to wrong matches: LO-RANSAC with MSAC scoring.
+//  - minimal samples of 4 are rejected before solving when three of them are (nearly) collinear in
+//    either image, or when the four triangles they form do not all keep (or all flip) orientation,
+//    which no homography with the points in front of both views can do (Chum et al., oriented
+//    constraint);
+//  - each model is scored by the truncated quadratic sum_i min(e_i^2, t^2) of the forward transfer
+//    error e_i in dst pixels (MSAC), with early bail-out once a model is already worse than the best;
+//  - every new best model is locally optimised by iteratively re-weighted least squares on its
+//    inliers with a shrinking threshold (3t -> t; LO-RANSAC, Chum, Matas, Kittler 2003);
+//  - the number of iterations adapts to the best inlier ratio w: log(1 - confidence) / log(1 - w^4);
+//  - the result is refitted on its inliers by DLT and then by Levenberg-Marquardt on the forward
+//    transfer error, and the inliers are re-selected with the final H.
+// Deterministic for a given seed.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+namespace semtwin::geometry {
+
+struct RobustHomographyOptions {
+  double threshold_px = 3.0;  // inlier if the forward transfer error is below this (dst pixels)
+  double confidence = 0.999;  // probability of having drawn one all-inlier sample
+  int max_iterations = 2000;
+  int min_iterations = 10;
+  bool local_optimisation = true;
+  bool final_refinement = true;  // LM on the inliers' transfer error after the DLT refit
+  std::uint64_t seed = 0x5e3717;
+};
+
+struct RobustHomography {
+  bool found = false;           // false: no sample gave a model with at least 4 inliers
+  Eigen::Matrix3d H = Eigen::Matrix3d::Identity();  // dst ~ H src, H(2,2) = 1; valid only if found
+  std::vector<std::uint8_t> inliers;  // one per correspondence, 1 = inlier of H
+  int num_inliers = 0;
+  int iterations = 0;           // samples drawn
+  double inlier_rms_px = 0;     // RMS forward transfer error over the inliers
+};
+
+// Throws InvalidInput for fewer than 4 correspondences, different counts, non-finite coordinates or
+// options out of range (threshold <= 0, confidence outside (0, 1), max_iterations < 1).
+RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matrix2Xd& dst,
+                                 const RobustHomographyOptions& options = {});
+
+// Levenberg-Marquardt on sum_i |H src_i - dst_i|^2 (H(2,2) fixed to 1), from H0. Used by
+// find_homography; exposed for tests. At most `iterations` steps.
+Eigen::Matrix3d refine_homography(const Eigen::Matrix3d& H0, const Eigen::Matrix2Xd& src,
+                                  const Eigen::Matrix2Xd& dst, int iterations = 10);
+
+}  // namespace semtwin::geometry

@@ -1,0 +1,125 @@
+#include "geometry/robust_homography.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "core/error.hpp"
+#include "geometry/homography.hpp"
+
+namespace semtwin::geometry {
+namespace {
+
+struct Matches {
+  Eigen::Matrix2Xd src, dst;
+  std::vector<bool> truth;  // true inlier
+  Eigen::Matrix3d H;
+};
+
+// n matches in a 640 x 480 image, a fraction `outliers` of them random, the rest with sigma noise.
+Matches make_matches(int n, double outliers, double sigma, std::uint64_t seed) {
+  Matches m;
+  m.H << 1.05, 0.1, 20, -0.07, 0.95, 15, 1.2e-4, -2e-4, 1;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> ux(0, 640), uy(0, 480), u01(0, 1);
+  std::normal_distribution<double> g(0, sigma);
+  m.src.resize(2, n);
+  m.dst.resize(2, n);
+  m.truth.resize(n);
+  for (int i = 0; i < n; ++i) {
+    m.src.col(i) << ux(rng), uy(rng);
+    m.truth[i] = u01(rng) >= outliers;
+    if (m.truth[i]) m.dst.col(i) = apply_homography(m.H, m.src.col(i)) + Eigen::Vector2d(g(rng), g(rng));
+    else m.dst.col(i) << ux(rng), uy(rng);
+  }
+  return m;
+}
+
+double mean_error_vs_truth(const Matches& m, const Eigen::Matrix3d& H) {
+  double sum = 0;
+  int n = 0;
+  for (Eigen::Index i = 0; i < m.src.cols(); ++i) {
+    if (!m.truth[i]) continue;
+    sum += (apply_homography(H, m.src.col(i)) - apply_homography(m.H, m.src.col(i))).norm();
+    ++n;
+  }
+  return sum / n;
+}
+
+TEST(RobustHomography, FindsTheInliersAmongHalfOutliers) {
+  const Matches m = make_matches(500, 0.5, 1.0, 11);
+  const RobustHomography r = find_homography(m.src, m.dst);
+  ASSERT_TRUE(r.found);
+  int tp = 0, fp = 0, fn = 0;
+  for (int i = 0; i < 500; ++i) {
+    tp += r.inliers[i] && m.truth[i];
+    fp += r.inliers[i] && !m.truth[i];
+    fn += !r.inliers[i] && m.truth[i];
+  }
+  EXPECT_GT(tp, 0.97 * (tp + fn));  // 3 px threshold keeps ~99 % of sigma = 1 px inliers
+  EXPECT_LT(fp, 10);                // random matches falling within 3 px by chance
+  EXPECT_EQ(r.num_inliers, tp + fp);
+  // The refit on ~250 inliers with sigma 1 px: error against the true H of a fraction of a pixel.
+  EXPECT_LT(mean_error_vs_truth(m, r.H), 0.3);
+  EXPECT_NEAR(r.H(2, 2), 1.0, 1e-12);
+  EXPECT_LT(r.iterations, 2000);  // the adaptive count stopped early
+}
+
+TEST(RobustHomography, ExactDataGivesExactHomography) {
+  const Matches m = make_matches(100, 0.3, 0.0, 12);
+  const RobustHomography r = find_homography(m.src, m.dst);
+  ASSERT_TRUE(r.found);
+  EXPECT_LT((r.H - m.H).norm() / m.H.norm(), 1e-9);
+  EXPECT_LT(r.inlier_rms_px, 1e-6);
+}
+
+TEST(RobustHomography, DeterministicForASeed) {
+  const Matches m = make_matches(300, 0.6, 1.0, 13);
+  const RobustHomography a = find_homography(m.src, m.dst), b = find_homography(m.src, m.dst);
+  EXPECT_EQ(a.H, b.H);
+  EXPECT_EQ(a.inliers, b.inliers);
+}
+
+TEST(RobustHomography, RefinementLowersTheGeometricError) {
+  Matches m = make_matches(200, 0.0, 1.0, 14);
+  const Eigen::Matrix3d H0 = homography_dlt(m.src, m.dst);
+  const Eigen::Matrix3d H1 = refine_homography(H0, m.src, m.dst);
+  EXPECT_LT(transfer_errors(H1, m.src, m.dst).squaredNorm(), transfer_errors(H0, m.src, m.dst).squaredNorm());
+  // At the optimum: no small change of any entry lowers the cost.
+  const double c1 = transfer_errors(H1, m.src, m.dst).squaredNorm();
+  for (int k = 0; k < 8; ++k)
+    for (double step : {-1e-7, 1e-7}) {
+      Eigen::Matrix3d Hp = H1;
+      Hp(k / 3, k % 3) += step * std::max(1e-3, std::abs(H1(k / 3, k % 3)));
+      EXPECT_GE(transfer_errors(Hp, m.src, m.dst).squaredNorm(), c1 - 1e-9);
+    }
+}
+
+TEST(RobustHomography, BadInputThrows) {
+  const Matches m = make_matches(20, 0.0, 0.5, 15);
+  EXPECT_THROW(find_homography(m.src.leftCols(3), m.dst.leftCols(3)), InvalidInput);
+  EXPECT_THROW(find_homography(m.src, m.dst.leftCols(10)), InvalidInput);
+  Eigen::Matrix2Xd nan = m.dst;
+  nan(0, 5) = NAN;
+  EXPECT_THROW(find_homography(m.src, nan), InvalidInput);
+  RobustHomographyOptions o;
+  o.threshold_px = 0;
+  EXPECT_THROW(find_homography(m.src, m.dst, o), InvalidInput);
+  o = {};
+  o.confidence = 1;
+  EXPECT_THROW(find_homography(m.src, m.dst, o), InvalidInput);
+  o = {};
+  o.max_iterations = 0;
+  EXPECT_THROW(find_homography(m.src, m.dst, o), InvalidInput);
+}
+
+TEST(RobustHomography, CollinearPointsGiveNoHomography) {
+  Eigen::Matrix2Xd s(2, 30), d(2, 30);
+  for (int i = 0; i < 30; ++i) s.col(i) << i * 10.0, i * 5.0 + 3, d.col(i) << i * 7.0 + 1, i * 2.0;
+  const RobustHomography r = find_homography(s, d);
+  EXPECT_FALSE(r.found);
+  EXPECT_EQ(r.num_inliers, 0);
+}
+
+}  // namespace
+}  // namespace semtwin::geometry

@@ -47,6 +47,7 @@ PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& im
     throw InvalidInput("estimate_pose: object and image points differ in number (" + std::to_string(X.cols()) +
                        " vs " + std::to_string(image.cols()) + ")");
   if (!(o.ambiguity_ratio >= 1)) throw InvalidInput("estimate_pose: ambiguity_ratio must be >= 1");
+  if (!(o.refine_alternative_ratio >= 1)) throw InvalidInput("estimate_pose: refine_alternative_ratio must be >= 1");
   if (!(o.max_rms_px > 0)) throw InvalidInput("estimate_pose: max_rms_px must be positive");
   if (!(o.refinement.loss_scale_px > 0)) throw InvalidInput("estimate_pose: loss_scale_px must be positive");
   if (previous && (!previous->R.allFinite() || !previous->t.allFinite()))
@@ -56,8 +57,9 @@ PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& im
   if (!X.allFinite() || !image.allFinite()) return fail(PoseStatus::not_finite, "points must be finite");
   if (count_repeated(X) > 0) return fail(PoseStatus::repeated_points, "repeated object points");
   if (count_repeated(image) > 0) return fail(PoseStatus::repeated_points, "repeated image points");
-  const Spread object_spread = spread(X, 1e-3);
-  if (object_spread < Spread::plane) return fail(PoseStatus::collinear_points, "object points are collinear");
+  Eigen::Vector3d sigma;
+  principal_sigmas(X, &sigma);
+  if (!(sigma(1) >= 1e-3 * sigma(0))) return fail(PoseStatus::collinear_points, "object points are collinear");
   if (spread(image, 1e-3) < Spread::plane) return fail(PoseStatus::collinear_points, "image points are collinear");
 
   Eigen::Matrix2Xd ideal(2, n), normal(2, n);
@@ -67,7 +69,7 @@ PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& im
   }
 
   PoseEstimate out;
-  out.coplanar = spread(X, o.planar_tolerance) != Spread::volume;
+  out.coplanar = sigma(2) < o.planar_tolerance * sigma(0);
   const PositResult pr = out.coplanar ? detail::posit_coplanar_normalised(X, normal, cam.fx, cam.fy, o.posit)
                                       : detail::posit_normalised(X, normal, cam.fx, cam.fy, o.posit);
   if (!pr.branches[0].valid)
@@ -79,10 +81,10 @@ PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& im
     if (!pr.branches[b].valid) continue;
     c[b].valid = true;
     c[b].pose = pr.branches[b].pose;
-    const Eigen::Matrix2Xd r = detail::residuals(X, ideal, cam, c[b].pose);
-    c[b].rms = std::sqrt(r.squaredNorm() / double(n));
+    c[b].rms = pr.branches[b].rms_px;
   }
-  const bool try_both = c[1].valid && c[1].rms <= o.ambiguity_ratio * c[0].rms + 1e-9;
+  const double refine_ratio = previous ? o.ambiguity_ratio : o.refine_alternative_ratio;
+  const bool try_both = c[1].valid && c[1].rms <= refine_ratio * c[0].rms + 1e-9;
   if (o.refine) {
     for (int b = 0; b < (try_both ? 2 : 1); ++b) {
       c[b].refined = detail::refine_pose_ideal(X, ideal, cam, c[b].pose, o.refinement);
@@ -109,10 +111,15 @@ PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& im
     out.alternative = alt.pose;
     out.alternative_rms_px = alt.rms;
   }
-  const Eigen::Matrix2Xd r = detail::residuals(X, ideal, cam, out.pose);
-  out.errors_px = r.colwise().norm().transpose();
-  out.rms_px = std::sqrt(r.squaredNorm() / double(n));
-  if (chosen.refined_ok) out.covariance = chosen.refined.covariance;
+  if (chosen.refined_ok) {
+    out.errors_px = chosen.refined.errors_px;
+    out.rms_px = chosen.refined.rms_px;
+    out.covariance = chosen.refined.covariance;
+  } else {
+    const Eigen::Matrix2Xd r = detail::residuals(X, ideal, cam, out.pose);
+    out.errors_px = r.colwise().norm().transpose();
+    out.rms_px = std::sqrt(r.squaredNorm() / double(n));
+  }
 
   for (Eigen::Index i = 0; i < n; ++i)
     if (!((out.pose.R * X.col(i) + out.pose.t).z() > 0)) {

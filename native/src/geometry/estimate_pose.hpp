@@ -5,7 +5,8 @@
 //   2. distortion is removed from the image points once;
 //   3. coplanar object points: coplanar POSIT, both branches; others: classic POSIT;
 //   4. Levenberg-Marquardt refinement of the better branch, and of the other one too when its
-//      POSIT error is within `ambiguity_ratio` of the better (otherwise it is returned unrefined);
+//      POSIT error is within `refine_alternative_ratio` of the better (otherwise it is returned
+//      unrefined);
 //   5. the branch with the smaller reprojection RMS is chosen, except that when both fit
 //      (RMS within ambiguity_ratio) and a previous pose is given the one nearer to it wins;
 //   6. a final check: every point in front of the camera, the RMS below max_rms_px.
@@ -37,9 +38,20 @@ const char* to_string(PoseStatus status);
 
 struct EstimatePoseOptions {
   bool refine = true;
-  RefineOptions refinement;          // loss, iterations
-  PositOptions posit{100, 1e-6};     // refinement finishes the job: POSIT need not be tight
+  RefineOptions refinement = fast_refinement();  // loss, iterations, tolerances
+  PositOptions posit{100, 1e-4};     // refinement finishes the job: POSIT need not be tight
   double ambiguity_ratio = 1.5;      // branches whose RMS are within this factor are both plausible
+  // The other branch is refined too when its POSIT RMS is within this factor of the better one's
+  // (within ambiguity_ratio when a previous pose is given, so that continuity can choose).
+  double refine_alternative_ratio = 1.2;
+
+  // Stops once the cost can fall by less than 1e-8 of itself: pose changes left are below 1e-3 of
+  // the noise-induced uncertainty.
+  static RefineOptions fast_refinement() {
+    RefineOptions r;
+    r.cost_tolerance = 1e-8;
+    return r;
+  }
   double max_rms_px = 5.0;           // above: status poor_fit (the pose is still returned)
   double planar_tolerance = 1e-4;    // out-of-plane / in-plane spread below which coplanar POSIT is used
 };

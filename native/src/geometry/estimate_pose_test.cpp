@@ -43,8 +43,9 @@ TEST(EstimatePose, NoisyViewsMatchTheRefinedOptimum) {
     ASSERT_EQ(e.status, PoseStatus::ok) << e.message;
     const RefinedPose from_truth = refine_pose(X, x, cam, truth);
     if (testing::flipped(truth, e.pose)) continue;  // a genuinely ambiguous view
-    EXPECT_LT(rotation_angle_deg(e.pose.R, from_truth.pose.R), 1e-5);
-    EXPECT_LE(e.rms_px, from_truth.rms_px + 1e-9);
+    // Same optimum to far below the noise (0.55 deg median error here; cost tolerance 1e-8).
+    EXPECT_LT(rotation_angle_deg(e.pose.R, from_truth.pose.R), 5e-3);  // 1 % of the noise
+    EXPECT_LE(e.rms_px, from_truth.rms_px * (1 + 1e-7));
     EXPECT_GT(e.covariance(0, 0), 0);
   }
 }

@@ -26,7 +26,8 @@ Eigen::Matrix<double, D, D> scatter(const Eigen::Matrix<double, D, Eigen::Dynami
 
 template <int D>
 Eigen::Matrix<double, D, 1> sigmas(const Eigen::Matrix<double, D, Eigen::Dynamic>& p) {
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, D, D>> es(scatter<D>(p, nullptr));
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, D, D>> es;
+  es.computeDirect(scatter<D>(p, nullptr), Eigen::EigenvaluesOnly);
   Eigen::Matrix<double, D, 1> ev = es.eigenvalues().reverse().cwiseMax(0.0).cwiseSqrt();
   return ev;
 }
@@ -35,7 +36,8 @@ template <int D>
 int repeated(const Eigen::Matrix<double, D, Eigen::Dynamic>& p, double rel_tol) {
   const Eigen::Index n = p.cols();
   if (n < 2) return 0;
-  const double extent = sigmas<D>(p)(0);
+  // Extent: the largest side of the bounding box (cheap, and within sqrt(N) of the largest sigma).
+  const double extent = (p.rowwise().maxCoeff() - p.rowwise().minCoeff()).maxCoeff();
   const double tol = rel_tol * extent;
   std::vector<int> order(n);
   std::iota(order.begin(), order.end(), 0);
@@ -69,6 +71,10 @@ int count_repeated(const Eigen::Matrix2Xd& p, double rel_tol) { return repeated<
 int count_repeated(const Eigen::Matrix3Xd& p, double rel_tol) { return repeated<3>(p, rel_tol); }
 Spread spread(const Eigen::Matrix2Xd& p, double rel_tol) { return spread_of<2>(p, rel_tol); }
 Spread spread(const Eigen::Matrix3Xd& p, double rel_tol) { return spread_of<3>(p, rel_tol); }
+
+void principal_sigmas(const Eigen::Matrix3Xd& p, Eigen::Vector3d* sigma) {
+  *sigma = p.cols() < 2 ? Eigen::Vector3d::Zero() : sigmas<3>(p);
+}
 
 Eigen::Matrix3d principal_axes(const Eigen::Matrix3Xd& p, Eigen::Vector3d* sigma, Eigen::Vector3d* centroid) {
   Eigen::Vector3d mean;

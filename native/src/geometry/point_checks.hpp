@@ -13,7 +13,7 @@ enum class Spread { point, line, plane, volume };
 bool all_finite(const Eigen::MatrixXd& points);
 
 // Number of points (columns) that repeat an earlier point to within rel_tol times the set's extent
-// (its largest standard deviation along an axis of the point cloud). O(N log N).
+// (the largest side of its bounding box), in every coordinate. O(N log N) for spread-out points.
 int count_repeated(const Eigen::Matrix2Xd& points, double rel_tol = 1e-9);
 int count_repeated(const Eigen::Matrix3Xd& points, double rel_tol = 1e-9);
 
@@ -21,6 +21,9 @@ int count_repeated(const Eigen::Matrix3Xd& points, double rel_tol = 1e-9);
 // s_k / s1 < rel_tol counting as zero.
 Spread spread(const Eigen::Matrix2Xd& points, double rel_tol = 1e-3);
 Spread spread(const Eigen::Matrix3Xd& points, double rel_tol = 1e-3);
+
+// The standard deviations s1 >= s2 >= s3 along the principal axes (closed-form 3x3 eigenvalues).
+void principal_sigmas(const Eigen::Matrix3Xd& points, Eigen::Vector3d* sigma);
 
 // Principal axes of the centred points: columns sorted by decreasing standard deviation, which is
 // returned in `sigma` (for 3-D points the last axis is the normal of the best-fitting plane).

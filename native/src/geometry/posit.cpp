@@ -49,6 +49,7 @@ struct Candidate {
   Eigen::Vector3d T0;  // camera position of M0
   double s = 0;        // 1 / Z0
   double error = std::numeric_limits<double>::infinity();
+  double rms = std::numeric_limits<double>::infinity();
   bool valid = false;
 };
 
@@ -86,7 +87,7 @@ void evaluate(const Setup& st, Candidate* c) {
   const Eigen::Matrix2Xd& m = *st.m;
   const Eigen::Matrix3d R = st.Q.transpose() * c->R;
   const Eigen::Vector3d T0 = st.Q.transpose() * c->T0;
-  double sum = 0;
+  double sum = 0, sum2 = 0;
   for (int i = 0; i < st.n; ++i) {
     const Eigen::Vector3d p = R * st.a.col(i) + T0;
     if (!(p.z() > 0)) {
@@ -95,10 +96,14 @@ void evaluate(const Setup& st, Candidate* c) {
       return;
     }
     const double iz = 1.0 / p.z();
-    sum += std::hypot(st.fx * (p.x() * iz - m(0, i)), st.fy * (p.y() * iz - m(1, i)));
+    const double du = st.fx * (p.x() * iz - m(0, i)), dv = st.fy * (p.y() * iz - m(1, i));
+    const double d2 = du * du + dv * dv;
+    sum += std::sqrt(d2);
+    sum2 += d2;
   }
   c->valid = std::isfinite(sum);
   c->error = c->valid ? sum / st.n : std::numeric_limits<double>::infinity();
+  c->rms = c->valid ? std::sqrt(sum2 / st.n) : std::numeric_limits<double>::infinity();
 }
 
 // I0 = B xi, J0 = B eta for the current eps.
@@ -115,7 +120,9 @@ void solve_IJ(const Setup& st, const Eigen::VectorXd& eps, Eigen::Vector3d* I0, 
   *J0 = sy - y0 * st.b_sum;
 }
 
-Candidate from_IJ(const Setup& st, const Eigen::Vector3d& I, const Eigen::Vector3d& J, bool orthonormalise) {
+// A candidate pose from I and J (c.s > 0 if it could be formed); its image error only if `score`.
+Candidate from_IJ(const Setup& st, const Eigen::Vector3d& I, const Eigen::Vector3d& J, bool orthonormalise,
+                  bool score = true) {
   Candidate c;
   const double ni = I.norm(), nj = J.norm();
   if (!(ni > 0) || !(nj > 0) || !std::isfinite(ni) || !std::isfinite(nj)) return c;
@@ -131,18 +138,18 @@ Candidate from_IJ(const Setup& st, const Eigen::Vector3d& I, const Eigen::Vector
   if (orthonormalise) c.R = nearest_rotation(c.R);
   const double Z0 = 1.0 / c.s;
   c.T0 = Eigen::Vector3d(st.mv(0, st.ref) * Z0, st.mv(1, st.ref) * Z0, Z0);
-  evaluate(st, &c);
+  if (score) evaluate(st, &c);
   return c;
 }
 
 // The two coplanar solutions for the current eps.
-void coplanar_candidates(const Setup& st, const Eigen::VectorXd& eps, Candidate out[2]) {
+void coplanar_candidates(const Setup& st, const Eigen::VectorXd& eps, Candidate out[2], bool score) {
   Eigen::Vector3d I0, J0;
   solve_IJ(st, eps, &I0, &J0);
   double lambda, mu;
   detail::coplanar_lambda_mu(I0, J0, &lambda, &mu);
-  out[0] = from_IJ(st, I0 + lambda * st.u, J0 + mu * st.u, false);
-  out[1] = from_IJ(st, I0 - lambda * st.u, J0 - mu * st.u, false);
+  out[0] = from_IJ(st, I0 + lambda * st.u, J0 + mu * st.u, false, score);
+  out[1] = from_IJ(st, I0 - lambda * st.u, J0 - mu * st.u, false, score);
 }
 
 void update_eps(const Setup& st, const Candidate& c, Eigen::VectorXd* eps) {
@@ -155,6 +162,7 @@ PositBranch to_branch(const Setup& st, const Candidate& c, int iterations, bool 
   b.pose.R = st.Q.transpose() * c.R;
   b.pose.t = st.Q.transpose() * c.T0 - b.pose.R * st.M0;
   b.error_px = c.error;
+  b.rms_px = c.rms;
   b.iterations = iterations;
   b.converged = converged;
   b.valid = c.valid;
@@ -172,21 +180,31 @@ PositBranch iterate_coplanar(const Setup& st, Candidate c, const PositOptions& o
   update_eps(st, c, &eps);
   int it = 1;
   bool converged = false;
+  const bool by_error = o.branch_choice == BranchChoice::by_error;
   Candidate cand[2];
   while (it < o.max_iterations) {
-    coplanar_candidates(st, eps, cand);
+    coplanar_candidates(st, eps, cand, by_error);
     ++it;
-    int pick;
-    if (o.branch_choice == BranchChoice::by_error) {
-      pick = (cand[1].valid && cand[1].error < cand[0].error) ? 1 : 0;
+    int order_[2] = {0, 1};
+    if (by_error) {
+      if (cand[1].error < cand[0].error) std::swap(order_[0], order_[1]);
     } else {
       const Eigen::Vector3d k = c.R.row(2).transpose();
-      const double d0 = cand[0].valid ? cand[0].R.row(2).dot(k) : -2, d1 = cand[1].valid ? cand[1].R.row(2).dot(k) : -2;
-      pick = d1 > d0 ? 1 : 0;
+      if (cand[1].R.row(2).dot(k) > cand[0].R.row(2).dot(k)) std::swap(order_[0], order_[1]);
     }
-    if (!cand[pick].valid) break;  // both solutions put points behind the camera: keep the last valid pose
+    // Take the preferred solution if it keeps every point in front (1 + eps_i > 0), else the other.
+    int pick = -1;
+    for (int q : order_) {
+      const Candidate& cq = cand[q];
+      if (!(cq.s > 0) || (by_error && !cq.valid)) continue;
+      update_eps(st, cq, &eps_new);
+      if ((eps_new.array() > -1).all()) {
+        pick = q;
+        break;
+      }
+    }
+    if (pick < 0) break;  // both solutions put points behind the camera: keep the last valid pose
     c = cand[pick];
-    update_eps(st, c, &eps_new);
     const double delta = (eps_new - eps).lpNorm<Eigen::Infinity>();
     eps.swap(eps_new);
     if (delta < o.tolerance) {
@@ -194,6 +212,7 @@ PositBranch iterate_coplanar(const Setup& st, Candidate c, const PositOptions& o
       break;
     }
   }
+  evaluate(st, &c);  // the error (and validity) in the real camera
   return to_branch(st, c, it, converged);
 }
 
@@ -234,7 +253,7 @@ PositResult posit_coplanar_normalised(const Eigen::Matrix3Xd& object, const Eige
   const Setup st = make_setup(object, m, fx, fy, true);
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(st.n);
   Candidate first[2];
-  coplanar_candidates(st, zero, first);
+  coplanar_candidates(st, zero, first, true);
   PositResult r;
   for (int b = 0; b < 2; ++b)
     if (first[b].valid) r.branches[b] = iterate_coplanar(st, first[b], o);

@@ -44,6 +44,7 @@ struct PositOptions {
 struct PositBranch {
   Pose pose;                 // camera_from_marker
   double error_px = 0;       // mean distance between image points and the pose's projections
+  double rms_px = 0;         // root mean square of the same distances
   int iterations = 0;
   bool converged = false;
   bool valid = false;        // the branch exists and puts every point in front of the camera

@@ -74,10 +74,17 @@ void linearise(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& x, const Camer
     ju.tail<3>() = gu;
     jv.head<3>() = p.cross(gv);
     jv.tail<3>() = gv;
-    L->JtJ.selfadjointView<Eigen::Lower>().rankUpdate(ju, w);
-    L->JtJ.selfadjointView<Eigen::Lower>().rankUpdate(jv, w);
-    L->Jtr += w * (ju * ru + jv * rv);
+    // The upper triangle by hand: Eigen's 6 x 6 rank updates are not inlined here.
+    double* A = L->JtJ.data();
+    for (int c = 0; c < 6; ++c) {
+      const double wu = w * ju[c], wv = w * jv[c];
+      for (int r = 0; r <= c; ++r) A[c * 6 + r] += wu * ju[r] + wv * jv[r];
+      L->Jtr[c] += wu * ru + wv * rv;
+    }
   }
+  if (jacobian)
+    for (int c = 0; c < 6; ++c)
+      for (int r = c + 1; r < 6; ++r) L->JtJ(r, c) = L->JtJ(c, r);
 }
 
 Pose apply_step(const Pose& P, const Vec6& d) {
@@ -111,15 +118,14 @@ RefinedPose refine_pose_ideal(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd&
   bool converged = false;
   if (L.in_front) {
     for (; it < o.max_iterations; ++it) {
-      Mat6 A = L.JtJ.selfadjointView<Eigen::Lower>();
+      Mat6 A = L.JtJ;
       A.diagonal() *= 1 + lambda;
       A.diagonal().array() += 1e-12;
       const Vec6 d = A.ldlt().solve(-L.Jtr);
       if (!d.allFinite()) break;
       // Gauss-Newton's predicted decrease of the cost: when it is at rounding level, we are there.
-      const Mat6 JtJ = L.JtJ.selfadjointView<Eigen::Lower>();
-      const double predicted = -(d.dot(L.Jtr) + 0.5 * d.dot(JtJ * d));
-      if (predicted <= 1e-15 * L.cost || predicted <= 0) {
+      const double predicted = -(d.dot(L.Jtr) + 0.5 * d.dot(L.JtJ * d));
+      if (predicted <= o.cost_tolerance * L.cost || predicted <= 0) {
         converged = true;
         break;
       }
@@ -131,7 +137,7 @@ RefinedPose refine_pose_ideal(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd&
         P = Pn;
         std::swap(L, Ln);
         lambda = std::max(lambda * 0.1, 1e-12);
-        if (small || L.cost > (1 - 1e-12) * Ln.cost) {  // no step left, or no decrease left
+        if (small || L.cost > (1 - o.cost_tolerance) * Ln.cost) {  // no step left, or no decrease left
           converged = true;
           ++it;
           break;
@@ -163,8 +169,7 @@ RefinedPose refine_pose_ideal(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd&
       wsum += weight(o.loss, r2, o.loss_scale_px) * r2;
     }
     const double sigma2 = wsum / double(2 * n - 6);
-    const Mat6 JtJ = L.JtJ.selfadjointView<Eigen::Lower>();
-    Eigen::LDLT<Mat6> ldlt(JtJ);
+    Eigen::LDLT<Mat6> ldlt(L.JtJ);
     if (ldlt.info() == Eigen::Success && ldlt.isPositive()) {
       const Mat6 C = sigma2 * ldlt.solve(Mat6::Identity());
       // t = exp(w) t0 + v  =>  dt = -[t]x w + v;  w in degrees.

@@ -18,7 +18,8 @@ struct RefineOptions {
   int max_iterations = 50;
   Loss loss = Loss::squared;
   double loss_scale_px = 1.0;   // residual norm where the robust loss starts to discount
-  double step_tolerance = 1e-10;  // stop when |w| (rad) and |v| / |t| fall below this
+  double step_tolerance = 1e-10;  // stop when |w| (rad) and |v| / |t| fall below this,
+  double cost_tolerance = 1e-10;  // or when the cost can fall by no more than this fraction
 };
 
 struct RefinedPose {

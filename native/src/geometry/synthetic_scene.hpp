@@ -70,14 +70,15 @@ inline Eigen::Matrix2Xd add_noise(const Eigen::Matrix2Xd& x, double sigma, std::
   return y;
 }
 
-// The marker normal mirrored about the line of sight to the marker centre: where the other
-// branch of the planar ambiguity puts it. A pose whose normal is nearer to this than to the true
-// normal has flipped branch.
-inline bool flipped(const Pose& truth, const Pose& estimate) {
+// The marker normal mirrored about the line of sight to the marker centre is where the other
+// branch of the planar ambiguity puts it. A pose has flipped branch when its normal is nearer to
+// that mirror than to the true normal and its rotation is off by more than `min_error_deg` (so
+// that the noise of a near-frontal view, where the mirror is close to the truth, does not count).
+inline bool flipped(const Pose& truth, const Pose& estimate, double min_error_deg = 5.0) {
   const Eigen::Vector3d n = truth.R.col(2), e = estimate.R.col(2);
   const Eigen::Vector3d v = truth.t.normalized();
   const Eigen::Vector3d mirrored = 2 * n.dot(v) * v - n;
-  return e.dot(mirrored) > e.dot(n);
+  return e.dot(mirrored) > e.dot(n) && rotation_angle_deg(truth.R, estimate.R) > min_error_deg;
 }
 
 }  // namespace semtwin::geometry::testing

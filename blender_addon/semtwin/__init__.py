@@ -26,9 +26,19 @@ except ImportError as error:  # the extension is built into this folder by CMake
 from ._native import (  # noqa: E402  (re-exported API)
     Error,
     Kinematics,
+    PoseEstimate,
+    PositBranch,
+    RefinedPose,
     Setup,
+    estimate_pose,
+    find_homography,
+    homography_dlt,
     load_setup,
     parse_setup,
+    pose_scaled_orthographic,
+    posit,
+    posit_coplanar,
+    refine_pose,
 )
 
 

@@ -35,6 +35,21 @@ struct Rng {
   int below(int n) { return int((next() >> 11) % std::uint64_t(n)); }
 };
 
+// A += a a^T + b b^T on the upper triangle (Eigen's rank updates are not inlined at this size);
+// mirror() completes the lower triangle once the sums are done.
+template <int D>
+inline void add_outer2(Eigen::Matrix<double, D, D>* A, const Eigen::Matrix<double, D, 1>& a,
+                       const Eigen::Matrix<double, D, 1>& b) {
+  double* M = A->data();
+  for (int c = 0; c < D; ++c)
+    for (int r = 0; r <= c; ++r) M[c * D + r] += a[c] * a[r] + b[c] * b[r];
+}
+template <int D>
+inline void mirror(Eigen::Matrix<double, D, D>* A) {
+  for (int c = 0; c < D; ++c)
+    for (int r = c + 1; r < D; ++r) (*A)(r, c) = (*A)(c, r);
+}
+
 inline Eigen::Matrix3d to_matrix(const Vec9& h) {
   Eigen::Matrix3d H;
   H << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);
@@ -124,12 +139,12 @@ bool least_squares_dlt(const Eigen::Matrix2Xd& s, const Eigen::Matrix2Xd& d, con
     const double x = s(0, i), y = s(1, i), u = d(0, i), v = d(1, i);
     r1 << x, y, 1, 0, 0, 0, -u * x, -u * y, -u;
     r2 << 0, 0, 0, x, y, 1, -v * x, -v * y, -v;
-    M.selfadjointView<Eigen::Lower>().rankUpdate(r1);
-    M.selfadjointView<Eigen::Lower>().rankUpdate(r2);
+    add_outer2<9>(&M, r1, r2);
     ++used;
   }
   if (used < 4) return false;
-  Eigen::SelfAdjointEigenSolver<Mat9> es(M.selfadjointView<Eigen::Lower>());
+  mirror<9>(&M);
+  Eigen::SelfAdjointEigenSolver<Mat9> es(M);
   Eigen::Matrix3d Hn = to_matrix(es.eigenvectors().col(0));
   if (!Hn.allFinite()) return false;
   *out = normalise_homography(Hn);
@@ -166,10 +181,10 @@ Eigen::Matrix3d refine_homography(const Eigen::Matrix3d& H0, const Eigen::Matrix
       const double iw = 1.0 / w;
       ju << x * iw, y * iw, iw, 0, 0, 0, -u * x * iw, -u * y * iw;
       jv << 0, 0, 0, x * iw, y * iw, iw, -v * x * iw, -v * y * iw;
-      JtJ->selfadjointView<Eigen::Lower>().rankUpdate(ju);
-      JtJ->selfadjointView<Eigen::Lower>().rankUpdate(jv);
+      add_outer2<8>(JtJ, ju, jv);
       *Jtr += ju * ru + jv * rv;
     }
+    if (JtJ) mirror<8>(JtJ);
     return cost;
   };
   Mat8 JtJ;
@@ -177,7 +192,7 @@ Eigen::Matrix3d refine_homography(const Eigen::Matrix3d& H0, const Eigen::Matrix
   double cost = linearise(H, &JtJ, &Jtr);
   double lambda = 1e-4;
   for (int it = 0; it < iterations; ++it) {
-    Mat8 A = JtJ.selfadjointView<Eigen::Lower>();
+    Mat8 A = JtJ;
     A.diagonal() *= (1 + lambda);
     const Vec8 step = A.ldlt().solve(-Jtr);
     if (!step.allFinite()) break;

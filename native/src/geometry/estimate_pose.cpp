@@ -87,7 +87,23 @@ PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& im
   const bool try_both = c[1].valid && c[1].rms <= refine_ratio * c[0].rms + 1e-9;
   if (o.refine) {
     for (int b = 0; b < (try_both ? 2 : 1); ++b) {
-      c[b].refined = detail::refine_pose_ideal(X, ideal, cam, c[b].pose, o.refinement);
+      if (b == 1 && c[0].refined_ok && !previous) {
+        // Two steps tell whether the other branch can win: LM has done nearly all its work by then.
+        // If it is still behind, it stays the (partly refined) alternative.
+        RefineOptions two = o.refinement;
+        two.max_iterations = 2;
+        const RefinedPose probe = detail::refine_pose_ideal(X, ideal, cam, c[1].pose, two);
+        out.refine_iterations += probe.iterations;
+        if (probe.in_front && probe.rms_px > c[0].rms * (1 + 1e-3)) {
+          c[1].pose = probe.pose;
+          c[1].rms = probe.rms_px;
+          continue;
+        }
+        if (probe.converged) out.refine_iterations -= probe.iterations;  // counted below
+        c[1].refined = probe.converged ? probe : detail::refine_pose_ideal(X, ideal, cam, probe.pose, o.refinement);
+      } else {
+        c[b].refined = detail::refine_pose_ideal(X, ideal, cam, c[b].pose, o.refinement);
+      }
       if (!c[b].refined.in_front) continue;
       c[b].refined_ok = true;
       c[b].pose = c[b].refined.pose;

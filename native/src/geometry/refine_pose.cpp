@@ -64,16 +64,16 @@ void linearise(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& x, const Camer
     L->cost += rho(o.loss, r2, o.loss_scale_px);
     if (!jacobian) continue;
     const double w = weight(o.loss, r2, o.loss_scale_px);
-    // d(xn, yn)/dp, then dp/d(w, v) = [-[p]x, I].
-    const double dxn_dx = iz, dxn_dz = -xn * iz, dyn_dy = iz, dyn_dz = -yn * iz;
-    // du/dp = fx dxn/dp + skew dyn/dp ; dv/dp = fy dyn/dp
-    const Eigen::Vector3d gu(cam.fx * dxn_dx, cam.skew * dyn_dy, cam.fx * dxn_dz + cam.skew * dyn_dz);
-    const Eigen::Vector3d gv(0, cam.fy * dyn_dy, cam.fy * dyn_dz);
-    // g^T (-[p]x) = (p x g)^T
-    ju.head<3>() = p.cross(gu);
-    ju.tail<3>() = gu;
-    jv.head<3>() = p.cross(gv);
-    jv.tail<3>() = gv;
+    // d(xn, yn)/d(w, v) for p -> p + w x p + v: the point's interaction matrix,
+    //   dxn = (-xn yn, 1 + xn^2, -yn, 1/z, 0, -xn/z),  dyn = (-(1 + yn^2), xn yn, xn, 0, 1/z, -yn/z);
+    // then u = fx xn + skew yn + cx, v = fy yn + cy.
+    const double xy = xn * yn;
+    const double dx[6] = {-xy, 1 + xn * xn, -yn, iz, 0, -xn * iz};
+    const double dy[6] = {-(1 + yn * yn), xy, xn, 0, iz, -yn * iz};
+    for (int k = 0; k < 6; ++k) {
+      ju[k] = cam.fx * dx[k] + cam.skew * dy[k];
+      jv[k] = cam.fy * dy[k];
+    }
     // The upper triangle by hand: Eigen's 6 x 6 rank updates are not inlined here.
     double* A = L->JtJ.data();
     for (int c = 0; c < 6; ++c) {

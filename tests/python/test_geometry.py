@@ -249,8 +249,9 @@ def test_estimate_pose_previous_pose_resolves_ambiguity():
     assert free.has_alternative
     if not free.ambiguous:
         pytest.fail("scene meant to be ambiguous is not")
+    assert angle_deg(free.R, free.alternative_R) > 1.0  # two genuinely different poses
     towards = semtwin.estimate_pose(X, x, K_PAPER, previous_R=free.alternative_R, previous_t=free.alternative_t)
-    assert angle_deg(towards.R, free.alternative_R) < 1e-6
+    assert angle_deg(towards.R, free.alternative_R) < 1e-4  # a flat valley; the branches are degrees apart
     with pytest.raises(ValueError):
         semtwin.estimate_pose(X, x, K_PAPER, previous_R=free.R)  # t missing
 

@@ -88,13 +88,14 @@ PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& im
   if (o.refine) {
     for (int b = 0; b < (try_both ? 2 : 1); ++b) {
       if (b == 1 && c[0].refined_ok && !previous) {
-        // Two steps tell whether the other branch can win: LM has done nearly all its work by then.
-        // If it is still behind, it stays the (partly refined) alternative.
+        // Two steps tell whether the other branch can come near: LM has done nearly all its work
+        // by then. If it is still clearly behind (not ambiguous), it stays the partly refined
+        // alternative; an ambiguous alternative is always refined in full.
         RefineOptions two = o.refinement;
         two.max_iterations = 2;
         const RefinedPose probe = detail::refine_pose_ideal(X, ideal, cam, c[1].pose, two);
         out.refine_iterations += probe.iterations;
-        if (probe.in_front && probe.rms_px > c[0].rms * (1 + 1e-3)) {
+        if (probe.in_front && probe.rms_px > c[0].rms * o.ambiguity_ratio) {
           c[1].pose = probe.pose;
           c[1].rms = probe.rms_px;
           continue;

@@ -6,7 +6,8 @@
 //   3. coplanar object points: coplanar POSIT, both branches; others: classic POSIT;
 //   4. Levenberg-Marquardt refinement of the better branch, and of the other one too when its
 //      POSIT error is within `refine_alternative_ratio` of the better (otherwise it is returned
-//      unrefined);
+//      unrefined); two LM steps first tell whether it comes within `ambiguity_ratio` of the
+//      better: if not, it is returned after those two steps, else refined in full;
 //   5. the branch with the smaller reprojection RMS is chosen, except that when both fit
 //      (RMS within ambiguity_ratio) and a previous pose is given the one nearer to it wins;
 //   6. a final check: every point in front of the camera, the RMS below max_rms_px.

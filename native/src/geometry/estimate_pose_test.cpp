@@ -78,9 +78,10 @@ TEST(EstimatePose, PreviousPoseChoosesBetweenAmbiguousBranches) {
   ASSERT_EQ(free.status, PoseStatus::ok) << free.message;
   ASSERT_TRUE(free.ambiguous);
   ASSERT_TRUE(free.has_alternative);
+  ASSERT_GT(rotation_angle_deg(free.pose.R, free.alternative.R), 1.0);  // two genuinely different poses
   const PoseEstimate toward_alt = estimate_pose(X, x, cam, {}, free.alternative);
-  EXPECT_LT(rotation_angle_deg(toward_alt.pose.R, free.alternative.R), 1e-9);
-  EXPECT_LT(rotation_angle_deg(toward_alt.alternative.R, free.pose.R), 1e-9);
+  EXPECT_LT(rotation_angle_deg(toward_alt.pose.R, free.alternative.R), 1e-4);  // a flat valley: LM stops at 1e-8 of the cost
+  EXPECT_LT(rotation_angle_deg(toward_alt.alternative.R, free.pose.R), 1e-4);
   const PoseEstimate toward_truth = estimate_pose(X, x, cam, {}, truth);
   EXPECT_FALSE(testing::flipped(truth, toward_truth.pose));
   // Without ambiguity the previous pose does not override a clearly better fit.

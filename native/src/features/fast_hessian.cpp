@@ -1,0 +1,298 @@
+#include "features/fast_hessian.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "core/error.hpp"
+#include "features/parallel.hpp"
+
+namespace semtwin {
+
+namespace {
+
+int floor_div(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+int ceil_div(int a, int b) { return -floor_div(-a, b); }
+
+// The integral image re-read with its columns split by phase modulo `step`, so that the entries a
+// filter corner visits on successive cells of a row are contiguous and load as vectors.
+class PhaseTable {
+ public:
+  PhaseTable(const IntegralImage& integral, int step) : integral_(integral), step_(step) {
+    if (step == 1) return;  // the integral itself
+    rows_ = integral.height() + 1;
+    phase_cols_ = (integral.width() + 1 + step - 1) / step;
+    data_.assign(static_cast<std::size_t>(step) * rows_ * phase_cols_, 0u);
+    for (int phase = 0; phase < step; ++phase) {
+      for (int y = 0; y < rows_; ++y) {
+        const std::uint32_t* in = integral.row(y) + phase;
+        std::uint32_t* out = data_.data() + (static_cast<std::size_t>(phase) * rows_ + y) * phase_cols_;
+        const int n = (integral.width() - phase) / step + 1;
+        for (int k = 0; k < n; ++k) out[k] = in[k * step];
+      }
+    }
+  }
+  // Pointer p with p[i] = table(i * step + dx, y), for cells i where that column exists.
+  const std::uint32_t* at(int y, int dx) const {
+    if (step_ == 1) return integral_.row(y) + dx;
+    const int phase = ((dx % step_) + step_) % step_;
+    return data_.data() + (static_cast<std::size_t>(phase) * rows_ + y) * phase_cols_ + floor_div(dx, step_);
+  }
+
+ private:
+  const IntegralImage& integral_;
+  int step_;
+  int rows_ = 0;
+  int phase_cols_ = 0;
+  std::vector<std::uint32_t> data_;
+};
+
+// Corner pointers of the filter's ten boxes for one row of cells, in the order hessian_row reads.
+// A box [x0, x1) x [y0, y1) takes four: T(x1,y1) - T(x0,y1) - T(x1,y0) + T(x0,y0).
+struct Corners {
+  const std::uint32_t* p[40];
+};
+
+Corners corners(const PhaseTable& table, int filter_size, int y) {
+  const int l = filter_size / 3;  // lobe
+  const int r = (filter_size - 1) / 2;
+  const int m = (l - 1) / 2;
+  Corners c;
+  int k = 0;
+  auto box = [&](int x0, int y0, int x1, int y1) {
+    c.p[k++] = table.at(y + y1, x1);
+    c.p[k++] = table.at(y + y1, x0);
+    c.p[k++] = table.at(y + y0, x1);
+    c.p[k++] = table.at(y + y0, x0);
+  };
+  box(-r, -l + 1, r + 1, l);       // Dxx: whole, weight 1
+  box(-m, -l + 1, m + 1, l);       //      middle lobe, weight -3 (so -2 in all)
+  box(-l + 1, -r, l, r + 1);       // Dyy: whole
+  box(-l + 1, -m, l, m + 1);       //      middle lobe
+  box(-l, -l, 0, 0);               // Dxy: top left, +1
+  box(1, 1, l + 1, l + 1);         //      bottom right, +1
+  box(1, -l, l + 1, 0);            //      top right, -1
+  box(-l, 1, 0, l + 1);            //      bottom left, -1
+  return c;
+}
+
+// One row of determinants. Unsigned arithmetic wraps like the table; each second derivative fits in
+// an int32 by the choice of fraction bits. Compiled twice, and picked at run time, so that the same
+// binary runs 8 lanes wide on AVX2 machines and still runs anywhere else.
+__attribute__((target_clones("avx2", "default"))) void hessian_row(const Corners& c, int n, float norm,
+                                                                   float* __restrict out) {
+  const std::uint32_t* __restrict p[40];
+  for (int k = 0; k < 40; ++k) p[k] = c.p[k];
+  for (int i = 0; i < n; ++i) {
+    auto box = [&](int k) { return p[k][i] - p[k + 1][i] - p[k + 2][i] + p[k + 3][i]; };
+    const std::uint32_t xx = box(0) - 3u * box(4);
+    const std::uint32_t yy = box(8) - 3u * box(12);
+    const std::uint32_t xy = box(16) + box(20) - box(24) - box(28);
+    const float dxx = static_cast<float>(static_cast<std::int32_t>(xx)) * norm;
+    const float dyy = static_cast<float>(static_cast<std::int32_t>(yy)) * norm;
+    const float dxy = static_cast<float>(static_cast<std::int32_t>(xy)) * norm;
+    out[i] = dxx * dyy - 0.81f * dxy * dxy;
+  }
+}
+
+// Cells [lo, hi) along one axis of `extent` pixels where a filter of half-size r fits.
+void valid_cells(int extent, int r, int step, int& lo, int& hi) {
+  lo = ceil_div(r, step);
+  hi = floor_div(extent - 1 - r, step) + 1;
+  if (hi < lo) hi = lo;
+}
+
+struct Window {
+  int x0, y0, x1, y1;
+  bool empty() const { return x1 <= x0 || y1 <= y0; }
+  Window intersect(const Window& o) const {
+    return {std::max(x0, o.x0), std::max(y0, o.y0), std::min(x1, o.x1), std::min(y1, o.y1)};
+  }
+  Window grown(int d) const { return {x0 - d, y0 - d, x1 + d, y1 + d}; }
+};
+
+// Quadratic fit through the 3x3x3 neighbourhood of a maximum; false when the fit has no
+// well-defined peak within one sample.
+bool interpolate(const ResponseLayer* layer[3], int i, int j, Eigen::Vector3d& offset) {
+  auto v = [&](int ds, int dy, int dx) { return static_cast<double>(layer[ds + 1]->at(i + dx, j + dy)); };
+  const double c = v(0, 0, 0);
+  Eigen::Vector3d g((v(0, 0, 1) - v(0, 0, -1)) / 2, (v(0, 1, 0) - v(0, -1, 0)) / 2, (v(1, 0, 0) - v(-1, 0, 0)) / 2);
+  Eigen::Matrix3d h;
+  h(0, 0) = v(0, 0, 1) - 2 * c + v(0, 0, -1);
+  h(1, 1) = v(0, 1, 0) - 2 * c + v(0, -1, 0);
+  h(2, 2) = v(1, 0, 0) - 2 * c + v(-1, 0, 0);
+  h(0, 1) = h(1, 0) = (v(0, 1, 1) - v(0, 1, -1) - v(0, -1, 1) + v(0, -1, -1)) / 4;
+  h(0, 2) = h(2, 0) = (v(1, 0, 1) - v(1, 0, -1) - v(-1, 0, 1) + v(-1, 0, -1)) / 4;
+  h(1, 2) = h(2, 1) = (v(1, 1, 0) - v(1, -1, 0) - v(-1, 1, 0) + v(-1, -1, 0)) / 4;
+  const double det = h.determinant();
+  if (!(std::abs(det) > 1e-30)) return false;
+  offset = -h.inverse() * g;
+  return offset.cwiseAbs().maxCoeff() <= 1.0;
+}
+
+bool is_maximum(const ResponseLayer* layer[3], int i, int j, float value) {
+  // Its own layer first: most candidates fail there.
+  for (int s : {1, 0, 2}) {
+    for (int dy = -1; dy <= 1; ++dy) {
+      const float* row = &layer[s]->det[static_cast<std::size_t>(j + dy) * layer[s]->cols + i];
+      for (int dx = -1; dx <= 1; ++dx) {
+        if ((s != 1 || dy != 0 || dx != 0) && !(value > row[dx])) return false;
+      }
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+int detector_fraction_bits(const SurfOptions& options) {
+  // Dxx's whole box and three times its middle lobe: (3l (2l-1) + 3 l (2l-1)) <= 4 L^2 / 3 pixels.
+  const double largest = filter_size(options.octaves - 1, options.layers - 1);
+  return IntegralImage::fraction_bits_for(4.0 / 3.0 * largest * largest);
+}
+
+namespace {
+
+ResponseLayer response_layer(const IntegralImage& integral, const PhaseTable& table, int filter_size, int step,
+                             int x0, int y0, int x1, int y1, int threads) {
+  ResponseLayer layer;
+  layer.filter_size = filter_size;
+  layer.step = step;
+  layer.cols = (integral.width() - 1) / step + 1;
+  layer.rows = (integral.height() - 1) / step + 1;
+  const int r = (filter_size - 1) / 2;
+  int vx0, vx1, vy0, vy1;
+  valid_cells(integral.width(), r, step, vx0, vx1);
+  valid_cells(integral.height(), r, step, vy0, vy1);
+  layer.x0 = std::max(x0, vx0);
+  layer.x1 = std::max(layer.x0, std::min(x1, vx1));
+  layer.y0 = std::max(y0, vy0);
+  layer.y1 = std::max(layer.y0, std::min(y1, vy1));
+  layer.det.assign(static_cast<std::size_t>(layer.cols) * layer.rows, 0.0f);
+  if (layer.x1 <= layer.x0 || layer.y1 <= layer.y0) return layer;
+
+  const float norm = integral.unit() / static_cast<float>(filter_size * filter_size);
+  const int n = layer.x1 - layer.x0;
+  parallel_for(layer.y1 - layer.y0, threads, [&](int begin, int end) {
+    for (int j = layer.y0 + begin; j < layer.y0 + end; ++j) {
+      Corners c = corners(table, filter_size, j * step);
+      for (auto& p : c.p) p += layer.x0;
+      hessian_row(c, n, norm, &layer.det[static_cast<std::size_t>(j) * layer.cols + layer.x0]);
+    }
+  });
+  return layer;
+}
+
+}  // namespace
+
+ResponseLayer compute_response_layer(const IntegralImage& integral, int filter_size, int step, int x0, int y0,
+                                     int x1, int y1, int threads) {
+  return response_layer(integral, PhaseTable(integral, step), filter_size, step, x0, y0, x1, y1, threads);
+}
+
+BoxHessian box_hessian(const IntegralImage& integral, int filter_size, int x, int y) {
+  const int l = filter_size / 3;
+  const int r = (filter_size - 1) / 2;
+  const int m = (l - 1) / 2;
+  auto box = [&](int bx0, int by0, int bx1, int by1) {
+    return static_cast<double>(integral.box_clamped(x + bx0, y + by0, x + bx1, y + by1));
+  };
+  const double norm = integral.unit() / static_cast<double>(filter_size * filter_size);
+  BoxHessian h;
+  h.dxx = static_cast<float>((box(-r, -l + 1, r + 1, l) - 3 * box(-m, -l + 1, m + 1, l)) * norm);
+  h.dyy = static_cast<float>((box(-l + 1, -r, l, r + 1) - 3 * box(-l + 1, -m, l, m + 1)) * norm);
+  h.dxy = static_cast<float>(
+      (box(-l, -l, 0, 0) + box(1, 1, l + 1, l + 1) - box(1, -l, l + 1, 0) - box(-l, 1, 0, l + 1)) * norm);
+  return h;
+}
+
+void check_options(const SurfOptions& o, int width, int height) {
+  if (!(o.hessian_threshold >= 0.0) || !std::isfinite(o.hessian_threshold)) {
+    throw InvalidInput("hessian_threshold must be a finite number >= 0");
+  }
+  if (o.octaves < 1 || o.octaves > 6) throw InvalidInput("octaves must lie in [1, 6], not " + std::to_string(o.octaves));
+  if (o.layers < 3 || o.layers > 8) throw InvalidInput("layers must lie in [3, 8], not " + std::to_string(o.layers));
+  if (o.initial_step < 1 || o.initial_step > 4) {
+    throw InvalidInput("initial_step must lie in [1, 4], not " + std::to_string(o.initial_step));
+  }
+  if (o.threads < 0) throw InvalidInput("threads must be >= 0 (0: every core)");
+  if (!o.roi.empty() && (o.roi.x < 0 || o.roi.y < 0 || o.roi.x + o.roi.width > width ||
+                         o.roi.y + o.roi.height > height)) {
+    throw InvalidInput("roi (x=" + std::to_string(o.roi.x) + ", y=" + std::to_string(o.roi.y) +
+                       ", width=" + std::to_string(o.roi.width) + ", height=" + std::to_string(o.roi.height) +
+                       ") does not lie inside the " + std::to_string(width) + "x" + std::to_string(height) +
+                       " image");
+  }
+  if (o.roi.width < 0 || o.roi.height < 0) throw InvalidInput("roi width and height must not be negative");
+}
+
+std::vector<Feature> detect_fast_hessian(const IntegralImage& integral, const SurfOptions& options) {
+  const int width = integral.width(), height = integral.height();
+  check_options(options, width, height);
+  const Region roi = options.roi.empty() ? Region{0, 0, width, height} : options.roi;
+  std::vector<Feature> features;
+
+  for (int octave = 0; octave < options.octaves; ++octave) {
+    const int step = options.initial_step << octave;
+    // Cells whose pixel lies in the roi, plus one for the neighbours and one for interpolation
+    // that lands a feature inside from a sample just outside.
+    const Window roi_cells{floor_div(roi.x, step), floor_div(roi.y, step), ceil_div(roi.x + roi.width, step),
+                           ceil_div(roi.y + roi.height, step)};
+    const Window wanted = roi_cells.grown(2);
+    const PhaseTable table(integral, step);
+    std::vector<ResponseLayer> layers;
+    for (int l = 0; l < options.layers; ++l) {
+      layers.push_back(response_layer(integral, table, filter_size(octave, l), step, wanted.x0, wanted.y0,
+                                      wanted.x1, wanted.y1, options.threads));
+    }
+    bool any = false;
+    for (int l = 1; l + 1 < options.layers; ++l) {
+      const ResponseLayer* three[3] = {&layers[l - 1], &layers[l], &layers[l + 1]};
+      // The largest filter fits least far out; its computed cells bound every neighbour look-up.
+      const ResponseLayer& outer = layers[l + 1];
+      const Window search = Window{outer.x0, outer.y0, outer.x1, outer.y1}.grown(-1).intersect(roi_cells.grown(1));
+      if (search.empty()) continue;
+      any = true;
+      const int size = layers[l].filter_size;
+      const double size_step = layers[l + 1].filter_size - size;
+      const float threshold = static_cast<float>(options.hessian_threshold);
+      for (int j = search.y0; j < search.y1; ++j) {
+        const float* row = &layers[l].det[static_cast<std::size_t>(j) * layers[l].cols];
+        for (int i = search.x0; i < search.x1; ++i) {
+          const float value = row[i];
+          if (!(value > threshold) || !is_maximum(three, i, j, value)) continue;
+          Eigen::Vector3d offset;
+          if (!interpolate(three, i, j, offset)) continue;
+          Feature f;
+          f.x = (i + offset.x()) * step;
+          f.y = (j + offset.y()) * step;
+          if (f.x < roi.x - 0.5 || f.x >= roi.x + roi.width - 0.5 || f.y < roi.y - 0.5 ||
+              f.y >= roi.y + roi.height - 0.5) {
+            continue;  // its nearest pixel lies outside the roi
+          }
+          const int px = std::clamp(static_cast<int>(std::lround(f.x)), 0, width - 1);
+          const int py = std::clamp(static_cast<int>(std::lround(f.y)), 0, height - 1);
+          if (options.mask && options.mask[static_cast<std::size_t>(py) * width + px] == 0) continue;
+          f.scale = 1.2 / 9.0 * (size + offset.z() * size_step);
+          f.response = value;
+          const BoxHessian h = box_hessian(integral, size, i * step, j * step);
+          f.laplacian = h.dxx + h.dyy >= 0 ? 1 : -1;
+          f.octave = octave;
+          f.layer = l;
+          features.push_back(f);
+        }
+      }
+    }
+    if (!any) break;  // larger filters fit even less
+  }
+  std::sort(features.begin(), features.end(), [](const Feature& a, const Feature& b) {
+    if (a.response != b.response) return a.response > b.response;
+    if (a.y != b.y) return a.y < b.y;
+    if (a.x != b.x) return a.x < b.x;
+    return a.scale < b.scale;
+  });
+  return features;
+}
+
+}  // namespace semtwin

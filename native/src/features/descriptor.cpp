@@ -1,0 +1,106 @@
+#include "features/descriptor.hpp"
+
+#include <array>
+#include <cmath>
+
+#include "features/orientation.hpp"
+
+namespace semtwin {
+
+namespace {
+
+constexpr int kPoints = 20;  // Haar responses per side
+constexpr double kPi = 3.14159265358979323846;
+
+// Gaussian weights (sigma 3.3 s) of the 20 x 20 response points, made once.
+const std::array<float, kPoints * kPoints>& weights() {
+  static const std::array<float, kPoints * kPoints> table = [] {
+    std::array<float, kPoints * kPoints> w{};
+    const double sigma = 3.3;
+    for (int b = 0; b < kPoints; ++b)
+      for (int a = 0; a < kPoints; ++a) {
+        const double u = a - 9.5, v = b - 9.5;
+        w[b * kPoints + a] = static_cast<float>(std::exp(-(u * u + v * v) / (2 * sigma * sigma)));
+      }
+    return w;
+  }();
+  return table;
+}
+
+}  // namespace
+
+void descriptor_cells(const IntegralImage& integral, const Feature& f, float* cells) {
+  const double s = f.scale;
+  const double angle = f.angle * kPi / 180.0;
+  const double c = std::cos(angle), n = std::sin(angle);
+  // Each cell is the box of pixels whose centres lie within s/2 of the cell centre (at least one).
+  const double half = std::max(1.0, s) / 2.0;
+  // The square's corners lie within 10 sqrt(2) s of the centre.
+  const double reach = 10.0 * std::sqrt(2.0) * s + half + 2;
+  const bool inside = f.x - reach >= 0 && f.y - reach >= 0 && f.x + reach < integral.width() &&
+                      f.y + reach < integral.height();
+  const float unit = integral.unit();
+  // A box spans floor(2 half) or one more pixels each way: four possible areas, their reciprocals.
+  const int base = fast_floor(2 * half);
+  float reciprocal[2][2];
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) reciprocal[i][j] = unit / static_cast<float>((base + i) * (base + j));
+  for (int b = 0; b < kDescriptorCells; ++b) {
+    const double v = (b - 10) * s;
+    // Cell centre (x, y) moves by (c s, n s) along a row; ceil(t) = -floor(-t).
+    double x = f.x - c * 10 * s - n * v - half;
+    double y = f.y - n * 10 * s + c * v - half;
+    for (int a = 0; a < kDescriptorCells; ++a, x += c * s, y += n * s) {
+      const int x0 = -fast_floor(-x), x1 = -fast_floor(-(x + 2 * half));
+      const int y0 = -fast_floor(-y), y1 = -fast_floor(-(y + 2 * half));
+      const int wx = std::min(std::max(x1 - x0 - base, 0), 1), wy = std::min(std::max(y1 - y0 - base, 0), 1);
+      const std::int32_t sum = inside ? integral.box(x0, y0, x1, y1) : integral.box_clamped(x0, y0, x1, y1);
+      cells[b * kDescriptorCells + a] = static_cast<float>(sum) * reciprocal[wx][wy];
+    }
+  }
+}
+
+void describe(const IntegralImage& integral, const Feature& f, bool extended, float* out) {
+  std::array<float, kDescriptorCells * kDescriptorCells> cells;
+  descriptor_cells(integral, f, cells.data());
+  const int length = extended ? 128 : 64;
+  const int per_region = extended ? 8 : 4;
+  const auto& w = weights();
+  // Sub-region by sub-region, so the four (or eight) sums stay in registers.
+  for (int rb = 0; rb < 4; ++rb) {
+    for (int ra = 0; ra < 4; ++ra) {
+      float sum[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+      for (int b = 5 * rb; b < 5 * rb + 5; ++b) {
+        const float* top = &cells[b * kDescriptorCells];
+        const float* bottom = top + kDescriptorCells;
+        for (int a = 5 * ra; a < 5 * ra + 5; ++a) {
+          const float weight = w[b * kPoints + a];
+          const float dx = weight * ((top[a + 1] + bottom[a + 1]) - (top[a] + bottom[a]));
+          const float dy = weight * ((bottom[a] + bottom[a + 1]) - (top[a] + top[a + 1]));
+          if (!extended) {
+            sum[0] += dx;
+            sum[1] += dy;
+            sum[2] += std::abs(dx);
+            sum[3] += std::abs(dy);
+          } else {
+            const int by_dy = dy < 0 ? 0 : 2, by_dx = dx < 0 ? 4 : 6;
+            sum[by_dy] += dx;
+            sum[by_dy + 1] += std::abs(dx);
+            sum[by_dx] += dy;
+            sum[by_dx + 1] += std::abs(dy);
+          }
+        }
+      }
+      float* region = out + (rb * 4 + ra) * per_region;
+      for (int k = 0; k < per_region; ++k) region[k] = sum[k];
+    }
+  }
+  double norm = 0;
+  for (int k = 0; k < length; ++k) norm += static_cast<double>(out[k]) * out[k];
+  if (norm > 0) {
+    const float inverse = static_cast<float>(1.0 / std::sqrt(norm));
+    for (int k = 0; k < length; ++k) out[k] *= inverse;
+  }
+}
+
+}  // namespace semtwin

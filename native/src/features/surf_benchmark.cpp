@@ -1,0 +1,128 @@
+// Speed of SURF against OpenCV's cv::SIFT on the same images, in the same run, single-threaded,
+// and of matching 3000 x 3000 descriptors. Prints the SIFT / SURF time ratios at the end.
+//   build/native/src/features/surf_benchmark [--benchmark_repetitions=5]
+#include <benchmark/benchmark.h>
+
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+#include <cstdio>
+#include <map>
+#include <string>
+
+#include "features/evaluation.hpp"
+
+namespace semtwin {
+namespace {
+
+const GrayImage& graf() {
+  static const GrayImage image = read_gray_image(SEMTWIN_SOURCE_DIR "/../shared/data/oxford/graf/img1.png");
+  return image;
+}
+
+// 604 x 576, the size of the marker renders; until the renderer lands, a crop of boat img1
+// (a textured scene of about the same feature density).
+const GrayImage& marker_sized() {
+  static const GrayImage image = [] {
+    GrayImage boat = read_gray_image(SEMTWIN_SOURCE_DIR "/../shared/data/oxford/boat/img1.png");
+    GrayImage crop(604, 576);
+    for (int y = 0; y < 576; ++y)
+      for (int x = 0; x < 604; ++x) crop.at(x, y) = boat.at(x + 123, y + 52);
+    return crop;
+  }();
+  return image;
+}
+
+void surf(benchmark::State& state, const GrayImage& image, int threads) {
+  SurfOptions options;
+  options.threads = threads;
+  std::size_t n = 0;
+  for (auto _ : state) {
+    SurfFeatures f = detect_and_describe(image, options);
+    n = f.features.size();
+    benchmark::DoNotOptimize(f.descriptors.data());
+  }
+  state.counters["features"] = static_cast<double>(n);
+}
+
+void sift(benchmark::State& state, const GrayImage& image) {
+  cv::setNumThreads(1);
+  cv::Mat mat = to_mat(image);
+  cv::Ptr<cv::SIFT> detector = cv::SIFT::create();
+  std::size_t n = 0;
+  for (auto _ : state) {
+    std::vector<cv::KeyPoint> keypoints;
+    cv::Mat descriptors;
+    detector->detectAndCompute(mat, cv::noArray(), keypoints, descriptors);
+    n = keypoints.size();
+    benchmark::DoNotOptimize(descriptors.data);
+  }
+  state.counters["features"] = static_cast<double>(n);
+}
+
+void match3000(benchmark::State& state, int threads) {
+  // Real descriptors: graf img1 against img2 at a threshold low enough for 3000 each.
+  static const std::pair<SurfFeatures, SurfFeatures> sets = [] {
+    SurfOptions o;
+    o.hessian_threshold = 150;
+    SurfFeatures a = detect_and_describe(graf(), o);
+    SurfFeatures b = detect_and_describe(
+        read_gray_image(SEMTWIN_SOURCE_DIR "/../shared/data/oxford/graf/img2.png"), o);
+    a.features.resize(3000);
+    a.descriptors.conservativeResize(3000, Eigen::NoChange);
+    b.features.resize(3000);
+    b.descriptors.conservativeResize(3000, Eigen::NoChange);
+    return std::make_pair(a, b);
+  }();
+  MatchOptions o;
+  o.threads = threads;
+  std::size_t n = 0;
+  for (auto _ : state) {
+    std::vector<Match> m = match_descriptors(sets.first, sets.second, o);
+    n = m.size();
+    benchmark::DoNotOptimize(m.data());
+  }
+  state.counters["matches"] = static_cast<double>(n);
+}
+
+BENCHMARK_CAPTURE(surf, graf_800x640, graf(), 1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(sift, graf_800x640, graf())->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(surf, marker_604x576, marker_sized(), 1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(sift, marker_604x576, marker_sized())->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(surf, graf_800x640_2threads, graf(), 2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(match3000, 1thread, 1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(match3000, 2threads, 2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Console output as usual, and the times kept for the ratios.
+class RatioReporter : public benchmark::ConsoleReporter {
+ public:
+  std::map<std::string, double> ms;
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    // With repetitions, the median; otherwise the single run. Times are in the unit asked, ms.
+    for (const Run& run : runs) {
+      if (run.run_type == Run::RT_Aggregate && run.aggregate_name != "median") continue;
+      std::string name = run.run_name.function_name;
+      if (!run.run_name.args.empty()) name += "/" + run.run_name.args;
+      ms[name] = run.GetAdjustedRealTime();
+    }
+  }
+};
+
+}  // namespace
+}  // namespace semtwin
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  semtwin::RatioReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  for (const char* image : {"graf_800x640", "marker_604x576"}) {
+    const auto surf = reporter.ms.find(std::string("surf/") + image);
+    const auto sift = reporter.ms.find(std::string("sift/") + image);
+    if (surf == reporter.ms.end() || sift == reporter.ms.end()) continue;
+    std::printf("%-15s SURF %7.2f ms   SIFT %7.2f ms   SIFT/SURF = %.2f   (OpenCV contrib SURF took %s)\n", image,
+                surf->second, sift->second, sift->second / surf->second,
+                std::string(image) == "graf_800x640" ? "327 ms" : "61 ms");
+  }
+  benchmark::Shutdown();
+  return 0;
+}

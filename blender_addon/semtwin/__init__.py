@@ -27,8 +27,11 @@ from ._native import (  # noqa: E402  (re-exported API)
     Error,
     Kinematics,
     Setup,
+    SurfFeatures,
     load_setup,
+    match,
     parse_setup,
+    surf,
 )
 
 

@@ -1,0 +1,218 @@
+// semtwin.surf / semtwin.match: numpy in, numpy out. Checks and conversions only; the work is in
+// features/.
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include <optional>
+#include <sstream>
+#include <tuple>
+
+#include "bindings.hpp"
+#include "core/error.hpp"
+#include "features/matcher.hpp"
+#include "features/surf.hpp"
+
+namespace py = pybind11;
+
+namespace semtwin::python {
+
+namespace {
+
+std::string describe_array(const py::array& a) {
+  std::ostringstream s;
+  s << py::str(a.dtype()).cast<std::string>() << " array of shape (";
+  for (py::ssize_t i = 0; i < a.ndim(); ++i) s << (i ? ", " : "") << a.shape(i);
+  s << (a.ndim() == 1 ? ",)" : ")");
+  return s.str();
+}
+
+template <typename T>
+py::array_t<T, py::array::c_style> contiguous(const py::array& a) {
+  return py::array_t<T, py::array::c_style>::ensure(a);
+}
+
+// uint8, uint16 or float32, two-dimensional; anything else is refused rather than guessed at.
+GrayImage to_gray(const py::array& image) {
+  if (image.ndim() != 2) {
+    throw InvalidInput("image must be a 2-D grey array (height x width) of uint8, uint16 or float32, not a " +
+                       describe_array(image));
+  }
+  const int height = static_cast<int>(image.shape(0)), width = static_cast<int>(image.shape(1));
+  if (width == 0 || height == 0) throw InvalidInput("image is empty: " + describe_array(image));
+  if (image.dtype().is(py::dtype::of<std::uint8_t>())) {
+    auto a = contiguous<std::uint8_t>(image);
+    return GrayImage::from_uint8(a.data(), width, height);
+  }
+  if (image.dtype().is(py::dtype::of<std::uint16_t>())) {
+    auto a = contiguous<std::uint16_t>(image);
+    return GrayImage::from_uint16(a.data(), width, height);
+  }
+  if (image.dtype().is(py::dtype::of<float>())) {
+    auto a = contiguous<float>(image);
+    return GrayImage::from_float32(a.data(), width, height);
+  }
+  throw InvalidInput("image dtype must be uint8, uint16 or float32 (float32 in [0, 1]), not " + describe_array(image));
+}
+
+std::vector<std::uint8_t> to_mask(const py::array& mask, int width, int height) {
+  if (mask.ndim() != 2 || mask.shape(0) != height || mask.shape(1) != width) {
+    throw InvalidInput("mask must be a 2-D array of the image's shape (" + std::to_string(height) + ", " +
+                       std::to_string(width) + "), not a " + describe_array(mask));
+  }
+  if (!mask.dtype().is(py::dtype::of<bool>()) && !mask.dtype().is(py::dtype::of<std::uint8_t>())) {
+    throw InvalidInput("mask dtype must be bool or uint8, not " + describe_array(mask));
+  }
+  auto a = contiguous<std::uint8_t>(mask.dtype().is(py::dtype::of<bool>()) ? mask.attr("view")("uint8").cast<py::array>()
+                                                                          : mask);
+  return std::vector<std::uint8_t>(a.data(), a.data() + a.size());
+}
+
+template <typename T, typename Get>
+py::array_t<T> column(const SurfFeatures& f, Get get) {
+  py::array_t<T> out(static_cast<py::ssize_t>(f.features.size()));
+  auto m = out.template mutable_unchecked<1>();
+  for (std::size_t i = 0; i < f.features.size(); ++i) m(i) = static_cast<T>(get(f.features[i]));
+  return out;
+}
+
+Descriptors to_descriptors(const py::array& a) {
+  if (a.ndim() != 2 || !a.dtype().is(py::dtype::of<float>())) {
+    throw InvalidInput("descriptors must be a 2-D float32 array (N x 64 or N x 128), not a " + describe_array(a));
+  }
+  auto c = contiguous<float>(a);
+  Descriptors d(a.shape(0), a.shape(1));
+  std::copy(c.data(), c.data() + c.size(), d.data());
+  return d;
+}
+
+py::tuple match_result(const std::vector<Match>& matches) {
+  py::array_t<std::int64_t> pairs({static_cast<py::ssize_t>(matches.size()), static_cast<py::ssize_t>(2)});
+  py::array_t<float> distances(static_cast<py::ssize_t>(matches.size()));
+  auto p = pairs.mutable_unchecked<2>();
+  auto d = distances.mutable_unchecked<1>();
+  for (std::size_t i = 0; i < matches.size(); ++i) {
+    p(i, 0) = matches[i].query;
+    p(i, 1) = matches[i].train;
+    d(i) = matches[i].distance;
+  }
+  return py::make_tuple(pairs, distances);
+}
+
+MatchOptions match_options(double ratio, bool mutual, int threads) {
+  MatchOptions o;
+  o.ratio = ratio;
+  o.mutual = mutual;
+  o.threads = threads;
+  return o;
+}
+
+}  // namespace
+
+void bind_features(py::module_& m) {
+  py::class_<SurfFeatures>(m, "SurfFeatures",
+                           "SURF features of one image, row i of every array describing feature i, by decreasing "
+                           "response. Pixel coordinates follow OpenCV (pixel centres at integers).")
+      .def_property_readonly("xy",
+                             [](const SurfFeatures& f) {
+                               py::array_t<double> out({static_cast<py::ssize_t>(f.features.size()),
+                                                        static_cast<py::ssize_t>(2)});
+                               auto a = out.mutable_unchecked<2>();
+                               for (std::size_t i = 0; i < f.features.size(); ++i) {
+                                 a(i, 0) = f.features[i].x;
+                                 a(i, 1) = f.features[i].y;
+                               }
+                               return out;
+                             },
+                             "N x 2 float64: x, y in pixels")
+      .def_property_readonly("scale", [](const SurfFeatures& f) { return column<double>(f, [](const Feature& x) { return x.scale; }); },
+                             "sigma of the filter: 1.2 for 9x9, 1.2 L / 9 for L x L (OpenCV's keypoint size is 7.5 sigma)")
+      .def_property_readonly("angle", [](const SurfFeatures& f) { return column<double>(f, [](const Feature& x) { return x.angle; }); },
+                             "orientation in degrees [0, 360), from +x towards +y (as cv::KeyPoint.angle)")
+      .def_property_readonly("response", [](const SurfFeatures& f) { return column<float>(f, [](const Feature& x) { return x.response; }); },
+                             "Hessian determinant (area-normalised box filters, 0-255 grey scale)")
+      .def_property_readonly("laplacian", [](const SurfFeatures& f) { return column<std::int8_t>(f, [](const Feature& x) { return x.laplacian; }); },
+                             "sign of the Hessian's trace: +1 dark blob, -1 bright blob")
+      .def_property_readonly("octave", [](const SurfFeatures& f) { return column<std::int32_t>(f, [](const Feature& x) { return x.octave; }); })
+      .def_property_readonly("descriptors",
+                             [](const SurfFeatures& f) {
+                               py::array_t<float> out({static_cast<py::ssize_t>(f.descriptors.rows()),
+                                                       static_cast<py::ssize_t>(f.descriptors.cols())});
+                               std::copy(f.descriptors.data(), f.descriptors.data() + f.descriptors.size(),
+                                         out.mutable_data());
+                               return out;
+                             },
+                             "N x 64 (or N x 128, extended) float32, unit length")
+      .def("__len__", [](const SurfFeatures& f) { return f.features.size(); })
+      .def("__repr__", [](const SurfFeatures& f) {
+        return "<semtwin.SurfFeatures: " + std::to_string(f.features.size()) + " features, " +
+               std::to_string(f.descriptors.cols()) + "-D descriptors>";
+      });
+
+  m.def(
+      "surf",
+      [](const py::array& image, double hessian_threshold, int octaves, int layers, bool upright, bool extended,
+         std::optional<py::array> mask, std::optional<std::tuple<int, int, int, int>> roi, int initial_step,
+         int threads) {
+        const GrayImage gray = to_gray(image);
+        SurfOptions o;
+        o.hessian_threshold = hessian_threshold;
+        o.octaves = octaves;
+        o.layers = layers;
+        o.upright = upright;
+        o.extended = extended;
+        o.initial_step = initial_step;
+        o.threads = threads;
+        if (roi) {
+          o.roi = {std::get<0>(*roi), std::get<1>(*roi), std::get<2>(*roi), std::get<3>(*roi)};
+          if (o.roi.empty()) throw InvalidInput("roi (x, y, width, height) must have a positive width and height");
+        }
+        std::vector<std::uint8_t> mask_bytes;
+        if (mask) {
+          mask_bytes = to_mask(*mask, gray.width(), gray.height());
+          o.mask = mask_bytes.data();
+        }
+        py::gil_scoped_release release;
+        return detect_and_describe(gray, o);
+      },
+      py::arg("image"), py::arg("hessian_threshold") = SurfOptions{}.hessian_threshold, py::arg("octaves") = 4,
+      py::arg("layers") = 4, py::arg("upright") = false, py::arg("extended") = false, py::arg("mask") = py::none(),
+      py::arg("roi") = py::none(), py::arg("initial_step") = 1, py::arg("threads") = 1,
+      "SURF (Bay et al. 2008) on a 2-D uint8, uint16 or float32 ([0, 1]) grey image.\n\n"
+      "hessian_threshold is on Bay's scale (box responses normalised by filter area, 0-255 grey levels); "
+      "16 keeps about what OpenCV's SURF keeps at 400. mask: bool/uint8 array of the image's shape, features "
+      "kept where nonzero. roi: (x, y, width, height) in pixels, only features inside it are sought (and only "
+      "there is work done). threads: 1 (default, deterministic) or more / 0 for every core; results are the same.\n"
+      "Raises ValueError for anything else, empty or NaN images, images under 9x9.");
+
+  m.def(
+      "match",
+      [](const SurfFeatures& a, const SurfFeatures& b, double ratio, bool mutual, int threads) {
+        const MatchOptions o = match_options(ratio, mutual, threads);
+        std::vector<Match> matches;
+        {
+          py::gil_scoped_release release;
+          matches = match_descriptors(a, b, o);
+        }
+        return match_result(matches);
+      },
+      py::arg("a"), py::arg("b"), py::arg("ratio") = 0.8, py::arg("mutual") = true, py::arg("threads") = 1,
+      "Matches two SurfFeatures by SSD of their descriptors, only between equal Laplacian signs, with the "
+      "nearest / second-nearest ratio test (on Euclidean distance) and optionally a mutual check. Returns "
+      "(pairs, distances): pairs an M x 2 int64 array of (index in a, index in b), distances the M SSDs.");
+  m.def(
+      "match",
+      [](const py::array& a, const py::array& b, double ratio, bool mutual, int threads) {
+        const Descriptors da = to_descriptors(a), db = to_descriptors(b);
+        const MatchOptions o = match_options(ratio, mutual, threads);
+        std::vector<Match> matches;
+        {
+          py::gil_scoped_release release;
+          matches = match_descriptors(da, db, {}, {}, o);
+        }
+        return match_result(matches);
+      },
+      py::arg("a"), py::arg("b"), py::arg("ratio") = 0.8, py::arg("mutual") = true, py::arg("threads") = 1,
+      "The same for two plain float32 descriptor arrays (no Laplacian signs: all pairs compared).");
+}
+
+}  // namespace semtwin::python

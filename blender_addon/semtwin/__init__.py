@@ -30,16 +30,19 @@ from ._native import (  # noqa: E402  (re-exported API)
     PositBranch,
     RefinedPose,
     Setup,
+    SurfFeatures,
     estimate_pose,
     find_homography,
     homography_dlt,
     load_setup,
+    match,
     parse_setup,
-    simulate_ir_capture,
     pose_scaled_orthographic,
     posit,
     posit_coplanar,
     refine_pose,
+    simulate_ir_capture,
+    surf,
 )
 
 

@@ -45,6 +45,8 @@ void bind_kinematics(py::module_& m) {
       .def_property_readonly("joint_names", &KinematicTree::joint_names)
       .def_property_readonly("body_names", &KinematicTree::body_names)
       .def_property_readonly("frame_names", &KinematicTree::frame_names)
+      .def("joints_moving", &KinematicTree::joints_moving, py::arg("frame"),
+           "The movable joints between the chamber and a frame, root first.")
       .def("home", [](const KinematicTree& t) { return named(t, t.home()); })
       .def(
           "check",

@@ -12,5 +12,6 @@ void bind_kinematics(pybind11::module_& m);
 void bind_sensor(pybind11::module_& m);
 void bind_geometry(pybind11::module_& m);
 void bind_features(pybind11::module_& m);
+void bind_mapping(pybind11::module_& m);
 
 }  // namespace semtwin::python

@@ -8,4 +8,5 @@ PYBIND11_MODULE(_native, m) {
   semtwin::python::bind_sensor(m);
   semtwin::python::bind_geometry(m);
   semtwin::python::bind_features(m);
+  semtwin::python::bind_mapping(m);
 }

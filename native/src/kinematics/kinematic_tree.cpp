@@ -150,6 +150,23 @@ Eigen::Isometry3d KinematicTree::chamber_from_camera(const Configuration& q) con
   return chamber_from_body(camera_.body, q) * camera_.body_from_camera;
 }
 
+std::vector<std::string> KinematicTree::joints_moving(const std::string& frame) const {
+  chamber_from_frame(frame, home());  // throws for an unknown frame
+  int body = -1;
+  for (const Frame& f : frames_)
+    if (f.name == frame) body = body_index(f.body);
+  std::vector<std::string> names;
+  while (body > 0) {
+    for (std::size_t i = 0; i < joints_.size(); ++i)
+      if (joint_child_[i] == body) {
+        if (joints_[i].movable()) names.insert(names.begin(), joints_[i].name);
+        body = joint_parent_[i];
+        break;
+      }
+  }
+  return names;
+}
+
 Eigen::Matrix<double, 6, Eigen::Dynamic> KinematicTree::frame_jacobian(const std::string& frame,
                                                                        const Configuration& q,
                                                                        const std::vector<int>& joints) const {

@@ -47,6 +47,10 @@ class KinematicTree {
   // The camera's pose in OpenCV's camera frame (x right, y down, z forward).
   Eigen::Isometry3d chamber_from_camera(const Configuration& q) const;
 
+  // Names of the movable joints between the chamber and a frame, root first: the joints whose
+  // values move it (for the marker: the stage's).
+  std::vector<std::string> joints_moving(const std::string& frame) const;
+
   // Jacobian of a frame's pose with respect to the chosen joints (indices into a configuration):
   // rows 0-2 the origin's velocity in the chamber (mm per joint unit), rows 3-5 the angular velocity
   // (rad per joint unit). Joint units are mm or degrees.

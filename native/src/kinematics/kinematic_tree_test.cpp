@@ -106,5 +106,14 @@ TEST(KinematicTree, ProbeTipsSitAboveTheMarkerAtHome) {
   EXPECT_NEAR(marker.z(), -15.0, 1e-12);  // stage.z is the working distance below the pole piece
 }
 
+TEST(KinematicTree, JointsMovingAFrame) {
+  const KinematicTree tree(load_setup(kReference));
+  EXPECT_EQ(tree.joints_moving("marker"),
+            (std::vector<std::string>{"stage.z", "stage.tilt", "stage.y", "stage.x", "stage.rz"}));
+  EXPECT_EQ(tree.joints_moving("left.tip"),
+            (std::vector<std::string>{"stage.z", "stage.tilt", "stage.y", "stage.x", "left.a", "left.b", "left.c"}));
+  EXPECT_THROW(tree.joints_moving("nowhere"), InvalidInput);
+}
+
 }  // namespace
 }  // namespace semtwin

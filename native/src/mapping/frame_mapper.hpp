@@ -1,0 +1,147 @@
+// Architecture A, one captured frame at a time: the marker's features are matched to the
+// reference map (real-to-virtual) and to the previous frame (t -> t+1), filtered as in the paper
+// (static background, outside the marker's predicted surface, off the marker's plane
+// homographies), turned into the marker's pose (coplanar POSIT, then refinement on all marker
+// planes) and, through the camera's pose in the chamber and the inverse kinematics, into the
+// values of the joints that carry the marker.
+//
+//   FrameMapper mapper(setup, map);              // starts from the map's configuration
+//   FrameResult r = mapper.process(frame);       // r.status, r.joints, r.reprojection_px ...
+//
+// A frame that cannot be mapped is a status (lost), never an exception, and leaves the mapper's
+// state (last good configuration and pose) as it was.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "features/matcher.hpp"
+#include "features/surf.hpp"
+#include "geometry/camera.hpp"
+#include "geometry/estimate_pose.hpp"
+#include "kinematics/kinematic_tree.hpp"
+#include "mapping/marker_model.hpp"
+#include "mapping/patch_alignment.hpp"
+#include "mapping/reference_map.hpp"
+
+namespace semtwin::mapping {
+
+enum class FrameStatus { tracked, low_confidence, lost };
+const char* to_string(FrameStatus status);
+
+struct MapperOptions {
+  SurfOptions surf;
+  MatchOptions match;
+  bool frame_to_frame = true;         // also match to the previous frame's marker features
+  double roi_margin_px = 25;          // around the marker's predicted outline
+  double static_px = 0.25;            // a point that moved less than this between frames is static...
+  double moving_px = 1.0;             // ...when the marker's points moved more than this (median)
+  double homography_threshold_px = 3.0;
+  int min_plane_points = 6;           // planes with fewer points are checked by the final reprojection
+  double inlier_threshold_px = 2.0;   // final reprojection error of an inlier
+  int min_matches = 8;
+  int min_inliers = 8;
+  // Below or above these a tracked frame is reported low-confidence.
+  int confident_inliers = 15;
+  double confident_rms_px = 1.0;
+  double confident_sigma_mm = 0.05;   // largest standard deviation of the marker's position
+  double confident_ik_error_mm = 0.05;
+  double max_ik_error_mm = 0.5;       // the stage cannot reach the measured pose: lost
+  double max_jump_mm = 3.0;           // a larger move in one frame is a jump...
+  double max_jump_deg = 10.0;
+  int jump_confirmations = 2;         // ...accepted once this many frames agree on it
+  double ik_length_scale_mm = 10.0;
+  // Sub-pixel alignment of the marker's corners between the reference render and the frame, from
+  // the feature-based pose: the precise last step (0 passes: features only).
+  int corner_passes = 2;
+  int min_corners = 8;
+  double corner_inlier_px = 0.75;
+  PatchAlignmentOptions corner_alignment;
+};
+
+struct FrameResult {
+  FrameStatus status = FrameStatus::lost;
+  std::string message;                   // why, when not tracked
+  Configuration joints;                  // full configuration (the last good one when lost)
+  geometry::Pose camera_from_marker;     // measured by the pose estimate
+  geometry::Pose camera_from_marker_kinematic;  // as the joints put it
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  double pose_rms_px = 0;                // reprojection RMS of the measured pose over the inliers
+  double reprojection_px = 0;            // mean reprojection error through the joints (the paper's)
+  double ik_error_mm = 0, ik_error_deg = 0;
+  int features = 0, matches = 0, inliers = 0;
+  int corners = 0;                       // aligned marker corners the final pose rests on (0: features)
+  Region roi;
+  // For debugging images: every correspondence considered (frame pixel, marker mm, plane, source:
+  // 0 map, 1 previous frame) and the stage at which each was dropped (0 kept to the end,
+  // 1 static, 2 outside the marker, 3 off its plane's homography, 4 reprojection).
+  Eigen::Matrix2Xd frame_px;
+  Eigen::Matrix3Xd marker_xyz;
+  std::vector<int> plane, source, dropped_at;
+  std::vector<Eigen::Vector2d> predicted_outline;  // empty without a prediction
+  Eigen::Matrix2Xd corner_px;            // aligned corners in the frame, and their marker mm
+  Eigen::Matrix3Xd corner_xyz;
+};
+
+class FrameMapper {
+ public:
+  // `start` is the configuration the frames begin near (default: the map's, given as `map_joints`).
+  FrameMapper(const Setup& setup, ReferenceMap map, const Configuration& map_joints,
+              const MapperOptions& options = {});
+
+  // Replaces the reference map (e.g. re-rendered nearer the current configuration).
+  void set_reference(ReferenceMap map);
+  // Forget the tracking state and start again from a known configuration.
+  void reset(const Configuration& joints);
+
+  FrameResult process(const GrayImage& frame);
+
+  // The tracking state, so that a frame can be processed again from where it started.
+  struct State;
+  State state() const;
+  void restore(const State& state);
+
+  // camera_from_marker as the kinematics put it at a configuration.
+  geometry::Pose kinematic_pose(const Configuration& q) const;
+
+  const Configuration& configuration() const { return joints_; }
+  const std::vector<std::string>& solved_joints() const { return solved_; }
+  const KinematicTree& kinematics() const { return tree_; }
+  const geometry::Camera& camera() const { return camera_; }
+  const MarkerModel& marker() const { return marker_; }
+  const ReferenceMap& reference() const { return map_; }
+
+ private:
+  struct Tracked {  // the last good frame's inlier features, with their marker coordinates
+    SurfFeatures features;
+    std::vector<MapPoint> points;
+  };
+  std::vector<Eigen::Vector2d> predicted_outline() const;
+
+  KinematicTree tree_;
+  geometry::Camera camera_;
+  int width_, height_;
+  MarkerModel marker_;
+  ReferenceMap map_;
+  MapperOptions options_;
+  std::vector<std::string> solved_;
+  Configuration joints_;
+  std::optional<geometry::Pose> pose_;  // last good camera_from_marker
+  Tracked previous_;
+  bool measured_ = false;  // a frame has been mapped since the last reset
+  std::optional<geometry::Pose> jump_candidate_;
+  int jump_votes_ = 0;
+
+ public:
+  struct State {
+    Configuration joints;
+    std::optional<geometry::Pose> pose;
+    Tracked previous;
+    bool measured = false;
+    std::optional<geometry::Pose> jump_candidate;
+    int jump_votes = 0;
+  };
+};
+
+}  // namespace semtwin::mapping

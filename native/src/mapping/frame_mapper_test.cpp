@@ -1,0 +1,117 @@
+#include "mapping/frame_mapper.hpp"
+
+#include <gtest/gtest.h>
+
+#include "mapping/test_drawing.hpp"
+
+namespace semtwin::mapping {
+namespace {
+
+const std::string kReference = std::string(SEMTWIN_SOURCE_DIR) + "/scenes/hitachi_s4500.json";
+
+struct Rig {
+  Setup setup = load_setup(kReference);
+  KinematicTree tree{setup};
+  MarkerModel marker = MarkerModel::from_setup(setup);
+  geometry::Camera camera = geometry::Camera::from_matrix(setup.camera.K());
+
+  geometry::Pose camera_from_marker(const Configuration& q) const {
+    const Eigen::Isometry3d t = tree.chamber_from_camera(q).inverse() * tree.chamber_from_frame("marker", q);
+    return {t.linear(), t.translation()};
+  }
+  testing::Drawing picture(const Configuration& q, double noise, unsigned seed = 1) const {
+    return testing::draw_marker(marker, camera, camera_from_marker(q), setup.camera.width, setup.camera.height, noise,
+                                seed);
+  }
+  ReferenceMap map_at(const Configuration& q) const {
+    const testing::Drawing d = picture(q, 0.0);
+    return build_reference_map(testing::to_gray(d.image), std::vector<std::uint8_t>(d.mask.datastart, d.mask.dataend),
+                               marker, camera, camera_from_marker(q));
+  }
+  Configuration at(const std::map<std::string, double>& v) const { return tree.quantised(tree.with(tree.home(), v)); }
+};
+
+TEST(ReferenceMap, FeaturesLieOnTheMarkerWithExact3D) {
+  const Rig rig;
+  const ReferenceMap map = rig.map_at(rig.tree.home());
+  EXPECT_GT(map.points.size(), 10u);
+  EXPECT_EQ(map.points.size(), map.features.features.size());
+  for (const MapPoint& p : map.points) {  // on a face of one of the boxes
+    bool on_a_face = false;
+    for (const MarkerBox& b : rig.marker.boxes()) {
+      const bool inside = (p.marker_xyz.array() >= b.lower.array() - 1e-9).all() &&
+                          (p.marker_xyz.array() <= b.upper.array() + 1e-9).all();
+      const double to_face = std::min((p.marker_xyz - b.lower).cwiseAbs().minCoeff(),
+                                      (p.marker_xyz - b.upper).cwiseAbs().minCoeff());
+      on_a_face = on_a_face || (inside && to_face < 1e-9);
+    }
+    EXPECT_TRUE(on_a_face) << p.marker_xyz.transpose();
+  }
+}
+
+TEST(FrameMapper, RecoversAStageMoveFromANoisyFrame) {
+  const Rig rig;
+  const Configuration home = rig.tree.home();
+  FrameMapper mapper(rig.setup, rig.map_at(home), home);
+  const Configuration truth = rig.at({{"stage.x", 13.0}, {"stage.y", 12.2}, {"stage.rz", 4.5}});
+  const FrameResult r = mapper.process(testing::to_gray(rig.picture(truth, 3.0).image));
+  ASSERT_NE(r.status, FrameStatus::lost) << r.message;
+  // One pass against a map seen from elsewhere: depth along the line of sight is the weak direction
+  // of a 10 mm marker at 100 mm (the render loop takes it further, see render_loop_test).
+  for (const char* j : {"stage.x", "stage.y", "stage.z"})
+    EXPECT_NEAR(r.joints[rig.tree.joint_index(j)], truth[rig.tree.joint_index(j)], 0.15) << j;
+  EXPECT_NEAR(r.joints[rig.tree.joint_index("stage.rz")], 4.5, 0.9);
+  EXPECT_LT(r.reprojection_px, 0.5);
+  EXPECT_GE(r.inliers, 8);
+}
+
+TEST(FrameMapper, BadFramesAreLostAndLeaveTheStateAlone) {
+  const Rig rig;
+  const Configuration home = rig.tree.home();
+  FrameMapper mapper(rig.setup, rig.map_at(home), home);
+  const Configuration before = mapper.configuration();
+
+  FrameResult r = mapper.process(GrayImage(rig.setup.camera.width, rig.setup.camera.height, 0.0f));
+  EXPECT_EQ(r.status, FrameStatus::lost);
+  EXPECT_NE(r.message.find("no features"), std::string::npos) << r.message;
+
+  r = mapper.process(GrayImage(320, 240, 100.0f));
+  EXPECT_EQ(r.status, FrameStatus::lost);
+  EXPECT_NE(r.message.find("the camera gives 604x576"), std::string::npos) << r.message;
+
+  // The marker out of view: only the background's texture.
+  const Configuration away = rig.at({{"stage.x", 25.0}, {"stage.y", 25.0}});
+  testing::Drawing empty = rig.picture(away, 2.0);
+  r = mapper.process(testing::to_gray(empty.image));
+  (void)r;  // at 17 mm off it may or may not be seen; what matters is below
+  EXPECT_EQ(mapper.configuration().size(), before.size());
+
+  mapper.reset(home);
+  cv::Mat texture = rig.picture(home, 0.0).image;
+  texture.setTo(70.0f, rig.picture(home, 0.0).mask);  // paint the marker out
+  r = mapper.process(testing::to_gray(texture));
+  EXPECT_EQ(r.status, FrameStatus::lost);
+  EXPECT_TRUE(mapper.configuration().isApprox(before));
+}
+
+TEST(FrameMapper, ASuddenJumpWaitsForConfirmation) {
+  const Rig rig;
+  const Configuration home = rig.tree.home();
+  FrameMapper mapper(rig.setup, rig.map_at(home), home);
+  ASSERT_NE(mapper.process(testing::to_gray(rig.picture(home, 2.0, 1).image)).status, FrameStatus::lost);
+  const Configuration far = rig.at({{"stage.x", 8.0}});
+  FrameResult r = mapper.process(testing::to_gray(rig.picture(far, 2.0, 2).image));
+  EXPECT_EQ(r.status, FrameStatus::lost);
+  EXPECT_NEAR(mapper.configuration()[rig.tree.joint_index("stage.x")], 12.5, 0.1);
+  bool told = r.message.find("sudden jump") != std::string::npos;
+  for (unsigned seed = 3; seed < 6 && r.status == FrameStatus::lost; ++seed) {
+    r = mapper.process(testing::to_gray(rig.picture(far, 2.0, seed).image));
+    told = told || r.message.find("sudden jump") != std::string::npos;
+  }
+  EXPECT_TRUE(told);
+  ASSERT_NE(r.status, FrameStatus::lost) << r.message;
+  EXPECT_NEAR(r.joints[rig.tree.joint_index("stage.x")], 8.0, 0.15);
+}
+
+}  // namespace
+}  // namespace semtwin::mapping

@@ -1,0 +1,46 @@
+#include "mapping/render_loop.hpp"
+
+#include <gtest/gtest.h>
+
+#include "mapping/test_drawing.hpp"
+
+namespace semtwin::mapping {
+namespace {
+
+const std::string kReference = std::string(SEMTWIN_SOURCE_DIR) + "/scenes/hitachi_s4500.json";
+
+TEST(RenderLoop, RendersAtTheEstimateUntilThePoseSettles) {
+  const semtwin::Setup setup = load_setup(kReference);
+  const KinematicTree tree(setup);
+  const MarkerModel marker = MarkerModel::from_setup(setup);
+  const geometry::Camera camera = geometry::Camera::from_matrix(setup.camera.K());
+  auto pose_at = [&](const Configuration& q) {
+    const Eigen::Isometry3d t = tree.chamber_from_camera(q).inverse() * tree.chamber_from_frame("marker", q);
+    return geometry::Pose{t.linear(), t.translation()};
+  };
+  const int w = setup.camera.width, h = setup.camera.height;
+  const Renderer draw = [&](const Configuration& q) {
+    const testing::Drawing d = testing::draw_marker(marker, camera, pose_at(q), w, h);
+    return VirtualView{testing::to_gray(d.image), std::vector<std::uint8_t>(d.mask.datastart, d.mask.dataend)};
+  };
+  const Configuration home = tree.home();
+  const VirtualView reference = draw(home);
+  FrameMapper mapper(setup, build_reference_map(reference.image, reference.marker_mask, marker, camera, pose_at(home)),
+                     home);
+  const Configuration truth = tree.quantised(tree.with(home, {{"stage.x", 13.0}, {"stage.y", 12.2}, {"stage.rz", 4.5}}));
+  const GrayImage frame = testing::to_gray(testing::draw_marker(marker, camera, pose_at(truth), w, h, 3.0, 7).image);
+  const RenderLoopResult r = map_with_render_loop(mapper, frame, draw);
+  ASSERT_NE(r.frame.status, FrameStatus::lost) << r.frame.message;
+  EXPECT_GE(r.renders, 1);
+  const double error_mm = (tree.chamber_from_frame("marker", r.frame.joints).translation() -
+                           tree.chamber_from_frame("marker", truth).translation()).norm();
+  std::cerr << "render loop: " << r.renders << " renders, reprojection";
+  for (double p : r.reprojection_px) std::cerr << " " << p;
+  std::cerr << " px, marker position error " << error_mm * 1000 << " um\n";
+  EXPECT_LT(error_mm, 0.08);
+  EXPECT_LE(r.frame.reprojection_px, r.reprojection_px.front());
+  EXPECT_TRUE(mapper.configuration().isApprox(r.frame.joints));
+}
+
+}  // namespace
+}  // namespace semtwin::mapping

@@ -1,0 +1,90 @@
+#include "mapping/test_drawing.hpp"
+
+#include <algorithm>
+
+#include <opencv2/imgproc.hpp>
+
+namespace semtwin::mapping::testing {
+
+Drawing draw_marker(const MarkerModel& marker, const geometry::Camera& camera, const geometry::Pose& camera_from_marker,
+                    int width, int height, double noise_sigma, unsigned seed) {
+  // A fixed, smooth random texture: the chamber's background.
+  cv::RNG texture_rng(12345);
+  cv::Mat background(height / 8 + 1, width / 8 + 1, CV_32F);
+  texture_rng.fill(background, cv::RNG::UNIFORM, 30, 110);
+  // Drawn at kScale times the resolution and averaged down: true area coverage at the edges, so
+  // that a sub-pixel move of the marker moves its edges by as much.
+  constexpr int kScale = 4;
+  cv::resize(background, background, cv::Size(width * kScale, height * kScale), 0, 0, cv::INTER_CUBIC);
+  cv::Mat fine = background;
+  cv::Mat fine_mask = cv::Mat::zeros(height * kScale, width * kScale, CV_8U);
+
+  struct Face {
+    std::vector<cv::Point> polygon;
+    double depth;
+    float grey;
+  };
+  std::vector<Face> faces;
+  const geometry::Pose marker_from_camera = camera_from_marker.inverse();
+  const int shift = 3;  // fillPoly's fractional bits: 1/8 of a fine pixel
+  for (std::size_t b = 0; b < marker.boxes().size(); ++b) {
+    const MarkerBox& box = marker.boxes()[b];
+    for (int axis = 0; axis < 3; ++axis)
+      for (int side = 0; side < 2; ++side) {
+        Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+        normal[axis] = side ? 1 : -1;
+        const double offset = side ? box.upper[axis] : box.lower[axis];
+        const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+        std::vector<Eigen::Vector3d> corners;
+        for (int k = 0; k < 4; ++k) {
+          Eigen::Vector3d p;
+          p[axis] = offset;
+          p[u] = (k == 1 || k == 2) ? box.upper[u] : box.lower[u];
+          p[v] = (k >= 2) ? box.upper[v] : box.lower[v];
+          corners.push_back(p);
+        }
+        const Eigen::Vector3d centre = (corners[0] + corners[2]) / 2;
+        if (normal.dot(marker_from_camera.t - centre) <= 0) continue;  // faces away
+        Face f;
+        f.depth = (camera_from_marker * centre).norm();
+        const bool plate = b == 0;
+        f.grey = axis == 2 ? (plate ? 25.0f : 215.0f) : (plate ? 60.0f : float(120 + 40 * axis + 20 * side));
+        for (const Eigen::Vector3d& p : corners) {
+          const Eigen::Vector3d c = camera_from_marker * p;
+          const Eigen::Vector2d px = camera.pixel(Eigen::Vector2d(c.x() / c.z(), c.y() / c.z()));
+          // Pixel centres at integers in both images: a pixel x spans fine pixels around kScale (x + 0.5) - 0.5.
+          const double fx = kScale * (px.x() + 0.5) - 0.5, fy = kScale * (px.y() + 0.5) - 0.5;
+          f.polygon.emplace_back(int(std::lround(fx * (1 << shift))), int(std::lround(fy * (1 << shift))));
+        }
+        faces.push_back(f);
+      }
+  }
+  std::sort(faces.begin(), faces.end(), [](const Face& a, const Face& b) { return a.depth > b.depth; });
+  for (const Face& f : faces) {
+    cv::fillPoly(fine, std::vector<std::vector<cv::Point>>{f.polygon}, cv::Scalar(f.grey), cv::LINE_8, shift);
+    cv::fillPoly(fine_mask, std::vector<std::vector<cv::Point>>{f.polygon}, cv::Scalar(255), cv::LINE_8, shift);
+  }
+  Drawing d;
+  cv::resize(fine, d.image, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+  cv::resize(fine_mask, d.mask, cv::Size(width, height), 0, 0, cv::INTER_AREA);
+  cv::threshold(d.mask, d.mask, 127, 255, cv::THRESH_BINARY);
+  if (noise_sigma > 0) {
+    cv::Mat noise(height, width, CV_32F);
+    cv::RNG rng(seed);
+    rng.fill(noise, cv::RNG::NORMAL, 0, noise_sigma);
+    d.image += noise;
+  }
+  cv::GaussianBlur(d.image, d.image, cv::Size(0, 0), 0.6);
+  cv::max(d.image, 0, d.image);
+  cv::min(d.image, 255, d.image);
+  return d;
+}
+
+GrayImage to_gray(const cv::Mat& image) {
+  GrayImage g(image.cols, image.rows);
+  for (int y = 0; y < image.rows; ++y)
+    for (int x = 0; x < image.cols; ++x) g.at(x, y) = image.at<float>(y, x);
+  return g;
+}
+
+}  // namespace semtwin::mapping::testing

@@ -205,7 +205,7 @@ Eigen::Matrix3d refine_homography(const Eigen::Matrix3d& H0, const Eigen::Matrix
       const double gain = cost - cn;
       H = Hn, JtJ = JtJn, Jtr = Jtrn, cost = cn;
       lambda = std::max(lambda * 0.1, 1e-10);
-      if (gain < 1e-12 * (cost + 1e-300)) break;
+      if (gain < 1e-10 * (cost + 1e-300)) break;
     } else {
       lambda *= 10;
       if (lambda > 1e6) break;
@@ -269,6 +269,7 @@ RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matri
   };
 
   int it = 0;
+  int lo_inliers = 0;
   for (; it < needed && it < o.max_iterations; ++it) {
     int idx[4];
     for (int k = 0; k < 4; ++k) {
@@ -286,7 +287,12 @@ RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matri
     const double c = msac_cost(H, s, d, thr2, best_cost, &inl);
     if (!(c < best_cost)) continue;
     best_cost = c, best_H = H, best_inliers = inl;
-    if (o.local_optimisation && inl >= 8) local_optimise(H);
+    // LO on a so-far-best model only when its support has grown by 10 % since the last LO: the
+    // least-squares passes over all points are what costs, and small gains rarely change the answer.
+    if (o.local_optimisation && inl >= 8 && inl > 1.1 * lo_inliers) {
+      lo_inliers = inl;
+      local_optimise(H);
+    }
     update_needed();
   }
   result.iterations = it;
@@ -294,6 +300,7 @@ RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matri
 
   // Final refit on the inliers: DLT, then LM on the transfer error, then re-selection.
   Eigen::Matrix3d H = best_H;
+  std::vector<Eigen::Index> previous_inliers;
   for (int round = 0; round < 2; ++round) {
     Eigen::Matrix3d Hn;
     if (least_squares_dlt(s, d, &H, thr2, nullptr, &Hn)) {
@@ -306,11 +313,13 @@ RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matri
       std::vector<Eigen::Index> in;
       for (Eigen::Index i = 0; i < n; ++i)
         if (transfer_sq(H, s.col(i), d.col(i)) < thr2) in.push_back(i);
+      if (in == previous_inliers) break;  // the set no longer changes: the refit is done
       if (in.size() >= 4) {
         Eigen::Matrix2Xd si(2, in.size()), di(2, in.size());
         for (std::size_t k = 0; k < in.size(); ++k) si.col(k) = s.col(in[k]), di.col(k) = d.col(in[k]);
         H = refine_homography(H, si, di, 10);
       }
+      previous_inliers.swap(in);
     }
   }
 

@@ -5,8 +5,9 @@
 //    constraint);
 //  - each model is scored by the truncated quadratic sum_i min(e_i^2, t^2) of the forward transfer
 //    error e_i in dst pixels (MSAC), with early bail-out once a model is already worse than the best;
-//  - every new best model is locally optimised by iteratively re-weighted least squares on its
-//    inliers with a shrinking threshold (3t -> t; LO-RANSAC, Chum, Matas, Kittler 2003);
+//  - a new best model whose support grew by 10 % since the last local optimisation is locally
+//    optimised by iterated least squares on its inliers with a shrinking threshold (3t -> t;
+//    LO-RANSAC, Chum, Matas, Kittler 2003);
 //  - the number of iterations adapts to the best inlier ratio w: log(1 - confidence) / log(1 - w^4);
 //  - the result is refitted on its inliers by DLT and then by Levenberg-Marquardt on the forward
 //    transfer error, and the inliers are re-selected with the final H.

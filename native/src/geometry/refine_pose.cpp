@@ -40,6 +40,7 @@ struct Linearisation {
   Vec6 Jtr;
   double cost = 0;      // sum rho
   bool in_front = true;
+  Eigen::VectorXd r2;   // squared residual norm per point (valid when in_front)
 };
 
 // One pass over the points: robust cost, and (if wanted) the weighted normal equations.
@@ -47,6 +48,7 @@ void linearise(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& x, const Camer
                const RefineOptions& o, bool jacobian, Linearisation* L) {
   L->cost = 0;
   L->in_front = true;
+  if (L->r2.size() != X.cols()) L->r2.resize(X.cols());
   if (jacobian) L->JtJ.setZero(), L->Jtr.setZero();
   Eigen::Matrix<double, 6, 1> ju, jv;
   for (Eigen::Index i = 0; i < X.cols(); ++i) {
@@ -61,6 +63,7 @@ void linearise(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& x, const Camer
     const double ru = cam.fx * xn + cam.skew * yn + cam.cx - x(0, i);
     const double rv = cam.fy * yn + cam.cy - x(1, i);
     const double r2 = ru * ru + rv * rv;
+    L->r2[i] = r2;
     L->cost += rho(o.loss, r2, o.loss_scale_px);
     if (!jacobian) continue;
     const double w = weight(o.loss, r2, o.loss_scale_px);
@@ -157,17 +160,15 @@ RefinedPose refine_pose_ideal(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd&
   out.iterations = it;
   out.converged = converged;
   out.in_front = L.in_front;
-  const Eigen::Matrix2Xd r = residuals(X, x, cam, P);
-  out.errors_px = r.colwise().norm().transpose();
+  // The accepted linearisation holds the residuals at P (recomputed only if P is not valid).
+  const Eigen::VectorXd r2 = L.in_front ? L.r2 : Eigen::VectorXd(residuals(X, x, cam, P).colwise().squaredNorm().transpose());
+  out.errors_px = r2.cwiseSqrt();
   const Eigen::Index n = X.cols();
-  out.rms_px = std::sqrt(r.squaredNorm() / double(n));
+  out.rms_px = std::sqrt(r2.sum() / double(n));
   if (L.in_front && 2 * n > 6) {
     // sigma^2 from the weighted residuals; covariance of (w, v), then of (w in degrees, t).
     double wsum = 0;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const double r2 = r.col(i).squaredNorm();
-      wsum += weight(o.loss, r2, o.loss_scale_px) * r2;
-    }
+    for (Eigen::Index i = 0; i < n; ++i) wsum += weight(o.loss, r2[i], o.loss_scale_px) * r2[i];
     const double sigma2 = wsum / double(2 * n - 6);
     Eigen::LDLT<Mat6> ldlt(L.JtJ);
     if (ldlt.info() == Eigen::Success && ldlt.isPositive()) {

@@ -50,7 +50,8 @@ void linearise(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& x, const Camer
   L->in_front = true;
   if (L->r2.size() != X.cols()) L->r2.resize(X.cols());
   if (jacobian) L->JtJ.setZero(), L->Jtr.setZero();
-  Eigen::Matrix<double, 6, 1> ju, jv;
+  double ju[6], jv[6];
+  double A[21] = {0}, g[6] = {0};
   for (Eigen::Index i = 0; i < X.cols(); ++i) {
     const Eigen::Vector3d p = P.R * X.col(i) + P.t;
     if (!(p.z() > 0)) {
@@ -77,17 +78,19 @@ void linearise(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& x, const Camer
       ju[k] = cam.fx * dx[k] + cam.skew * dy[k];
       jv[k] = cam.fy * dy[k];
     }
-    // The upper triangle by hand: Eigen's 6 x 6 rank updates are not inlined here.
-    double* A = L->JtJ.data();
-    for (int c = 0; c < 6; ++c) {
+    // The upper triangle by hand into local sums (no aliasing, kept in registers): Eigen's 6 x 6
+    // rank updates are not inlined here.
+    for (int c = 0, k = 0; c < 6; ++c) {
       const double wu = w * ju[c], wv = w * jv[c];
-      for (int r = 0; r <= c; ++r) A[c * 6 + r] += wu * ju[r] + wv * jv[r];
-      L->Jtr[c] += wu * ru + wv * rv;
+      for (int r = 0; r <= c; ++r, ++k) A[k] += wu * ju[r] + wv * jv[r];
+      g[c] += wu * ru + wv * rv;
     }
   }
-  if (jacobian)
-    for (int c = 0; c < 6; ++c)
-      for (int r = c + 1; r < 6; ++r) L->JtJ(r, c) = L->JtJ(c, r);
+  if (jacobian && L->in_front)
+    for (int c = 0, k = 0; c < 6; ++c) {
+      for (int r = 0; r <= c; ++r, ++k) L->JtJ(r, c) = L->JtJ(c, r) = A[k];
+      L->Jtr[c] = g[c];
+    }
 }
 
 Pose apply_step(const Pose& P, const Vec6& d) {

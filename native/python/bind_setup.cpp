@@ -131,6 +131,19 @@ void bind_setup(py::module_& m) {
       .def_readonly("size_mm", &Light::size_mm)
       .def_readonly("color", &Light::color);
 
+  py::class_<BodyPair>(m, "BodyPair", "A pair of bodies in the set-up's collision section.")
+      .def_readonly("a", &BodyPair::a)
+      .def_readonly("b", &BodyPair::b)
+      .def_readonly("reason", &BodyPair::reason)
+      .def_readonly("distance_mm", &BodyPair::distance_mm);
+
+  py::class_<CollisionSettings>(m, "CollisionSettings",
+                                "Allow-list of body pairs never checked (besides a joint's two sides) and "
+                                "proximity warning distances (mm).")
+      .def_readonly("warning_distance_mm", &CollisionSettings::warning_distance_mm)
+      .def_readonly("allowed", &CollisionSettings::allowed)
+      .def_readonly("warnings", &CollisionSettings::warnings);
+
   py::class_<Setup>(m, "Setup", "A validated set-up description (mm, degrees).")
       .def_readonly("name", &Setup::name)
       .def_readonly("source_path", &Setup::source_path)
@@ -141,6 +154,7 @@ void bind_setup(py::module_& m) {
       .def_readonly("camera", &Setup::camera)
       .def_readonly("marker", &Setup::marker)
       .def_readonly("lights", &Setup::lights)
+      .def_readonly("collision", &Setup::collision)
       .def("material", [](const Setup& s, const std::string& n) {
         const Material* mat = s.find_material(n);
         if (!mat) throw py::key_error("no material named '" + n + "'");

@@ -227,6 +227,47 @@ Light read_light(const Node& n) {
   return l;
 }
 
+// collision: {"warning_distance_mm": 0.5,
+//             "allow": [{"bodies": [a, b], "reason": "..."}],
+//             "warnings": [{"bodies": [a, b], "distance_mm": 0.5}]}
+CollisionSettings read_collision(const Node& n, const Setup& s) {
+  n.only({"warning_distance_mm", "allow", "warnings"});
+  CollisionSettings c;
+  c.warning_distance_mm = n.number_or("warning_distance_mm", c.warning_distance_mm);
+  if (c.warning_distance_mm < 0) n.at("warning_distance_mm").fail("must not be negative");
+  auto read_pair = [&](const Node& item) {
+    const Node bodies = item.at("bodies");
+    if (bodies.size() != 2) bodies.fail("expected two body names");
+    BodyPair p;
+    p.a = bodies.at(std::size_t{0}).name();
+    p.b = bodies.at(1).name();
+    if (!s.find_body(p.a)) bodies.at(std::size_t{0}).fail("no body named '" + p.a + "'");
+    if (!s.find_body(p.b)) bodies.at(1).fail("no body named '" + p.b + "'");
+    if (p.a == p.b) bodies.fail("a body is not paired with itself");
+    return p;
+  };
+  if (n.has("allow")) {
+    const Node allow = n.at("allow");
+    for (std::size_t i = 0; i < allow.size(); ++i) {
+      allow.at(i).only({"bodies", "reason"});
+      BodyPair p = read_pair(allow.at(i));
+      p.reason = allow.at(i).string_or("reason", "");
+      c.allowed.push_back(p);
+    }
+  }
+  if (n.has("warnings")) {
+    const Node warnings = n.at("warnings");
+    for (std::size_t i = 0; i < warnings.size(); ++i) {
+      warnings.at(i).only({"bodies", "distance_mm"});
+      BodyPair p = read_pair(warnings.at(i));
+      p.distance_mm = warnings.at(i).at("distance_mm").number();
+      if (p.distance_mm < 0) warnings.at(i).at("distance_mm").fail("must not be negative");
+      c.warnings.push_back(p);
+    }
+  }
+  return c;
+}
+
 // The marker's plate and cubes become ordinary shapes of its body, so that every consumer (the
 // rig builder, collision) sees one kind of geometry.
 void add_marker_shapes(const Marker& m, Body& body) {
@@ -373,7 +414,7 @@ Setup parse_setup(const std::string& json_text, const std::string& base_dir,
   }
   const Node root(doc, "", source_name);
   root.only({"name", "units", "materials", "bodies", "joints", "frames", "camera", "marker",
-             "lights", "description"});
+             "lights", "collision", "description"});
   if (root.has("units")) {
     const Node units = root.at("units");
     units.only({"length", "angle"});
@@ -433,6 +474,7 @@ Setup parse_setup(const std::string& json_text, const std::string& base_dir,
 
   validate_references(s, root);
   validate_tree(s, root);
+  if (root.has("collision")) s.collision = read_collision(root.at("collision"), s);
   for (Body& b : s.bodies)
     if (b.name == s.marker.body) add_marker_shapes(s.marker, b);
   if (!s.find_frame("marker")) s.frames.push_back({"marker", s.marker.body, Eigen::Isometry3d::Identity()});

@@ -113,6 +113,22 @@ struct Light {
   Eigen::Vector3d color{1, 1, 1};
 };
 
+// Which body pairs the collision world checks and when it warns. A joint's two sides are never
+// checked against each other (they touch by construction); `allowed` lists further pairs that are
+// rigidly joined or always in contact by design, each with the reason. Every other pair is checked,
+// and warns when closer than its entry in `warnings` or else warning_distance_mm.
+struct BodyPair {
+  std::string a, b;
+  std::string reason;  // allow-list only: why the pair may touch
+  double distance_mm = 0;  // warnings only: the pair's warning distance
+};
+
+struct CollisionSettings {
+  double warning_distance_mm = 0.5;  // default proximity warning distance
+  std::vector<BodyPair> allowed;
+  std::vector<BodyPair> warnings;
+};
+
 struct Setup {
   std::string name;
   std::string source_path;  // file it was read from, empty if from a string
@@ -123,6 +139,7 @@ struct Setup {
   Camera camera;
   Marker marker;
   std::vector<Light> lights;
+  CollisionSettings collision;
 
   const Body* find_body(const std::string& name) const;
   const Joint* find_joint(const std::string& name) const;

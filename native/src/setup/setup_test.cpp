@@ -157,5 +157,58 @@ TEST(SetupFile, StructuralErrors) {
   EXPECT_THROW(load_setup("/nonexistent/setup.json"), InvalidInput);
 }
 
+
+TEST(SetupFile, CollisionSection) {
+  nlohmann::json doc = reference_json();
+  doc["collision"] = {{"warning_distance_mm", 1.5},
+                      {"allow", {{{"bodies", {"frame", "stage_rotation"}}, {"reason", "bolted"}}}},
+                      {"warnings", {{{"bodies", {"left_probe", "marker"}}, {"distance_mm", 0.25}}}}};
+  const semtwin::Setup s = parse_setup(doc.dump(), std::string(SEMTWIN_SOURCE_DIR) + "/scenes", "edited.json");
+  EXPECT_DOUBLE_EQ(s.collision.warning_distance_mm, 1.5);
+  ASSERT_EQ(s.collision.allowed.size(), 1u);
+  EXPECT_EQ(s.collision.allowed[0].a, "frame");
+  EXPECT_EQ(s.collision.allowed[0].b, "stage_rotation");
+  EXPECT_EQ(s.collision.allowed[0].reason, "bolted");
+  ASSERT_EQ(s.collision.warnings.size(), 1u);
+  EXPECT_EQ(s.collision.warnings[0].b, "marker");
+  EXPECT_DOUBLE_EQ(s.collision.warnings[0].distance_mm, 0.25);
+
+  doc = reference_json();
+  doc.erase("collision");
+  const semtwin::Setup bare = parse_setup(doc.dump(), std::string(SEMTWIN_SOURCE_DIR) + "/scenes", "edited.json");
+  EXPECT_TRUE(bare.collision.allowed.empty());
+  EXPECT_DOUBLE_EQ(bare.collision.warning_distance_mm, 0.5);
+}
+
+TEST(SetupFile, CollisionErrorsNameTheField) {
+  nlohmann::json doc = reference_json();
+  doc["collision"] = {{"allow", {{{"bodies", {"frame", "stage_x"}}},
+                                 {{"bodies", {"frame", "stage_x"}}},
+                                 {{"bodies", {"x", "stage_x"}}}}}};
+  EXPECT_NE(error_of(doc).find("collision.allow[2].bodies[0]: no body named 'x'"), std::string::npos) << error_of(doc);
+
+  doc["collision"] = {{"allow", {{{"bodies", {"frame"}}}}}};
+  EXPECT_NE(error_of(doc).find("collision.allow[0].bodies: expected two body names"), std::string::npos) << error_of(doc);
+
+  doc["collision"] = {{"allow", {{{"bodies", {"frame", "frame"}}}}}};
+  EXPECT_NE(error_of(doc).find("collision.allow[0].bodies: a body is not paired with itself"), std::string::npos)
+      << error_of(doc);
+
+  doc["collision"] = {{"warnings", {{{"bodies", {"left_probe", "marker"}}, {"distance_mm", -1}}}}};
+  EXPECT_NE(error_of(doc).find("collision.warnings[0].distance_mm: must not be negative"), std::string::npos)
+      << error_of(doc);
+
+  doc["collision"] = {{"warnings", {{{"bodies", {"left_probe", "marker"}}}}}};
+  EXPECT_NE(error_of(doc).find("collision.warnings[0]: missing required field 'distance_mm'"), std::string::npos)
+      << error_of(doc);
+
+  doc["collision"] = {{"warning_distance_mm", -0.1}};
+  EXPECT_NE(error_of(doc).find("collision.warning_distance_mm: must not be negative"), std::string::npos)
+      << error_of(doc);
+
+  doc["collision"] = {{"alow", nlohmann::json::array()}};
+  EXPECT_NE(error_of(doc).find("collision: unknown field 'alow'"), std::string::npos) << error_of(doc);
+}
+
 }  // namespace
 }  // namespace semtwin

@@ -24,6 +24,7 @@ except ImportError as error:  # the extension is built into this folder by CMake
     ) from error
 
 from ._native import (  # noqa: E402  (re-exported API)
+    CollisionWorld,
     Error,
     Kinematics,
     Setup,

@@ -9,5 +9,6 @@ namespace semtwin::python {
 void bind_errors(pybind11::module_& m);
 void bind_setup(pybind11::module_& m);
 void bind_kinematics(pybind11::module_& m);
+void bind_collision(pybind11::module_& m);
 
 }  // namespace semtwin::python

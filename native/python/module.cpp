@@ -5,4 +5,5 @@ PYBIND11_MODULE(_native, m) {
   semtwin::python::bind_errors(m);
   semtwin::python::bind_setup(m);
   semtwin::python::bind_kinematics(m);
+  semtwin::python::bind_collision(m);
 }

@@ -160,8 +160,26 @@ double CollisionWorld::box_distance(int a, int b, const State& s) const {
 // frame, and those of a (mesh, sphere) pair in the mesh's and the sphere's own frames; so the mesh
 // always goes first, and for a sphere the mesh's point is taken in whichever frame puts it the
 // distance plus the radius from the sphere's centre, and the sphere's point on the line to it.
+bool CollisionWorld::uses_gjk(int shape_a, int shape_b) const {
+  const ShapeGeometry& a = shapes_[shape_a];
+  const ShapeGeometry& b = shapes_[shape_b];
+  return (a.frustum || b.frustum) && !a.is_mesh && !b.is_mesh;
+}
+
 PairDistance CollisionWorld::shape_pair_distance(int shape_a, int shape_b, const State& s) const {
-  const bool swap = shapes_[shape_b].is_mesh && !shapes_[shape_a].is_mesh;
+  if (uses_gjk(shape_a, shape_b)) {
+    ConvexSolid a = shapes_[shape_a].solid, b = shapes_[shape_b].solid;
+    a.chamber_from_solid = s.chamber_from_shapes[shape_a];
+    b.chamber_from_solid = s.chamber_from_shapes[shape_b];
+    const GjkResult g = gjk_distance(a, b);
+    PairDistance d;
+    d.colliding = g.intersecting;
+    d.distance_mm = g.distance;
+    d.point_a = g.point_a;
+    d.point_b = g.point_b;
+    return d;
+  }
+  const bool swap = shapes_[shape_b].bvh && !shapes_[shape_a].bvh;
   const int first = swap ? shape_b : shape_a, second = swap ? shape_a : shape_b;
   const ShapeGeometry& g1 = shapes_[first];
   const ShapeGeometry& g2 = shapes_[second];
@@ -184,7 +202,7 @@ PairDistance CollisionWorld::shape_pair_distance(int shape_a, int shape_b, const
       }
     }
   }
-  if (!d.colliding && g1.is_mesh && g2.type == ShapeType::Sphere) {
+  if (!d.colliding && g1.bvh && g2.type == ShapeType::Sphere) {
     const Eigen::Vector3d centre = t2.translation();
     const double reach = d.distance_mm + g2.sphere_radius;
     const Eigen::Vector3d as_local = t1 * p1;
@@ -202,8 +220,17 @@ double CollisionWorld::point_shape_distance(const Eigen::Vector3d& p, int shape,
   static const fcl::Sphere<double> probe(kProbe);
   fcl::Transform3<double> at = fcl::Transform3<double>::Identity();
   at.translation() = p;
+  if (shapes_[shape].frustum) {
+    ConvexSolid solid = shapes_[shape].solid, point;
+    solid.chamber_from_solid = s.chamber_from_shapes[shape];
+    point.kind = ConvexSolid::Kind::Sphere;  // of radius 0
+    point.chamber_from_solid = Eigen::Translation3d(p) * Eigen::Isometry3d::Identity();
+    const GjkResult g = gjk_distance(point, solid);
+    closest = g.intersecting ? p : g.point_b;
+    return g.distance;
+  }
   const fcl::Transform3<double> pose(s.chamber_from_shapes[shape].matrix());
-  const bool mesh = shapes_[shape].is_mesh;
+  const bool mesh = shapes_[shape].bvh;
   const fcl::CollisionGeometry<double>* g = shapes_[shape].geometry.get();
   fcl::DistanceResult<double> result;
   if (mesh) fcl::distance(g, pose, &probe, at, distance_request(), result);
@@ -278,37 +305,47 @@ double CollisionWorld::pair_distance(int a, int b, const State& s, double stop_a
   return bound;
 }
 
+bool CollisionWorld::shapes_collide(int i, int k, const State& s, Eigen::Vector3d& point, double& depth) const {
+  depth = 0;
+  if (uses_gjk(i, k)) {
+    const PairDistance d = shape_pair_distance(i, k, s);
+    point = d.point_a;
+    return d.colliding;
+  }
+  const bool swap = shapes_[k].bvh && !shapes_[i].bvh;
+  const int first = swap ? k : i, second = swap ? i : k;
+  fcl::CollisionResult<double> hit;
+  fcl::collide(shapes_[first].geometry.get(), fcl::Transform3<double>(s.chamber_from_shapes[first].matrix()),
+               shapes_[second].geometry.get(), fcl::Transform3<double>(s.chamber_from_shapes[second].matrix()),
+               collision_request(), hit);
+  if (!hit.isCollision()) return false;
+  point = s.chamber_from_shapes[first].translation();
+  if (hit.numContacts() > 0) {
+    point = hit.getContact(0).pos;
+    depth = std::max(0.0, hit.getContact(0).penetration_depth);
+  }
+  return true;
+}
+
 std::vector<PairDistance> CollisionWorld::colliding_pairs(const State& s) const {
   std::vector<PairDistance> out;
-  const fcl::CollisionRequest<double> request = collision_request();
   for (const auto& [a, b] : checked_) {
     if (box_distance(a, b, s) > 0) continue;
-    for (int i = shape_begin_[a]; i < shape_begin_[a + 1]; ++i) {
-      bool hit_found = false;
-      for (int k = shape_begin_[b]; k < shape_begin_[b + 1] && !hit_found; ++k) {
+    bool found = false;
+    for (int i = shape_begin_[a]; i < shape_begin_[a + 1] && !found; ++i)
+      for (int k = shape_begin_[b]; k < shape_begin_[b + 1] && !found; ++k) {
         if (gap(s.shape_boxes[i], s.shape_boxes[k]) > 0) continue;
-        const bool swap = shapes_[k].is_mesh && !shapes_[i].is_mesh;
-        const int first = swap ? k : i, second = swap ? i : k;
-        fcl::CollisionResult<double> hit;
-        fcl::collide(shapes_[first].geometry.get(), fcl::Transform3<double>(s.chamber_from_shapes[first].matrix()),
-                     shapes_[second].geometry.get(), fcl::Transform3<double>(s.chamber_from_shapes[second].matrix()),
-                     request, hit);
-        if (!hit.isCollision()) continue;
         PairDistance d;
+        if (!shapes_collide(i, k, s, d.point_a, d.depth_mm)) continue;
         d.a = a;
         d.b = b;
         d.distance_mm = 0;
         d.colliding = true;
-        if (hit.numContacts() > 0) {
-          d.point_a = d.point_b = hit.getContact(0).pos;
-          d.depth_mm = std::max(0.0, hit.getContact(0).penetration_depth);
-        }
+        d.point_b = d.point_a;
         fill_names(d);
         out.push_back(d);
-        hit_found = true;
+        found = true;
       }
-      if (hit_found) break;
-    }
   }
   return out;
 }

@@ -144,6 +144,8 @@ class CollisionWorld {
 
  private:
   PairDistance shape_pair_distance(int shape_a, int shape_b, const State& s) const;
+  bool uses_gjk(int shape_a, int shape_b) const;  // pairs with a truncated cone and no mesh file
+  bool shapes_collide(int shape_a, int shape_b, const State& s, Eigen::Vector3d& point, double& depth) const;
   PairDistance body_distance(int a, int b, const State& s, double stop_above, bool exact_points = true) const;
   // Distance from a point to one shape (0 inside it) and the shape's nearest point.
   double point_shape_distance(const Eigen::Vector3d& p, int shape, const State& s, Eigen::Vector3d& closest) const;

@@ -108,11 +108,8 @@ TEST(CollisionWorld, CylinderConeAndTruncatedConeAboveAFloor) {
     EXPECT_NEAR((d.point_a - Eigen::Vector3d(-30, 0, 5 + v)).norm(), 0, 1e-6);  // the point
   }
   EXPECT_NEAR(w.distance(w.body_index("frustum"), floor).distance_mm, 4.0, 1e-9);  // flat bottom: exact
-  // The slanted side is a circumscribing prism: never farther than the true solid, at most the
-  // tolerance nearer.
-  const double side = w.distance(w.body_index("frustum"), w.body_index("wall")).distance_mm;
-  EXPECT_LE(side, 2.0 + 1e-9);
-  EXPECT_GE(side, 2.0 - options.frustum_tolerance_mm - 1e-9);
+  // Against primitives a truncated cone is exact: its bottom rim is 2 mm from the wall.
+  EXPECT_NEAR(w.distance(w.body_index("frustum"), w.body_index("wall")).distance_mm, 2.0, 1e-9);
 }
 
 // A mesh cube (2 mm, from an OBJ file) against spheres before and after it in the body list, a box
@@ -250,6 +247,36 @@ TEST(ReferenceScene, StageTiltedIntoTheColumnAndDetector) {
   const auto z3_45 = with({{"stage.z", 3}, {"stage.tilt", 45}});
   EXPECT_TRUE(has(z3_45, "column", "marker"));
   EXPECT_TRUE(has(z3_45, "column", "left_base"));
+}
+
+// Found by the consistency test below: with FCL's polytope for the column's cone this was reported
+// 0.36 mm apart while the marker's corner is inside the cone.
+TEST(ReferenceScene, MarkerCuttingIntoTheColumnConeCollides) {
+  const semtwin::Setup setup = load_setup(kReference);
+  const CollisionWorld w(setup);
+  const Configuration q =
+      at(w, {{"stage.z", 4.321}, {"stage.tilt", 43.111}, {"stage.y", 24.182}, {"stage.x", 1.682}, {"stage.rz", 213.484}});
+  const KinematicTree& k = w.kinematics();
+  // Sample the marker's box surfaces against the cone's closed form (radius 6 at z = 0 to 35 at 30).
+  bool inside = false;
+  const Eigen::Isometry3d chamber_from_marker = k.chamber_from_body("marker", q);
+  for (const Shape& sh : setup.find_body("marker")->shapes)
+    for (int face = 0; face < 6 && !inside; ++face)
+      for (double u = -1; u <= 1 && !inside; u += 0.05)
+        for (double v = -1; v <= 1 && !inside; v += 0.05) {
+          Eigen::Vector3d p;
+          const int axis = face / 2;
+          p[axis] = (face % 2 ? 0.5 : -0.5) * sh.size[axis];
+          p[(axis + 1) % 3] = 0.5 * u * sh.size[(axis + 1) % 3];
+          p[(axis + 2) % 3] = 0.5 * v * sh.size[(axis + 2) % 3];
+          const Eigen::Vector3d c = chamber_from_marker * sh.body_from_shape * p;
+          inside = c.z() >= 0 && c.z() <= 30 && std::hypot(c.x(), c.y()) < 6 + 29 * c.z() / 30;
+        }
+  ASSERT_TRUE(inside);
+  EXPECT_TRUE(has(colliding(w, {{"stage.z", 4.321}, {"stage.tilt", 43.111}, {"stage.y", 24.182}, {"stage.x", 1.682},
+                                {"stage.rz", 213.484}}),
+                  "column", "marker"));
+  EXPECT_TRUE(w.distance(w.body_index("column"), w.body_index("marker"), w.pose(q)).colliding);
 }
 
 TEST(ReferenceScene, ProbesCrossed) {

@@ -71,11 +71,15 @@ ShapeGeometry make_shape_geometry(const Shape& shape, double frustum_tolerance_m
       g.geometry = std::make_shared<fcl::Box<double>>(shape.size.x(), shape.size.y(), shape.size.z());
       g.local_box = Eigen::AlignedBox3d(-shape.size / 2, shape.size / 2);
       g.bounding_radius = shape.size.norm() / 2;
+      g.solid.kind = ConvexSolid::Kind::Box;
+      g.solid.half_size = shape.size / 2;
       break;
     }
     case ShapeType::Sphere: {
       g.geometry = std::make_shared<fcl::Sphere<double>>(shape.radius);
       g.sphere_radius = shape.radius;
+      g.solid.kind = ConvexSolid::Kind::Sphere;
+      g.solid.radius = shape.radius;
       g.local_box = Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-shape.radius), Eigen::Vector3d::Constant(shape.radius));
       g.bounding_radius = shape.radius;
       break;
@@ -86,6 +90,10 @@ ShapeGeometry make_shape_geometry(const Shape& shape, double frustum_tolerance_m
       const double r1 = shape.type == ShapeType::Cylinder ? shape.radius : shape.radius_top;
       const double h = shape.height;
       double r_box = std::max(r0, r1);
+      g.solid.kind = ConvexSolid::Kind::Frustum;
+      g.solid.r0 = r0;
+      g.solid.r1 = r1;
+      g.solid.half_height = h / 2;
       if (r1 == r0) {
         g.geometry = std::make_shared<fcl::Cylinder<double>>(r0, h);
       } else if (r1 == 0) {
@@ -95,7 +103,7 @@ ShapeGeometry make_shape_geometry(const Shape& shape, double frustum_tolerance_m
         const TriangleMesh prism = frustum(r0, r1, h, g.polygon_sides);
         g.vertices = prism.vertices;
         g.geometry = bvh(prism);
-        g.is_mesh = true;
+        g.bvh = g.frustum = true;
         r_box /= std::cos(M_PI / g.polygon_sides);
       }
       g.local_box = Eigen::AlignedBox3d(Eigen::Vector3d(-r_box, -r_box, -h / 2), Eigen::Vector3d(r_box, r_box, h / 2));
@@ -105,7 +113,7 @@ ShapeGeometry make_shape_geometry(const Shape& shape, double frustum_tolerance_m
     case ShapeType::Mesh: {
       const TriangleMesh mesh = load_mesh(shape.mesh_file, shape.mesh_scale);
       g.geometry = bvh(mesh);
-      g.is_mesh = true;
+      g.is_mesh = g.bvh = true;
       g.local_box.setEmpty();
       for (const Eigen::Vector3d& v : mesh.vertices) {
         g.local_box.extend(v);

@@ -1,9 +1,11 @@
-// One solid of a body as FCL geometry (internal to the collision area: only .cpp files include it).
-// Boxes, spheres, cylinders and cones with a point top are FCL's exact primitives; a truncated cone
-// (radius_top > 0) is the triangle mesh of a prism of many sides circumscribing it, so it is never
-// smaller than the true solid and larger by at most the requested tolerance; mesh files are triangle
-// soups. Meshes sit in a bounding-volume hierarchy and are surfaces: a solid wholly inside one
-// without touching its surface is not a collision (motion limiting never lets a body get there).
+// One solid of a body as collision geometry (internal to the collision area: only .cpp files include
+// it). Boxes, spheres, cylinders and cones with a point top are FCL's exact primitives; every
+// primitive is also a ConvexSolid for semtwin's own GJK, which is what pairs with a truncated cone
+// use (exact: FCL has no such primitive, and FCL 0.7's GJK misses collisions of a polytope standing
+// in for one, see the tests). Against a mesh file, a truncated cone is the triangle mesh of a prism
+// circumscribing it (larger by at most the tolerance). Meshes sit in a bounding-volume hierarchy and
+// are surfaces: a solid wholly inside a mesh without touching its surface is not a collision
+// (motion limiting never lets a body get there).
 #pragma once
 
 #include <fcl/geometry/collision_geometry.h>
@@ -12,6 +14,7 @@
 #include <memory>
 #include <vector>
 
+#include "collision/gjk.hpp"
 #include "setup/setup.hpp"
 
 namespace semtwin {
@@ -20,7 +23,10 @@ struct ShapeGeometry {
   std::shared_ptr<fcl::CollisionGeometry<double>> geometry;
   Eigen::Isometry3d body_from_shape = Eigen::Isometry3d::Identity();
   ShapeType type = ShapeType::Box;
-  bool is_mesh = false;           // mesh files and truncated cones
+  bool is_mesh = false;   // a mesh file
+  bool bvh = false;       // `geometry` is a triangle mesh: mesh files, and truncated cones' prisms
+  bool frustum = false;   // a truncated cone: measured against primitives with `solid`
+  ConvexSolid solid;      // primitives, in the shape's frame
   double sphere_radius = 0;      // sphere only
   double bounding_radius = 0;    // of every point of the solid about the shape's origin, mm
   Eigen::AlignedBox3d local_box;  // in the shape's frame

@@ -25,7 +25,7 @@ TEST(ShapeGeometry, PrimitivesAndTruncatedCones) {
   cone.height = 30;
   const ShapeGeometry g = make_shape_geometry(cone, 0.002);
   ASSERT_GT(g.polygon_sides, 32);
-  EXPECT_TRUE(g.is_mesh);
+  EXPECT_TRUE(g.frustum && g.bvh && !g.is_mesh);
   // Every edge of each ring touches its circle at its middle: the prism holds the true solid.
   const auto& v = g.vertices;
   ASSERT_EQ(v.size(), 2u * g.polygon_sides);

@@ -10,7 +10,7 @@ namespace semtwin {
 Eigen::Vector3d ConvexSolid::support(const Eigen::Vector3d& d) const {
   const Eigen::Matrix3d& R = chamber_from_solid.linear();
   const Eigen::Vector3d local = R.transpose() * d;
-  Eigen::Vector3d p;
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
   switch (kind) {
     case Kind::Box:
       p = Eigen::Vector3d(local.x() >= 0 ? half_size.x() : -half_size.x(), local.y() >= 0 ? half_size.y() : -half_size.y(),

@@ -110,6 +110,21 @@ void nearest_on_triangle(Simplex& s, int i, int j, int k) {
 // nearest point on the faces that face the origin.
 bool nearest_on_tetrahedron(Simplex& s) {
   static constexpr int faces[4][4] = {{0, 1, 2, 3}, {0, 1, 3, 2}, {0, 2, 3, 1}, {1, 2, 3, 0}};
+  // The origin's barycentric weights: inside only if the tetrahedron has volume and they are all
+  // non-negative. A flat one (rounding can make every face seem to face away from the origin) is
+  // searched face by face.
+  Eigen::Matrix3d m;
+  m << s.v[1].w - s.v[0].w, s.v[2].w - s.v[0].w, s.v[3].w - s.v[0].w;
+  const double scale = std::max({m.col(0).norm(), m.col(1).norm(), m.col(2).norm()});
+  const double volume = m.determinant();
+  if (std::abs(volume) > 1e-9 * scale * scale * scale) {
+    const Eigen::Vector3d l = m.inverse() * (-s.v[0].w);
+    const double l0 = 1 - l.sum();
+    if (l0 >= 0 && (l.array() >= 0).all()) {
+      s.weight = {l0, l.x(), l.y(), l.z()};
+      return false;
+    }
+  }
   bool outside_any = false;
   double best = std::numeric_limits<double>::infinity();
   Simplex best_simplex;
@@ -119,7 +134,7 @@ bool nearest_on_tetrahedron(Simplex& s) {
     const double origin_side = n.dot(-a), other_side = n.dot(s.v[f[3]].w - a);
     // The origin is beyond this face if it lies on the side away from the fourth vertex (a flat
     // tetrahedron has every face facing it).
-    if (origin_side * other_side > 0) continue;
+    if (std::abs(volume) > 1e-9 * scale * scale * scale && origin_side * other_side > 0) continue;
     outside_any = true;
     Simplex t = s;
     nearest_on_triangle(t, f[0], f[1], f[2]);
@@ -129,7 +144,17 @@ bool nearest_on_tetrahedron(Simplex& s) {
       best_simplex = t;
     }
   }
-  if (!outside_any) return false;
+  if (!outside_any) {  // on the boundary by rounding: the nearest face is at (about) zero anyway
+    for (const auto& f : faces) {
+      Simplex t = s;
+      nearest_on_triangle(t, f[0], f[1], f[2]);
+      const double d = t.closest().squaredNorm();
+      if (d < best) {
+        best = d;
+        best_simplex = t;
+      }
+    }
+  }
   s = best_simplex;
   return true;
 }
@@ -172,12 +197,7 @@ GjkResult gjk_distance(const ConvexSolid& a, const ConvexSolid& b, double tolera
     const Simplex before = s;
     if (s.size == 2) nearest_on_segment(s, 0, 1);
     else if (s.size == 3) nearest_on_triangle(s, 0, 1, 2);
-    else if (!nearest_on_tetrahedron(s)) {
-      // The origin inside the tetrahedron: its barycentric weights give a point in both solids.
-      Eigen::Matrix3d m;
-      m << s.v[1].w - s.v[0].w, s.v[2].w - s.v[0].w, s.v[3].w - s.v[0].w;
-      const Eigen::Vector3d l = m.colPivHouseholderQr().solve(-s.v[0].w);
-      s.weight = {1 - l.sum(), l.x(), l.y(), l.z()};
+    else if (!nearest_on_tetrahedron(s)) {  // the origin inside: weights give a point in both solids
       r.intersecting = true;
       break;
     }

@@ -212,6 +212,51 @@ TEST(MotionLimit, ApproachSpeedBoundHoldsOnTheReferenceScene) {
   EXPECT_GT(tightest, 0.3);  // the bound is not uselessly loose either
 }
 
+// Random moves of every joint at once from collision-free starts: no configuration on the way to the
+// limiter's result collides (checked densely), and a stopped move is stopped at contact.
+TEST(ReferenceMotion, RandomMovesNeverPassThroughAnything) {
+  const CollisionWorld w(load_setup(kReference));
+  const KinematicTree& k = w.kinematics();
+  std::mt19937 rng(3);
+  int tried = 0, stopped = 0;
+  MotionOptions o;
+  o.quantise = false;
+  while (tried < 12) {
+    Configuration from(k.dof()), to(k.dof());
+    for (int i = 0; i < k.dof(); ++i) {
+      std::uniform_real_distribution<double> u(k.joint(i).lower, k.joint(i).upper);
+      from[i] = u(rng);
+      to[i] = u(rng);
+    }
+    if (!w.colliding_pairs(w.pose(from)).empty()) continue;
+    ++tried;
+    const MotionLimit r = limit_motion(w, from, to, o);
+    for (int i = 0; i <= 1000; ++i) {
+      const double s = r.fraction * i / 1000;
+      Configuration q = from + s * (to - from);
+      for (int j = 0; j < k.dof(); ++j)
+        if (k.joint(j).wraps) {  // the short way round, as the limiter goes
+          double d = std::fmod(to[j] - from[j], 360.0);
+          if (d > 180) d -= 360;
+          if (d < -180) d += 360;
+          q[j] = from[j] + s * d;
+        }
+      const auto hits = w.colliding_pairs(w.pose(k.wrapped(q)));
+      std::string names;
+      for (const PairDistance& d : hits) names += d.body_a + "-" + d.body_b + " ";
+      ASSERT_TRUE(hits.empty()) << "path " << tried << " at s = " << s << " of " << r.fraction << ": " << names
+                                << (r.reached ? "reached" : "stopped by " + w.body_names()[r.stopped_a] + "-" + w.body_names()[r.stopped_b])
+                                << "\nfrom " << from.transpose() << "\nto   " << to.transpose();
+    }
+    if (!r.reached) {
+      ++stopped;
+      EXPECT_LE(r.distance_mm, o.tolerance_mm + 1e-9);
+      EXPECT_FALSE(r.exhausted);
+    }
+  }
+  EXPECT_GT(stopped, 3);  // most random moves in a crowded chamber hit something
+}
+
 TEST(ReferenceMotion, ProbeLoweredOntoTheMarkerStopsAtContact) {
   const CollisionWorld w(load_setup(kReference));
   // From a lifted probe over a gap between cubes (left.c = 5), left.b tips it down towards the plate.

@@ -10,6 +10,8 @@
 #include <cmath>
 #include <random>
 
+#include "collision/shape_geometry.hpp"
+
 namespace semtwin {
 namespace {
 
@@ -163,6 +165,44 @@ TEST(Gjk, AgreesWithFclOnPrimitives) {
     EXPECT_NEAR(r.distance, result.min_distance, 1e-6) << i << " kind " << kind;
   }
   EXPECT_GT(compared, 100);
+}
+
+// Truncated cones against boxes, checked independently: FCL's distance from the box to a
+// circumscribing prism mesh of ~300 sides (its triangle tests) must be at most the exact distance and
+// short of it by at most the prism's tolerance.
+TEST(Gjk, TruncatedConesAgainstBoxesAgreeWithAFinePrism) {
+  Shape cone;
+  cone.type = ShapeType::Cone;
+  cone.radius = 2;
+  cone.radius_top = 0.3;
+  cone.height = 5;
+  const double tolerance = 1e-4;
+  const ShapeGeometry prism = make_shape_geometry(cone, tolerance);
+  ASSERT_TRUE(prism.bvh);
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> u(-1, 1);
+  fcl::DistanceRequest<double> request(true);
+  request.gjk_solver_type = fcl::GST_INDEP;
+  int apart = 0;
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::Isometry3d pc = pose({0, 0, 0}, 3 * u(rng), {u(rng), u(rng), u(rng) + 1.2});
+    const Eigen::Isometry3d pb = pose({5 * u(rng), 5 * u(rng), 5 * u(rng)}, 3 * u(rng), {u(rng) + 1.2, u(rng), u(rng)});
+    const Eigen::Vector3d size(2 + u(rng), 1 + 0.5 * u(rng), 3 + u(rng));
+    const GjkResult r = gjk_distance(frustum(2, 0.3, 5, pc), box(size, pb));
+    const fcl::Box<double> b(size.x(), size.y(), size.z());
+    fcl::DistanceResult<double> result;
+    fcl::distance(prism.geometry.get(), fcl::Transform3<double>(pc.matrix()), &b, fcl::Transform3<double>(pb.matrix()),
+                  request, result);
+    const double mesh = std::max(0.0, result.min_distance);
+    if (r.intersecting) {
+      EXPECT_LE(mesh, 1e-9) << i;  // the prism holds the solid: it collides too (or touches)
+      continue;
+    }
+    ++apart;
+    EXPECT_LE(mesh, r.distance + 1e-7) << i;
+    EXPECT_GE(mesh, r.distance - tolerance - 1e-7) << i;
+  }
+  EXPECT_GT(apart, 100);
 }
 
 }  // namespace

@@ -28,7 +28,7 @@ struct PairDistance {
   std::string body_a, body_b;
   double distance_mm = std::numeric_limits<double>::infinity();
   bool colliding = false;
-  double depth_mm = 0;  // colliding only: penetration depth as FCL estimates it
+  double depth_mm = 0;  // colliding only: FCL's penetration depth estimate where it gives one, else 0
   Eigen::Vector3d point_a = Eigen::Vector3d::Zero(), point_b = Eigen::Vector3d::Zero();  // chamber, mm
 };
 
@@ -52,7 +52,8 @@ struct Measurement {
 };
 
 struct CollisionWorldOptions {
-  // Truncated cones become circumscribing prisms whose corners stand out by at most this much.
+  // Against mesh files, truncated cones are circumscribing prisms whose corners stand out by at most
+  // this much (against everything else they are exact).
   double frustum_tolerance_mm = 0.01;
 };
 

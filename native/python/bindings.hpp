@@ -13,5 +13,6 @@ void bind_sensor(pybind11::module_& m);
 void bind_geometry(pybind11::module_& m);
 void bind_features(pybind11::module_& m);
 void bind_mapping(pybind11::module_& m);
+void bind_collision(pybind11::module_& m);
 
 }  // namespace semtwin::python

@@ -9,4 +9,5 @@ PYBIND11_MODULE(_native, m) {
   semtwin::python::bind_geometry(m);
   semtwin::python::bind_features(m);
   semtwin::python::bind_mapping(m);
+  semtwin::python::bind_collision(m);
 }

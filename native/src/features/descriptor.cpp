@@ -27,6 +27,23 @@ const std::array<float, kPoints * kPoints>& weights() {
   return table;
 }
 
+// ceil() of each cell's box bounds along a row; branch-free so that it vectorises.
+__attribute__((target_clones("avx2", "default"))) void cell_boxes(float x, float y, float ux, float uy, float width,
+                                                                  int* x0, int* x1, int* y0, int* y1) {
+  for (int a = 0; a < kDescriptorCells; ++a) {
+    const float px = x + a * ux, py = y + a * uy;
+    // ceil(t) = -floor(-t), floor by truncation corrected for negatives.
+    auto ceil_int = [](float t) {
+      const int i = static_cast<int>(t);
+      return i + (t > static_cast<float>(i));
+    };
+    x0[a] = ceil_int(px);
+    x1[a] = ceil_int(px + width);
+    y0[a] = ceil_int(py);
+    y1[a] = ceil_int(py + width);
+  }
+}
+
 }  // namespace
 
 void descriptor_cells(const IntegralImage& integral, const Feature& f, float* cells) {
@@ -45,17 +62,30 @@ void descriptor_cells(const IntegralImage& integral, const Feature& f, float* ce
   float reciprocal[2][2];
   for (int i = 0; i < 2; ++i)
     for (int j = 0; j < 2; ++j) reciprocal[i][j] = unit / static_cast<float>((base + i) * (base + j));
+  const std::uint32_t* table = integral.row(0);
+  const int stride = static_cast<int>(integral.stride());
   for (int b = 0; b < kDescriptorCells; ++b) {
     const double v = (b - 10) * s;
-    // Cell centre (x, y) moves by (c s, n s) along a row; ceil(t) = -floor(-t).
-    double x = f.x - c * 10 * s - n * v - half;
-    double y = f.y - n * 10 * s + c * v - half;
-    for (int a = 0; a < kDescriptorCells; ++a, x += c * s, y += n * s) {
-      const int x0 = -fast_floor(-x), x1 = -fast_floor(-(x + 2 * half));
-      const int y0 = -fast_floor(-y), y1 = -fast_floor(-(y + 2 * half));
-      const int wx = std::min(std::max(x1 - x0 - base, 0), 1), wy = std::min(std::max(y1 - y0 - base, 0), 1);
-      const std::int32_t sum = inside ? integral.box(x0, y0, x1, y1) : integral.box_clamped(x0, y0, x1, y1);
-      cells[b * kDescriptorCells + a] = static_cast<float>(sum) * reciprocal[wx][wy];
+    // Pass 1, vectorisable: the boxes of the row's 21 cells. Cell a's centre is
+    // (x + a c s, y + a n s); its box spans the pixels with centres within half of it.
+    const float x = static_cast<float>(f.x - c * 10 * s - n * v - half);
+    const float y = static_cast<float>(f.y - n * 10 * s + c * v - half);
+    const float ux = static_cast<float>(c * s), uy = static_cast<float>(n * s), width = static_cast<float>(2 * half);
+    int x0[kDescriptorCells], x1[kDescriptorCells], y0[kDescriptorCells], y1[kDescriptorCells];
+    cell_boxes(x, y, ux, uy, width, x0, x1, y0, y1);
+    // Pass 2: four look-ups per cell.
+    float* out = cells + b * kDescriptorCells;
+    for (int a = 0; a < kDescriptorCells; ++a) {
+      const int wx = std::min(std::max(x1[a] - x0[a] - base, 0), 1), wy = std::min(std::max(y1[a] - y0[a] - base, 0), 1);
+      std::int32_t sum;
+      if (inside) {
+        const std::uint32_t* top = table + y0[a] * stride;
+        const std::uint32_t* bottom = table + y1[a] * stride;
+        sum = static_cast<std::int32_t>(bottom[x1[a]] - bottom[x0[a]] - top[x1[a]] + top[x0[a]]);
+      } else {
+        sum = integral.box_clamped(x0[a], y0[a], x1[a], y1[a]);
+      }
+      out[a] = static_cast<float>(sum) * reciprocal[wx][wy];
     }
   }
 }

@@ -261,7 +261,11 @@ std::vector<Feature> detect_fast_hessian(const IntegralImage& integral, const Su
         const float* row = &layers[l].det[static_cast<std::size_t>(j) * layers[l].cols];
         for (int i = search.x0; i < search.x1; ++i) {
           const float value = row[i];
-          if (!(value > threshold) || !is_maximum(three, i, j, value)) continue;
+          // Threshold and the two row neighbours first: they reject nearly every cell cheaply.
+          if (!(value > threshold) || !(value > row[i - 1]) || !(value > row[i + 1]) ||
+              !is_maximum(three, i, j, value)) {
+            continue;
+          }
           Eigen::Vector3d offset;
           if (!interpolate(three, i, j, offset)) continue;
           Feature f;

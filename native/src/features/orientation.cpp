@@ -34,11 +34,21 @@ const std::vector<Sample>& samples() {
 inline float fast_atan2(float y, float x) {
   const float ax = std::abs(x), ay = std::abs(y);
   const float lo = std::min(ax, ay), hi = std::max(ax, ay);
-  const float z = hi > 0 ? lo / hi : 0.0f, z2 = z * z;
+  const float z = lo / std::max(hi, 1e-30f), z2 = z * z;
   float a = z * (0.99986600f + z2 * (-0.33029950f + z2 * (0.18014100f + z2 * (-0.08513300f + z2 * 0.02083510f))));
-  if (ay > ax) a = 1.57079633f - a;
-  if (x < 0) a = 3.14159265f - a;
+  a = ay > ax ? 1.57079633f - a : a;
+  a = x < 0 ? 3.14159265f - a : a;
   return y < 0 ? -a : a;
+}
+
+// The 3-degree bin of each response's direction, for all samples at once (vectorises).
+__attribute__((target_clones("avx2", "default"))) void angle_bins(const float* gx, const float* gy, int n,
+                                                                  int* bins) {
+  const float to_bin = static_cast<float>(kBins / (2 * kPi));
+  for (int k = 0; k < n; ++k) {
+    const int bin = static_cast<int>((fast_atan2(gy[k], gx[k]) + static_cast<float>(kPi)) * to_bin);
+    bins[k] = std::min(std::max(bin, 0), kBins - 1);
+  }
 }
 
 }  // namespace
@@ -69,14 +79,12 @@ double dominant_orientation(const IntegralImage& integral, double x, double y, d
     gx[k] = dx * p.weight;
     gy[k] = dy * p.weight;
   }
+  int bins[(2 * kRadius + 1) * (2 * kRadius + 1)];
+  angle_bins(gx, gy, n, bins);
   std::array<float, kBins> sum_x{}, sum_y{};
-  const float to_bin = static_cast<float>(kBins / (2 * kPi));
   for (int k = 0; k < n; ++k) {
-    if (gx[k] == 0.0f && gy[k] == 0.0f) continue;
-    int bin = static_cast<int>((fast_atan2(gy[k], gx[k]) + static_cast<float>(kPi)) * to_bin);  // [-pi, pi]
-    bin = std::min(std::max(bin, 0), kBins - 1);
-    sum_x[bin] += gx[k];
-    sum_y[bin] += gy[k];
+    sum_x[bins[k]] += gx[k];  // a zero response adds nothing wherever it lands
+    sum_y[bins[k]] += gy[k];
   }
   // Running sums over the circular window.
   double wx = 0, wy = 0;

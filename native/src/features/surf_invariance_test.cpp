@@ -49,7 +49,8 @@ Outcome measure(const cv::Mat& a, float gain = 1.0f, float offset = 0.0f, float 
   Eigen::Matrix3d h = Eigen::Matrix3d::Identity();
   for (int r = 0; r < 2; ++r)
     for (int c = 0; c < 3; ++c) h(r, c) = a.at<double>(r, c);
-  SurfFeatures f1 = detect_and_describe(one), f2 = detect_and_describe(two);
+  static const SurfFeatures f1 = detect_and_describe(one);  // the same original for every case
+  const SurfFeatures f2 = detect_and_describe(two);
   MatchOptions o;
   o.mutual = false;
   std::vector<Match> m = match_descriptors(f1, f2, o);

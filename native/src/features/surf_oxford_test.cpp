@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <map>
 
 #include "features/evaluation.hpp"
 
@@ -30,7 +31,12 @@ TEST_P(Oxford, RepeatableAndMatchable) {
   const Eigen::Matrix3d h = read_homography(data(seq + "/H1to" + std::to_string(p.to) + "p"));
   SurfOptions options;
   options.layers = p.layers;
-  SurfFeatures fa = detect_and_describe(a, options), fb = detect_and_describe(b, options);
+  // img1's features are shared by the five pairs of a sequence.
+  static std::map<std::pair<std::string, int>, SurfFeatures> first;
+  auto found = first.find({seq, p.layers});
+  if (found == first.end()) found = first.emplace(std::make_pair(seq, p.layers), detect_and_describe(a, options)).first;
+  const SurfFeatures& fa = found->second;
+  const SurfFeatures fb = detect_and_describe(b, options);
   const double rep = repeatability(a, b, h, fa.features, fb.features);
   MatchOptions o;
   o.mutual = false;

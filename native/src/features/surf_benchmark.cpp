@@ -59,11 +59,11 @@ void sift(benchmark::State& state, const GrayImage& image) {
   state.counters["features"] = static_cast<double>(n);
 }
 
-void match3000(benchmark::State& state, int threads) {
-  // Real descriptors: graf img1 against img2 at a threshold low enough for 3000 each.
+// Real descriptors: graf img1 against img2 at a threshold low enough for 3000 each.
+const std::pair<SurfFeatures, SurfFeatures>& sets3000() {
   static const std::pair<SurfFeatures, SurfFeatures> sets = [] {
     SurfOptions o;
-    o.hessian_threshold = 150;
+    o.hessian_threshold = 8;  // about 5300 features; the 3000 strongest are kept
     SurfFeatures a = detect_and_describe(graf(), o);
     SurfFeatures b = detect_and_describe(
         read_gray_image(SEMTWIN_SOURCE_DIR "/../shared/data/oxford/graf/img2.png"), o);
@@ -73,6 +73,11 @@ void match3000(benchmark::State& state, int threads) {
     b.descriptors.conservativeResize(3000, Eigen::NoChange);
     return std::make_pair(a, b);
   }();
+  return sets;
+}
+
+void match3000(benchmark::State& state, int threads) {
+  const auto& sets = sets3000();
   MatchOptions o;
   o.threads = threads;
   std::size_t n = 0;
@@ -84,6 +89,24 @@ void match3000(benchmark::State& state, int threads) {
   state.counters["matches"] = static_cast<double>(n);
 }
 
+// The alternatives an index would be: OpenCV's brute force and its FLANN k-d trees (approximate),
+// both asked for the two nearest neighbours of every descriptor in one direction only.
+void opencv_match3000(benchmark::State& state, bool flann) {
+  cv::setNumThreads(1);
+  const auto& sets = sets3000();
+  cv::Mat a(3000, 64, CV_32F), b(3000, 64, CV_32F);
+  std::copy(sets.first.descriptors.data(), sets.first.descriptors.data() + 3000 * 64, a.ptr<float>());
+  std::copy(sets.second.descriptors.data(), sets.second.descriptors.data() + 3000 * 64, b.ptr<float>());
+  cv::Ptr<cv::DescriptorMatcher> matcher =
+      flann ? cv::Ptr<cv::DescriptorMatcher>(cv::FlannBasedMatcher::create())
+            : cv::Ptr<cv::DescriptorMatcher>(cv::BFMatcher::create(cv::NORM_L2));
+  for (auto _ : state) {
+    std::vector<std::vector<cv::DMatch>> knn;
+    matcher->knnMatch(a, b, knn, 2);  // FLANN builds its trees inside: counted, as it must be per frame
+    benchmark::DoNotOptimize(knn.data());
+  }
+}
+
 BENCHMARK_CAPTURE(surf, graf_800x640, graf(), 1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(sift, graf_800x640, graf())->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(surf, marker_604x576, marker_sized(), 1)->Unit(benchmark::kMillisecond);
@@ -91,11 +114,13 @@ BENCHMARK_CAPTURE(sift, marker_604x576, marker_sized())->Unit(benchmark::kMillis
 BENCHMARK_CAPTURE(surf, graf_800x640_2threads, graf(), 2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(match3000, 1thread, 1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(match3000, 2threads, 2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(opencv_match3000, bruteforce_one_way, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(opencv_match3000, flann_kdtree_one_way, true)->Unit(benchmark::kMillisecond);
 
 // Console output as usual, and the times kept for the ratios.
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
-  std::map<std::string, double> ms;
+  std::map<std::string, double> ms, cpu_ms;
   void ReportRuns(const std::vector<Run>& runs) override {
     ConsoleReporter::ReportRuns(runs);
     // With repetitions, the median; otherwise the single run. Times are in the unit asked, ms.
@@ -104,6 +129,7 @@ class RatioReporter : public benchmark::ConsoleReporter {
       std::string name = run.run_name.function_name;
       if (!run.run_name.args.empty()) name += "/" + run.run_name.args;
       ms[name] = run.GetAdjustedRealTime();
+      cpu_ms[name] = run.GetAdjustedCPUTime();
     }
   }
 };
@@ -115,14 +141,16 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   semtwin::RatioReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
+  // Wall-clock and CPU time: on a shared machine the CPU-time ratio is the steadier of the two.
   for (const char* image : {"graf_800x640", "marker_604x576"}) {
-    const auto surf = reporter.ms.find(std::string("surf/") + image);
-    const auto sift = reporter.ms.find(std::string("sift/") + image);
-    if (surf == reporter.ms.end() || sift == reporter.ms.end()) continue;
-    std::printf("%-15s SURF %7.2f ms   SIFT %7.2f ms   SIFT/SURF = %.2f   (OpenCV contrib SURF took %s)\n", image,
-                surf->second, sift->second, sift->second / surf->second,
-                std::string(image) == "graf_800x640" ? "327 ms" : "61 ms");
+    const std::string surf = std::string("surf/") + image, sift = std::string("sift/") + image;
+    if (!reporter.ms.count(surf) || !reporter.ms.count(sift)) continue;
+    std::printf("%-15s SURF %6.1f ms (cpu %6.1f)   SIFT %6.1f ms (cpu %6.1f)   SIFT/SURF = %.2f (cpu %.2f)\n", image,
+                reporter.ms[surf], reporter.cpu_ms[surf], reporter.ms[sift], reporter.cpu_ms[sift],
+                reporter.ms[sift] / reporter.ms[surf], reporter.cpu_ms[sift] / reporter.cpu_ms[surf]);
   }
+  std::printf("(issue's reference, single-threaded: OpenCV contrib SURF 327 ms / SIFT 120 ms on graf img1, "
+              "61 ms / 25 ms on a 604x576 marker render; 10x that SURF means SIFT/SURF >= 3.7)\n");
   benchmark::Shutdown();
   return 0;
 }

@@ -131,6 +131,18 @@ bool interpolate(const ResponseLayer* layer[3], int i, int j, Eigen::Vector3d& o
   return offset.cwiseAbs().maxCoeff() <= 1.0;
 }
 
+// Cells of row[i0, i1) above the threshold and both row neighbours, written to `out`; branch-free,
+// since on textured images the threshold test alone is a coin toss the predictor keeps losing.
+int row_candidates(const float* row, int i0, int i1, float threshold, int* out) {
+  int n = 0;
+  for (int i = i0; i < i1; ++i) {
+    const float v = row[i];
+    out[n] = i;
+    n += static_cast<int>((v > threshold) & (v > row[i - 1]) & (v > row[i + 1]));
+  }
+  return n;
+}
+
 bool is_maximum(const ResponseLayer* layer[3], int i, int j, float value) {
   // Its own layer first: most candidates fail there.
   for (int s : {1, 0, 2}) {
@@ -257,15 +269,14 @@ std::vector<Feature> detect_fast_hessian(const IntegralImage& integral, const Su
       const int size = layers[l].filter_size;
       const double size_step = layers[l + 1].filter_size - size;
       const float threshold = static_cast<float>(options.hessian_threshold);
+      std::vector<int> candidates(search.x1 - search.x0);
       for (int j = search.y0; j < search.y1; ++j) {
         const float* row = &layers[l].det[static_cast<std::size_t>(j) * layers[l].cols];
-        for (int i = search.x0; i < search.x1; ++i) {
+        const int count = row_candidates(row, search.x0, search.x1, threshold, candidates.data());
+        for (int c = 0; c < count; ++c) {
+          const int i = candidates[c];
           const float value = row[i];
-          // Threshold and the two row neighbours first: they reject nearly every cell cheaply.
-          if (!(value > threshold) || !(value > row[i - 1]) || !(value > row[i + 1]) ||
-              !is_maximum(three, i, j, value)) {
-            continue;
-          }
+          if (!is_maximum(three, i, j, value)) continue;
           Eigen::Vector3d offset;
           if (!interpolate(three, i, j, offset)) continue;
           Feature f;

@@ -23,7 +23,7 @@ IntegralImage::IntegralImage(const GrayImage& image, int fraction_bits)
     std::uint32_t* out = table_.data() + (y + 1) * stride_;
     std::uint32_t running = 0;  // this row's prefix sum; wraps harmlessly
     for (int x = 0; x < width_; ++x) {
-      running += static_cast<std::uint32_t>(std::lround(in[x] * scale));
+      running += static_cast<std::uint32_t>(in[x] * scale + 0.5f);  // >= 0: truncation rounds
       out[x + 1] = above[x + 1] + running;
     }
   }

@@ -24,7 +24,7 @@ long long direct_box(const GrayImage& image, int bits, int x0, int y0, int x1, i
   long long sum = 0;
   for (int y = std::max(0, y0); y < std::min(image.height(), y1); ++y)
     for (int x = std::max(0, x0); x < std::min(image.width(), x1); ++x)
-      sum += std::lround(image.at(x, y) * static_cast<float>(1 << bits));
+      sum += static_cast<long long>(std::floor(image.at(x, y) * static_cast<float>(1 << bits) + 0.5f));
   return sum;
 }
 

@@ -32,9 +32,10 @@ const GrayImage& marker_sized() {
   return image;
 }
 
-void surf(benchmark::State& state, const GrayImage& image, int threads) {
+void surf(benchmark::State& state, const GrayImage& image, int threads, double threshold = SurfOptions{}.hessian_threshold) {
   SurfOptions options;
   options.threads = threads;
+  options.hessian_threshold = threshold;
   std::size_t n = 0;
   for (auto _ : state) {
     SurfFeatures f = detect_and_describe(image, options);
@@ -111,6 +112,8 @@ BENCHMARK_CAPTURE(surf, graf_800x640, graf(), 1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(sift, graf_800x640, graf())->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(surf, marker_604x576, marker_sized(), 1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(sift, marker_604x576, marker_sized())->Unit(benchmark::kMillisecond);
+// The OpenCV SURF figure was for about 3000 features on graf img1: the same count here.
+BENCHMARK_CAPTURE(surf, graf_800x640_3000features, graf(), 1, 40.0)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(surf, graf_800x640_2threads, graf(), 2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(match3000, 1thread, 1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(match3000, 2threads, 2)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -142,10 +145,11 @@ int main(int argc, char** argv) {
   semtwin::RatioReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   // Wall-clock and CPU time: on a shared machine the CPU-time ratio is the steadier of the two.
-  for (const char* image : {"graf_800x640", "marker_604x576"}) {
-    const std::string surf = std::string("surf/") + image, sift = std::string("sift/") + image;
+  for (const char* image : {"graf_800x640", "graf_800x640_3000features", "marker_604x576"}) {
+    const std::string surf = std::string("surf/") + image;
+    const std::string sift = std::string("sift/") + (std::string(image).rfind("graf", 0) == 0 ? "graf_800x640" : image);
     if (!reporter.ms.count(surf) || !reporter.ms.count(sift)) continue;
-    std::printf("%-15s SURF %6.1f ms (cpu %6.1f)   SIFT %6.1f ms (cpu %6.1f)   SIFT/SURF = %.2f (cpu %.2f)\n", image,
+    std::printf("%-26s SURF %6.1f ms (cpu %6.1f)   SIFT %6.1f ms (cpu %6.1f)   SIFT/SURF = %.2f (cpu %.2f)\n", image,
                 reporter.ms[surf], reporter.cpu_ms[surf], reporter.ms[sift], reporter.cpu_ms[sift],
                 reporter.ms[sift] / reporter.ms[surf], reporter.cpu_ms[sift] / reporter.cpu_ms[surf]);
   }

@@ -31,6 +31,33 @@ py::array_t<T, py::array::c_style> contiguous(const py::array& a) {
   return py::array_t<T, py::array::c_style>::ensure(a);
 }
 
+std::string type_name(const py::handle& o) { return py::str(py::type::of(o).attr("__name__")).cast<std::string>(); }
+
+py::array as_array(const py::object& o, const char* what) {
+  if (!py::isinstance<py::array>(o)) {
+    throw InvalidInput(std::string(what) + " must be a numpy array, not " + type_name(o));
+  }
+  return o.cast<py::array>();
+}
+
+// (x, y, width, height), four integers.
+Region to_roi(const py::object& o) {
+  Region r;
+  bool ok = py::isinstance<py::sequence>(o) && !py::isinstance<py::str>(o) && py::len(o) == 4;
+  if (ok) {
+    int v[4];
+    for (int i = 0; i < 4 && ok; ++i) {
+      py::object item = o[py::int_(i)];
+      ok = py::isinstance<py::int_>(item) || (py::hasattr(item, "__index__") && !py::isinstance<py::float_>(item));
+      if (ok) v[i] = py::int_(item).cast<int>();
+    }
+    if (ok) r = {v[0], v[1], v[2], v[3]};
+  }
+  if (!ok) throw InvalidInput("roi must be four integers (x, y, width, height), not " + py::repr(o).cast<std::string>());
+  if (r.empty()) throw InvalidInput("roi (x, y, width, height) must have a positive width and height");
+  return r;
+}
+
 // uint8, uint16 or float32, two-dimensional; anything else is refused rather than guessed at.
 GrayImage to_gray(const py::array& image) {
   if (image.ndim() != 2) {
@@ -150,10 +177,9 @@ void bind_features(py::module_& m) {
 
   m.def(
       "surf",
-      [](const py::array& image, double hessian_threshold, int octaves, int layers, bool upright, bool extended,
-         std::optional<py::array> mask, std::optional<std::tuple<int, int, int, int>> roi, int initial_step,
-         int threads) {
-        const GrayImage gray = to_gray(image);
+      [](const py::object& image, double hessian_threshold, int octaves, int layers, bool upright, bool extended,
+         const py::object& mask, const py::object& roi, int initial_step, int threads) {
+        const GrayImage gray = to_gray(as_array(image, "image"));
         SurfOptions o;
         o.hessian_threshold = hessian_threshold;
         o.octaves = octaves;
@@ -162,13 +188,10 @@ void bind_features(py::module_& m) {
         o.extended = extended;
         o.initial_step = initial_step;
         o.threads = threads;
-        if (roi) {
-          o.roi = {std::get<0>(*roi), std::get<1>(*roi), std::get<2>(*roi), std::get<3>(*roi)};
-          if (o.roi.empty()) throw InvalidInput("roi (x, y, width, height) must have a positive width and height");
-        }
+        if (!roi.is_none()) o.roi = to_roi(roi);
         std::vector<std::uint8_t> mask_bytes;
-        if (mask) {
-          mask_bytes = to_mask(*mask, gray.width(), gray.height());
+        if (!mask.is_none()) {
+          mask_bytes = to_mask(as_array(mask, "mask"), gray.width(), gray.height());
           o.mask = mask_bytes.data();
         }
         py::gil_scoped_release release;

@@ -139,6 +139,8 @@ def test_mutual_is_a_subset_and_plain_arrays_match(graf1):
         np.zeros((40, 40), np.int32),
         np.zeros((40, 40), bool),
         np.full((40, 40), np.nan, np.float32),
+        [[0] * 40] * 40,
+        None,
     ],
 )
 def test_bad_images_raise_value_error(image):
@@ -162,6 +164,10 @@ def test_bad_options_raise_value_error(graf1):
         dict(roi=(0, 0, 0, 10)),
         dict(mask=np.ones((10, 10), bool)),
         dict(mask=np.ones(graf1.shape, np.float32)),
+        dict(mask=[[1]]),
+        dict(roi=(0, 0, 10)),
+        dict(roi=(0.5, 0, 10, 10)),
+        dict(roi="0 0 10 10"),
         dict(threads=-1),
     ):
         with pytest.raises(ValueError):

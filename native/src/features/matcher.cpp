@@ -15,6 +15,9 @@ namespace semtwin {
 namespace {
 
 // Eight lanes; GCC lowers these to AVX2 in the avx2 clone and to pairs of SSE registers otherwise.
+// The helpers passing them by value are internal to this file, so the ABI note GCC gives about
+// 32-byte vectors without AVX does not concern any caller.
+#pragma GCC diagnostic ignored "-Wpsabi"
 typedef float v8f __attribute__((vector_size(32)));
 typedef int v8i __attribute__((vector_size(32)));
 constexpr int kLanes = 8;

@@ -202,7 +202,7 @@ void bind_features(py::module_& m) {
       py::arg("roi") = py::none(), py::arg("initial_step") = 1, py::arg("threads") = 1,
       "SURF (Bay et al. 2008) on a 2-D uint8, uint16 or float32 ([0, 1]) grey image.\n\n"
       "hessian_threshold is on Bay's scale (box responses normalised by filter area, 0-255 grey levels); "
-      "16 keeps about what OpenCV's SURF keeps at 400. mask: bool/uint8 array of the image's shape, features "
+      "16 is about OpenCV SURF's 400 (it normalises each lobe by its own area). mask: bool/uint8 array of the image's shape, features "
       "kept where nonzero. roi: (x, y, width, height) in pixels, only features inside it are sought (and only "
       "there is work done). threads: 1 (default, deterministic) or more / 0 for every core; results are the same.\n"
       "Raises ValueError for anything else, empty or NaN images, images under 9x9.");

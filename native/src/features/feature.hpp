@@ -18,7 +18,8 @@ struct Region {
 
 struct SurfOptions {
   // Minimum determinant of the box-filter Hessian, each second derivative normalised by the filter
-  // area, on the 0-255 grey scale: the same scale as OpenCV's SURF hessianThreshold.
+  // area (Bay et al.), on the 0-255 grey scale. OpenCV's SURF normalises each lobe by its own area,
+  // which makes its determinants 20-30 times larger: its hessianThreshold 400 is about 16 here.
   double hessian_threshold = 16.0;
   int octaves = 4;        // 1..6
   int layers = 4;         // filter sizes per octave, >= 3 (maxima are sought in the inner ones)

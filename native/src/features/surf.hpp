@@ -1,6 +1,6 @@
 // SURF, the one entry the rest of semtwin calls: detect, orient and describe.
 //
-//   semtwin::SurfOptions options;                 // threshold 400, 4 octaves x 4 layers
+//   semtwin::SurfOptions options;                 // threshold 16, 4 octaves x 4 layers
 //   options.roi = {x, y, w, h};                   // optional: only where the marker can be
 //   semtwin::SurfFeatures f = semtwin::detect_and_describe(image, options);
 //   // f.features[i] goes with row i of f.descriptors

@@ -75,7 +75,9 @@ void FrameMapper::set_reference(ReferenceMap map) { map_ = std::move(map); }
 
 void FrameMapper::reset(const Configuration& joints) {
   joints_ = tree_.validated(joints);
-  pose_.reset();  // the first frame is searched whole
+  pose_ = kinematic_pose(joints_);  // the first frame is expected near the start, loosely
+  radius_px_ = options_.acquire_radius_px;
+  lost_streak_ = 0;
   previous_ = {};
   measured_ = false;
   jump_candidate_.reset();
@@ -87,12 +89,14 @@ geometry::Pose FrameMapper::kinematic_pose(const Configuration& q) const {
 }
 
 FrameMapper::State FrameMapper::state() const {
-  return {joints_, pose_, previous_, measured_, jump_candidate_, jump_votes_};
+  return {joints_, pose_, radius_px_, lost_streak_, previous_, measured_, jump_candidate_, jump_votes_};
 }
 
 void FrameMapper::restore(const State& s) {
   joints_ = s.joints;
   pose_ = s.pose;
+  radius_px_ = s.radius_px;
+  lost_streak_ = s.lost_streak;
   previous_ = s.previous;
   measured_ = s.measured;
   jump_candidate_ = s.jump_candidate;
@@ -121,7 +125,11 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
     r.status = FrameStatus::lost;
     r.message = std::move(why);
     r.joints = joints_;
-    pose_.reset();  // search the next frame whole
+    // Look for the next frame loosely around the last good configuration, then everywhere.
+    ++lost_streak_;
+    radius_px_ = options_.acquire_radius_px;
+    if (lost_streak_ >= options_.global_after_lost) pose_.reset();
+    else pose_ = kinematic_pose(joints_);
     previous_ = {};
     return r;
   };
@@ -140,7 +148,7 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
       outline.emplace_back(float(p.x()), float(p.y()));
       x0 = std::min(x0, p.x()), y0 = std::min(y0, p.y()), x1 = std::max(x1, p.x()), y1 = std::max(y1, p.y());
     }
-    const double m = options_.roi_margin_px;
+    const double m = options_.roi_margin_px + radius_px_;
     const int rx0 = std::clamp(int(std::floor(x0 - m)), 0, width_), ry0 = std::clamp(int(std::floor(y0 - m)), 0, height_);
     const int rx1 = std::clamp(int(std::ceil(x1 + m)), 0, width_), ry1 = std::clamp(int(std::ceil(y1 + m)), 0, height_);
     if (rx1 - rx0 >= 32 && ry1 - ry0 >= 32) surf.roi = {rx0, ry0, rx1 - rx0, ry1 - ry0};
@@ -160,13 +168,29 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
   };
   std::vector<Candidate> candidates;
   std::vector<int> candidate_of(current.features.size(), -1);
-  for (const Match& m : match_descriptors(current, map_.features, options_.match)) {
+  // Where the prediction puts each known point, for guided matching.
+  auto predictions = [&](const std::vector<MapPoint>& points) {
+    Eigen::Matrix2Xd px(2, points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const Eigen::Vector3d c = *pose_ * points[i].marker_xyz;
+      px.col(i) = c.z() > 0 ? camera_.pixel(Eigen::Vector2d(c.x() / c.z(), c.y() / c.z()))
+                            : Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
+    return px;
+  };
+  GuidedMatchOptions guide = options_.guided;
+  guide.radius_px = radius_px_;
+  auto match_to = [&](const SurfFeatures& known, const std::vector<MapPoint>& points) {
+    return pose_ ? match_guided(current, known, predictions(points), guide)
+                 : match_descriptors(current, known, options_.match);
+  };
+  for (const Match& m : match_to(map_.features, map_.points)) {
     candidate_of[m.query] = static_cast<int>(candidates.size());
     candidates.push_back({m.query, map_.points[m.train].marker_xyz, map_.points[m.train].plane, 0, kept});
   }
   std::vector<double> moved(current.features.size(), std::numeric_limits<double>::quiet_NaN());
   if (options_.frame_to_frame && !previous_.points.empty()) {
-    for (const Match& m : match_descriptors(current, previous_.features, options_.match)) {
+    for (const Match& m : match_to(previous_.features, previous_.points)) {
       const Feature& a = current.features[m.query];
       const Feature& b = previous_.features.features[m.train];
       moved[m.query] = std::hypot(a.x - b.x, a.y - b.y);
@@ -192,7 +216,7 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
     for (Candidate& c : candidates) {
       const Feature& f = current.features[c.feature];
       if (c.dropped == kept &&
-          cv::pointPolygonTest(outline, cv::Point2f(float(f.x), float(f.y)), true) < -options_.roi_margin_px)
+          cv::pointPolygonTest(outline, cv::Point2f(float(f.x), float(f.y)), true) < -radius_px_)
         c.dropped = outside_marker;
     }
 
@@ -394,6 +418,8 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
   // The new state: joints, pose for the next prediction, and the inliers for t -> t+1.
   joints_ = ik.q;
   pose_ = refined.pose;
+  radius_px_ = options_.guided.radius_px;
+  lost_streak_ = 0;
   measured_ = true;
   previous_ = {};
   previous_.features.descriptors.resize(static_cast<Eigen::Index>(alive.size()), current.descriptors.cols());

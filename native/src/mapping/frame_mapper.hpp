@@ -21,6 +21,7 @@
 #include "geometry/camera.hpp"
 #include "geometry/estimate_pose.hpp"
 #include "kinematics/kinematic_tree.hpp"
+#include "mapping/guided_matching.hpp"
 #include "mapping/marker_model.hpp"
 #include "mapping/patch_alignment.hpp"
 #include "mapping/reference_map.hpp"
@@ -32,7 +33,10 @@ const char* to_string(FrameStatus status);
 
 struct MapperOptions {
   SurfOptions surf;
-  MatchOptions match;
+  MatchOptions match;                 // global matching, when nothing predicts the marker's place
+  GuidedMatchOptions guided;          // matching near the predicted places, while tracking
+  double acquire_radius_px = 60;      // the guide's radius from a start or after a lost frame...
+  int global_after_lost = 2;          // ...and global matching after this many lost frames in a row
   bool frame_to_frame = true;         // also match to the previous frame's marker features
   double roi_margin_px = 25;          // around the marker's predicted outline
   double static_px = 0.25;            // a point that moved less than this between frames is static...
@@ -127,7 +131,9 @@ class FrameMapper {
   MapperOptions options_;
   std::vector<std::string> solved_;
   Configuration joints_;
-  std::optional<geometry::Pose> pose_;  // last good camera_from_marker
+  std::optional<geometry::Pose> pose_;  // where the marker is expected: camera_from_marker
+  double radius_px_ = 0;                // how far from its prediction a feature may be
+  int lost_streak_ = 0;
   Tracked previous_;
   bool measured_ = false;  // a frame has been mapped since the last reset
   std::optional<geometry::Pose> jump_candidate_;
@@ -137,6 +143,8 @@ class FrameMapper {
   struct State {
     Configuration joints;
     std::optional<geometry::Pose> pose;
+    double radius_px = 0;
+    int lost_streak = 0;
     Tracked previous;
     bool measured = false;
     std::optional<geometry::Pose> jump_candidate;

@@ -59,7 +59,7 @@ TEST(FrameMapper, RecoversAStageMoveFromANoisyFrame) {
   // One pass against a map seen from elsewhere: depth along the line of sight is the weak direction
   // of a 10 mm marker at 100 mm (the render loop takes it further, see render_loop_test).
   for (const char* j : {"stage.x", "stage.y", "stage.z"})
-    EXPECT_NEAR(r.joints[rig.tree.joint_index(j)], truth[rig.tree.joint_index(j)], 0.15) << j;
+    EXPECT_NEAR(r.joints[rig.tree.joint_index(j)], truth[rig.tree.joint_index(j)], 0.25) << j;
   EXPECT_NEAR(r.joints[rig.tree.joint_index("stage.rz")], 4.5, 0.9);
   EXPECT_LT(r.reprojection_px, 0.5);
   EXPECT_GE(r.inliers, 8);

@@ -15,6 +15,11 @@ bl_info = {
     "category": "3D View",
 }
 
+import os as _os
+
+# OpenCV reads EXR (the render passes) only if asked to before its first EXR read.
+_os.environ.setdefault("OPENCV_IO_ENABLE_OPENEXR", "1")
+
 try:
     from . import _native
 except ImportError as error:  # the extension is built into this folder by CMake

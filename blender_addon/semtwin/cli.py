@@ -3,6 +3,9 @@
     semtwin build  --setup S --out scene.blend [--joints stage.x=12.5,...]
     semtwin render --setup S --joints stage.x=12.5,stage.tilt=10 --out frame.png
                    [--bit-depth 8|16] [--passes index,position,depth] [--samples N] [--view ir|overview]
+    semtwin map    --setup S --frames DIR_OR_VIDEO --out track.csv [--save-blend out.blend]
+                   [--debug-dir DIR] [--start stage.x=...] [--render-loop N]
+    semtwin sequence --out-dir DIR [--frames N] [--samples N]   simulated captured frames + truth.csv
     semtwin demo   [--setup S] [--out-dir DIR]
 """
 
@@ -82,6 +85,64 @@ def cmd_render(args):
     _render(args, rig)
 
 
+def cmd_map(args):
+    from .blender import track_run
+
+    track_run.run_map(args.setup, args.frames, args.out, save_blend=args.save_blend, debug_dir=args.debug_dir,
+                      start=parse_joint_assignments(args.start), render_loop=args.render_loop,
+                      samples=args.samples, say=_say)
+
+
+def stage_trajectory(count, kin):
+    """A smooth trajectory through the marker's joints around home (mm, degrees), one dict per frame."""
+    names = kin.joints_moving("marker")
+    home = kin.home()
+    amplitude = {"stage.x": 1.5, "stage.y": 1.2, "stage.z": 1.0, "stage.rz": 12.0, "stage.tilt": 6.0}
+    out = []
+    for i in range(count):
+        t = i / max(1, count - 1)
+        values = {}
+        for k, name in enumerate(names):
+            a = amplitude.get(name, 0.0)
+            # Starts at home (where the reference is), every joint at its own pace; the stage tilts one way.
+            wave = np.sin(2 * np.pi * t * (1 + 0.3 * k))
+            values[name] = home[name] + a * (abs(wave) if name == "stage.tilt" else wave)
+        out.append(kin.validate(values))
+    return out
+
+
+def render_captured(rig, joints, path, samples, seed):
+    from .blender import render, rig as rig_module
+
+    rig_module.set_joints(rig, joints, limit_motion=False)  # the truth, as the real stage went
+    return render.render_ir(path, samples=samples, sensor="ir", sensor_seed=seed)
+
+
+def write_truth(path, names, configurations):
+    import csv
+
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(["frame", *names])
+        for i, q in enumerate(configurations):
+            w.writerow([i, *(f"{q[n]:.6f}" for n in names)])
+
+
+def cmd_sequence(args):
+    from .blender import rig as rig_module
+
+    out_dir = os.path.abspath(args.out_dir)
+    os.makedirs(out_dir, exist_ok=True)
+    rig = _rig_at(args.setup, "")
+    _, kin = rig_module.setup_of(rig)
+    trajectory = stage_trajectory(args.frames, kin)
+    for i, q in enumerate(trajectory):
+        render_captured(rig, q, os.path.join(out_dir, f"frame_{i:04d}.png"), args.samples, seed=1000 + i)
+        print(f"rendered frame {i + 1}/{len(trajectory)}", file=sys.stderr, flush=True)
+    write_truth(os.path.join(out_dir, "truth.csv"), kin.joints_moving("marker"), trajectory)
+    _say(f"{len(trajectory)} captured frames (IR camera model on) and truth.csv in {out_dir}")
+
+
 def cmd_demo(args):
     import bpy
 
@@ -125,6 +186,25 @@ def _parser():
                    help="pass the render through the analogue IR camera model: a realistic 'captured' frame")
     r.add_argument("--sensor-seed", type=int, default=1, help="noise seed of the sensor model")
     r.set_defaults(run=cmd_render)
+
+    mp = sub.add_parser("map", help="architecture A: map captured frames onto the rig")
+    mp.add_argument("--setup", default=REFERENCE_SETUP)
+    mp.add_argument("--frames", required=True, help="a folder of images, one image, a video file or a device")
+    mp.add_argument("--out", required=True, help="track.csv to write")
+    mp.add_argument("--save-blend", default=None, help="save the rig with the mapped joints as keyframes")
+    mp.add_argument("--debug-dir", default=None, help="write correspondence and reprojection images here")
+    mp.add_argument("--start", default="", help="the configuration the frames start near (default: home)")
+    mp.add_argument("--render-loop", type=int, default=0,
+                    help="correct each frame against up to N renders of the twin at the estimate (slow, precise)")
+    mp.add_argument("--samples", type=int, default=32, help="Cycles samples of the twin's renders")
+    mp.set_defaults(run=cmd_map)
+
+    sq = sub.add_parser("sequence", help="render a simulated captured sequence through the stage's joints")
+    sq.add_argument("--setup", default=REFERENCE_SETUP)
+    sq.add_argument("--out-dir", required=True)
+    sq.add_argument("--frames", type=int, default=100)
+    sq.add_argument("--samples", type=int, default=16)
+    sq.set_defaults(run=cmd_sequence)
 
     d = sub.add_parser("demo", help="the main job on the reference set-up")
     d.add_argument("--setup", default=REFERENCE_SETUP)

@@ -100,7 +100,7 @@ def test_bad_joints_keep_the_last_valid_state(world):
 
 
 def test_warnings_and_clearances(world):
-    world.set_configuration({"left.b": -0.5, "right.b": -3.0})
+    world.set_configuration({"left.b": 1.0, "right.b": -3.0})  # the left tip some 0.45 mm above a cube
     near = world.distance("left_probe", "marker")
     assert 0 < near.distance_mm < 0.5
     warned = {frozenset((w.body_a, w.body_b)): w for w in world.warnings()}
@@ -142,7 +142,7 @@ def test_motion_limiting(world):
     limit = world.limit_motion({"left.b": 20.0})
     assert not limit.reached
     assert set(limit.stopped_by) == {"marker", "left_probe"}
-    assert 1.0 < limit.configuration["left.b"] < 2.0
+    assert 3.0 < limit.configuration["left.b"] < 4.0
     assert 0 < limit.fraction < 1
     assert world.colliding_pairs(limit.configuration) == []
     assert world.configuration["left.b"] == -3.0  # limit_motion does not move the world
@@ -155,8 +155,9 @@ def test_motion_limiting(world):
 
 
 def test_resting_probe_cannot_be_pushed_in(world):
-    # At home both tips touch their cubes: pushing down is refused, lifting is allowed.
-    down = world.limit_motion({"left.b": 2.0})
+    # With both tips lowered onto their cubes: pushing down is refused, lifting is allowed.
+    world.set_configuration({"left.b": 2.0, "right.b": 2.0})
+    down = world.limit_motion({"left.b": 4.0})
     assert down.fraction == 0 and not down.reached
     assert frozenset(("marker", "left_probe")) in {frozenset(p) for p in down.start_collisions}
     assert world.limit_motion({"left.b": -2.0, "right.b": -2.0}).reached

@@ -6,12 +6,17 @@ from bpy.app.handlers import persistent
 
 from . import rig as rig_module
 
-_state = {"error": None, "busy": False}
+_state = {"error": None, "busy": False, "warnings": []}
 
 
 def last_error():
     """The last refused edit's message, for the panel (None when all is well)."""
     return _state["error"]
+
+
+def proximity_warnings():
+    """The pairs nearer than their warning distance at the last update, nearest first."""
+    return _state["warnings"]
 
 
 @persistent
@@ -27,6 +32,7 @@ def _after_update(scene, depsgraph=None):
         if error:
             _state["error"] = error
             print("semtwin:", error)
+        _state["warnings"] = rig_module.update_proximity(rig, scene)
     except Exception as error:  # a handler must never take Blender down
         _state["error"] = f"semtwin: could not check the joints: {error}"
     finally:

@@ -3,7 +3,7 @@
 import bpy
 
 from . import rig as rig_module
-from .limits_handler import last_error
+from .limits_handler import last_error, proximity_warnings
 
 
 class SEMTWIN_PT_main(bpy.types.Panel):
@@ -87,10 +87,56 @@ class SEMTWIN_PT_camera(bpy.types.Panel):
         row.operator("semtwin.render_ir", icon="RENDER_STILL")
 
 
-CLASSES = (SEMTWIN_PT_main, SEMTWIN_PT_joints, SEMTWIN_PT_camera)
+class SEMTWIN_PT_sensors(bpy.types.Panel):
+    bl_idname = "SEMTWIN_PT_sensors"
+    bl_label = "Virtual sensors"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "semtwin"
+    bl_parent_id = "SEMTWIN_PT_main"
+
+    @classmethod
+    def poll(cls, context):
+        return rig_module.find_rig(context.scene) is not None
+
+    def draw(self, context):
+        layout = self.layout
+        scene = context.scene
+        rig = rig_module.find_rig(scene)
+        warnings = proximity_warnings()
+        box = layout.box()
+        box.label(text="Proximity" if warnings else "No body near another", icon="ERROR" if warnings else "CHECKMARK")
+        for w in warnings[:12]:
+            row = box.row()
+            row.alert = w.distance_mm <= 0
+            what = "touching" if w.distance_mm <= 0 else f"{w.distance_mm:.3f} mm (< {w.warning_distance_mm:g})"
+            row.label(text=f"{w.body_a} - {w.body_b}: {what}")
+        stopped = rig_module.last_motion.get("stopped_by")
+        if stopped:
+            layout.label(text=f"Last move stopped: {stopped[0]} / {stopped[1]}", icon="CANCEL")
+        col = layout.column(align=True)
+        col.label(text="Distance readout (frame or body names)")
+        col.prop(scene, "semtwin_measure_a", text="From")
+        col.prop(scene, "semtwin_measure_b", text="To")
+        if scene.semtwin_measure_a and scene.semtwin_measure_b:
+            try:
+                m = rig_module.collision_world_of(rig).measure(scene.semtwin_measure_a, scene.semtwin_measure_b,
+                                                                rig_module.joint_values(rig))
+                col.label(text=f"{m.distance_mm:.4f} mm", icon="DRIVER_DISTANCE")
+            except ValueError as error:
+                col.label(text=str(error), icon="ERROR")
+
+
+CLASSES = (SEMTWIN_PT_main, SEMTWIN_PT_joints, SEMTWIN_PT_camera, SEMTWIN_PT_sensors)
 
 
 def register():
+    from bpy.props import StringProperty
+
+    bpy.types.Scene.semtwin_measure_a = StringProperty(name="From", default="left.tip",
+                                                       description="A frame (left.tip) or body (marker)")
+    bpy.types.Scene.semtwin_measure_b = StringProperty(name="To", default="marker",
+                                                       description="A frame (right.tip) or body (column)")
     for cls in CLASSES:
         bpy.utils.register_class(cls)
 
@@ -98,3 +144,5 @@ def register():
 def unregister():
     for cls in reversed(CLASSES):
         bpy.utils.unregister_class(cls)
+    del bpy.types.Scene.semtwin_measure_a
+    del bpy.types.Scene.semtwin_measure_b

@@ -106,7 +106,8 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
     stem = os.path.splitext(filename)[0]
     os.makedirs(directory, exist_ok=True)
 
-    configure_cycles(scene, samples=samples)
+    # A captured frame gets its own Monte Carlo noise, as a real camera's noise is its own.
+    configure_cycles(scene, samples=samples, seed=sensor_seed if sensor else 0)
     view_layer = scene.view_layers[0]
     view_layer.use_pass_object_index = "index" in passes
     view_layer.use_pass_position = "position" in passes

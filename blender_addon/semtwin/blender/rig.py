@@ -30,6 +30,9 @@ COLLECTION = "semtwin"
 LIGHT_POWER_SCALE = 1.0e6
 
 _kinematics_cache = {}
+_collision_cache = {}
+# What the last move did: {"reached": bool, "stopped_by": (a, b) or None, "distance_mm": float}.
+last_motion = {"reached": True, "stopped_by": None, "distance_mm": float("inf")}
 
 
 def _matrix(m):
@@ -57,6 +60,15 @@ def setup_of(rig):
     return _kinematics_cache[key]
 
 
+def collision_world_of(rig):
+    """The rig's collision world (semtwin.CollisionWorld), built once per set-up."""
+    setup, _ = setup_of(rig)
+    key = hash((rig[SETUP_TEXT], rig.get(SETUP_PATH, "")))
+    if key not in _collision_cache:
+        _collision_cache[key] = _native.CollisionWorld(setup)
+    return _collision_cache[key]
+
+
 def find_rig(scene=None):
     scene = scene or bpy.context.scene
     obj = scene.objects.get(RIG_NAME)
@@ -71,14 +83,23 @@ def joint_values(rig):
     return {name: float(rig[name]) for name in kin.joint_names}
 
 
-def set_joints(rig, values):
+def set_joints(rig, values, limit_motion=True):
     """Moves the rig to `values` ({name: mm or degrees}; joints not named keep their values).
 
     The values are checked against the limits and snapped to each joint's step by the C++ core;
-    on a bad value ValueError says which joint and why, and nothing moves. Returns the full
-    configuration now in the rig."""
+    on a bad value ValueError says which joint and why, and nothing moves. With limit_motion the
+    move goes through the collision world: it stops at the furthest collision-free configuration
+    along the way (last_motion says which pair stopped it). Mapping writes what the camera saw
+    (limit_motion=False) and has collisions flagged instead. Returns the configuration now in the
+    rig."""
     _, kin = setup_of(rig)
-    accepted = kin.validate(dict(values), base=joint_values(rig))
+    current = joint_values(rig)
+    accepted = kin.validate(dict(values), base=current)
+    last_motion.update(reached=True, stopped_by=None, distance_mm=float("inf"))
+    if limit_motion:
+        limit = collision_world_of(rig).limit_motion(accepted, start=current)
+        accepted = kin.validate(limit.configuration)
+        last_motion.update(reached=limit.reached, stopped_by=limit.stopped_by, distance_mm=limit.distance_mm)
     for name, value in accepted.items():
         rig[name] = value
     rig[LAST_GOOD] = accepted
@@ -86,17 +107,50 @@ def set_joints(rig, values):
     return accepted
 
 
+def collisions(rig):
+    """Pairs of bodies that interpenetrate at the rig's configuration: [(a, b, depth_mm)]."""
+    world = collision_world_of(rig)
+    return [(p.body_a, p.body_b, p.depth_mm) for p in world.colliding_pairs(joint_values(rig))]
+
+
+def update_proximity(rig, scene=None):
+    """Colours the bodies that are closer than their warning distance (red when colliding, orange
+    when near; viewport colour mode 'Object') and returns the warnings, nearest first."""
+    scene = scene or bpy.context.scene
+    warnings = collision_world_of(rig).warnings(joint_values(rig))
+    flagged = {}
+    for w in warnings:
+        colour = (1.0, 0.1, 0.1, 1.0) if w.distance_mm <= 0 else (1.0, 0.55, 0.0, 1.0)
+        for body in (w.body_a, w.body_b):
+            if body not in flagged or w.distance_mm <= 0:
+                flagged[body] = colour
+    for obj in scene.objects:
+        body = obj.get("semtwin_body")
+        if body is not None:
+            colour = flagged.get(body, (1.0, 1.0, 1.0, 1.0))
+            if tuple(obj.color) != colour:  # unchanged values must not trigger another update
+                obj.color = colour
+    return warnings
+
+
 def enforce_limits(rig):
-    """For edits that bypass set_joints (UI sliders, Python assignments): snap to the steps, and
-    put back the last good configuration if a value is out of range. Returns the error message
-    or None."""
+    """For edits that bypass set_joints (UI sliders, Python assignments): snap to the steps, stop
+    the move where it would collide, and put back the last good configuration if a value is out of
+    range. Returns the error (or collision) message, or None."""
     _, kin = setup_of(rig)
     current = joint_values(rig)
+    last_good = {k: float(v) for k, v in rig[LAST_GOOD].items()}
     try:
         accepted = kin.validate(current)
         error = None
+        if any(abs(accepted[k] - last_good[k]) > 1e-12 for k in accepted):
+            limit = collision_world_of(rig).limit_motion(accepted, start=last_good)
+            if not limit.reached:
+                accepted = kin.validate(limit.configuration)
+                error = "stopped: {} would touch {}".format(*limit.stopped_by) if limit.stopped_by else \
+                    "stopped: the move would collide"
     except ValueError as e:
-        accepted = {k: float(v) for k, v in rig[LAST_GOOD].items()}
+        accepted = last_good
         error = str(e)
     changed = any(abs(accepted[k] - current[k]) > 1e-12 for k in accepted)
     if changed:

@@ -203,26 +203,23 @@ TEST(ReferenceScene, PairsCheckedAndExcluded) {
   EXPECT_FALSE(moving.count("column") || moving.count("chamber") || moving.count("bse_detector"));
 }
 
-// At the reference's home values both probe tips touch the top faces of the marker's cubes at
-// (0, +-2): the foundation put them 1 mm above the plate, where those 1 mm cubes stand. With the
-// tips lifted the scene is free.
-TEST(ReferenceScene, AtHomeTheTipsRestOnTheCubes) {
+// At home the probe tips hover 1 mm above the cubes at (0, +-2): nothing touches and nothing is
+// within its warning distance; lowering a probe by left.b brings the warning, then the contact.
+TEST(ReferenceScene, AtHomeNothingTouchesOrComesClose) {
   const CollisionWorld w(load_setup(kReference));
-  const auto home = colliding(w, {});
-  EXPECT_EQ(home.size(), 2u);
-  EXPECT_TRUE(has(home, "marker", "left_probe"));
-  EXPECT_TRUE(has(home, "marker", "right_probe"));
-  EXPECT_TRUE(colliding(w, {{"left.b", -2}, {"right.b", -2}}).empty());
+  EXPECT_TRUE(colliding(w, {}).empty());
+  EXPECT_TRUE(w.warnings(w.pose(at(w, {}))).empty());
+  EXPECT_TRUE(has(colliding(w, {{"left.b", 2}}), "marker", "left_probe"));
 }
 
 TEST(ReferenceScene, ProbeTipDrivenIntoTheMarker) {
   const CollisionWorld w(load_setup(kReference));
-  // left.b tips the probe down: above the cube at -1 deg, into it at +3 deg.
-  EXPECT_FALSE(has(colliding(w, {{"left.b", -1}}), "marker", "left_probe"));
+  // left.b tips the probe down: above the cube at +1 deg, into it at +3 deg.
+  EXPECT_FALSE(has(colliding(w, {{"left.b", 1}}), "marker", "left_probe"));
   EXPECT_TRUE(has(colliding(w, {{"left.b", 3}}), "marker", "left_probe"));
-  // With the probe pushed out by left.c over a gap between cubes, it goes down to the plate.
-  EXPECT_FALSE(has(colliding(w, {{"left.b", 1}, {"left.c", 5}}), "marker", "left_probe"));
-  EXPECT_TRUE(has(colliding(w, {{"left.b", 2}, {"left.c", 5}}), "marker", "left_probe"));
+  // With the probe drawn back by left.c beyond the last cube, it goes down to the plate.
+  EXPECT_FALSE(has(colliding(w, {{"left.b", 3}, {"left.c", 5}}), "marker", "left_probe"));
+  EXPECT_TRUE(has(colliding(w, {{"left.b", 4}, {"left.c", 5}}), "marker", "left_probe"));
   // The distance readout from the tip to the marker grows as the probe is lifted.
   const MeasureTarget tip = w.target("left.tip"), marker = w.target("body:marker");
   double previous = 0;
@@ -351,8 +348,8 @@ TEST(ReferenceScene, DistancesClearancesAndWarningsAgree) {
 
 TEST(ReferenceScene, ProximityWarningForAProbeNearTheSample) {
   const CollisionWorld w(load_setup(kReference));
-  // left.b = -0.5 deg lifts the tip a little above the cube it rests on at home.
-  const CollisionWorld::State st = w.pose(at(w, {{"left.b", -0.5}, {"right.b", -3}}));
+  // left.b = 1 deg lowers the tip to some 0.45 mm above the cube below it.
+  const CollisionWorld::State st = w.pose(at(w, {{"left.b", 1}, {"right.b", -3}}));
   const double gap = w.distance(w.body_index("left_probe"), w.body_index("marker"), st).distance_mm;
   ASSERT_GT(gap, 0);
   ASSERT_LT(gap, 0.5);

@@ -270,12 +270,12 @@ TEST(ReferenceMotion, ProbeLoweredOntoTheMarkerStopsAtContact) {
   EXPECT_TRUE(w.colliding_pairs(st).empty());
   const double gap = w.distance(w.body_index("left_probe"), w.body_index("marker"), st).distance_mm;
   EXPECT_LT(gap, 0.01);
-  EXPECT_GT(value(w, r.q, "left.b"), 1);  // it went down from -3 (into contact between 1 and 2 degrees)
-  EXPECT_LT(value(w, r.q, "left.b"), 2);
+  EXPECT_GT(value(w, r.q, "left.b"), 3);  // it went down from -3 (into contact between 3 and 4 degrees)
+  EXPECT_LT(value(w, r.q, "left.b"), 4);
 
-  // The same push with left.c, reaching across the cubes at b = 2: the probe meets a cube's side.
-  const MotionLimit c = limit_motion(w, at(w, {{"left.b", 2}, {"left.c", 0}, {"right.b", -3}}),
-                                     at(w, {{"left.b", 2}, {"left.c", 12}, {"right.b", -3}}));
+  // The same push with left.c, reaching across the cubes at b = 3.5: the probe meets a cube's side.
+  const MotionLimit c = limit_motion(w, at(w, {{"left.b", 3.5}, {"left.c", 0}, {"right.b", -3}}),
+                                     at(w, {{"left.b", 3.5}, {"left.c", 12}, {"right.b", -3}}));
   EXPECT_FALSE(c.reached);
   EXPECT_EQ(w.body_names()[c.stopped_b], "left_probe");
   EXPECT_TRUE(w.colliding_pairs(w.pose(c.q)).empty());
@@ -283,7 +283,7 @@ TEST(ReferenceMotion, ProbeLoweredOntoTheMarkerStopsAtContact) {
 
 TEST(ReferenceMotion, TiltingAtMinimumWorkingDistanceStopsBeforeTheDetector) {
   const CollisionWorld w(load_setup(kReference));
-  const Configuration from = at(w, {{"stage.z", 8}, {"left.b", -3}, {"right.b", -3}});
+  const Configuration from = at(w, {{"stage.z", 10}, {"left.b", -3}, {"right.b", -3}});
   const Configuration to = at(w, {{"stage.z", 3}, {"stage.tilt", 40}, {"left.b", -3}, {"right.b", -3}});
   ASSERT_TRUE(w.colliding_pairs(w.pose(from)).empty());
   const MotionLimit r = limit_motion(w, from, to);

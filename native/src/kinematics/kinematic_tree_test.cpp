@@ -100,7 +100,7 @@ TEST(KinematicTree, ProbeTipsSitAboveTheMarkerAtHome) {
   const Eigen::Vector3d marker = tree.chamber_from_frame("marker", tree.home()).translation();
   for (const char* tip : {"left.tip", "right.tip"}) {
     const Eigen::Vector3d d = tree.chamber_from_frame(tip, tree.home()).translation() - marker;
-    EXPECT_NEAR(d.z(), 1.0, 1e-9) << tip;  // 1 mm above the marker's top face
+    EXPECT_NEAR(d.z(), 2.0, 1e-9) << tip;  // 1 mm above the cubes (1 mm high)
     EXPECT_NEAR(std::abs(d.y()), 2.0, 1e-9) << tip;
   }
   EXPECT_NEAR(marker.z(), -15.0, 1e-12);  // stage.z is the working distance below the pole piece

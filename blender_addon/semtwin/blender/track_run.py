@@ -1,0 +1,92 @@
+"""`semtwin map` inside Blender: the rig is built, its IR camera renders the reference map, the
+frames are mapped and every good frame's joints are written into the rig (keyframed with
+--save-blend). Lost frames leave the rig as it was."""
+
+import os
+import tempfile
+
+import bpy
+import cv2
+import numpy as np
+
+from .. import _native, debug_images, track
+from . import render as render_module
+from . import rig as rig_module
+
+
+class TwinCamera:
+    """The rig's IR camera as a renderer of (image, marker mask) at any configuration; the rig is
+    put back where it was afterwards."""
+
+    def __init__(self, rig, samples, directory):
+        self.rig, self.samples, self.directory, self.count = rig, samples, directory, 0
+
+    def __call__(self, joints):
+        before = rig_module.joint_values(self.rig)
+        try:
+            rig_module.set_joints(self.rig, joints, limit_motion=False)
+            self.count += 1
+            path = os.path.join(self.directory, f"virtual_{self.count:05d}.png")
+            out = render_module.render_ir(path, passes=("index",), samples=self.samples)
+            image = cv2.imread(out["image"], cv2.IMREAD_UNCHANGED)
+            with open(out["sidecar"], encoding="utf-8") as f:
+                import json
+
+                sidecar = json.load(f)
+            mask = track.marker_mask_from_index_pass(out["passes"]["index"], sidecar)
+            return image, mask
+        finally:
+            rig_module.set_joints(self.rig, before, limit_motion=False)
+
+
+def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=None, render_loop=0,
+            samples=32, say=print):
+    rig = rig_module.build_rig(setup_path)
+    if start:
+        rig_module.set_joints(rig, start)
+    setup, kin = rig_module.setup_of(rig)
+    work = tempfile.mkdtemp(prefix="semtwin_map_")
+    camera = TwinCamera(rig, samples, work)
+    reference_joints = rig_module.joint_values(rig)
+    image, mask = camera(reference_joints)
+    reference = _native.build_reference_map(setup, image, mask, reference_joints)
+    say(f"reference map: {reference.size} marker features (of {reference.detected}) at "
+        + ", ".join(f"{k}={v:g}" for k, v in reference_joints.items() if k in kin.joints_moving("marker")))
+    if debug_dir:
+        os.makedirs(debug_dir, exist_ok=True)
+        cv2.imwrite(os.path.join(debug_dir, "reference_map.png"), debug_images.reference_map(image, reference))
+    mapper = _native.Mapper(setup, reference, reference_joints)
+    solved = mapper.solved_joints
+    writer = track.TrackWriter(out_csv, solved)
+    progress = track.Progress()
+
+    def on_result(index, name, frame, result):
+        writer.write(index, result)
+        if result["status"] != "lost":
+            # What the camera saw is written as it is; if it puts the rig inside itself, say so.
+            rig_module.set_joints(rig, {j: result["joints"][j] for j in solved}, limit_motion=False)
+            for a, b, depth in rig_module.collisions(rig):
+                say(f"frame {index} ({name}): flagged: the mapped configuration puts {a} {depth:.3f} mm into {b}")
+            if save_blend:
+                for j in solved:
+                    rig.keyframe_insert(data_path=f'["{j}"]', frame=index + 1)
+        elif result.get("message"):
+            say(f"frame {index} ({name}): lost: {result['message']}")
+        if debug_dir and frame is not None:
+            debug_images.write_frame_images(debug_dir, index, frame, result, setup)
+        progress.update(index + 1, result["status"])
+
+    try:
+        results = track.map_frames(mapper, source, on_result, render=camera if render_loop > 0 else None,
+                                   max_renders=render_loop)
+    finally:
+        writer.close()
+        progress.close()
+    if save_blend:
+        scene = bpy.context.scene
+        scene.frame_start, scene.frame_end = 1, max(1, len(results))
+        bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(save_blend), check_existing=False)
+        say(f"scene with keyframes: {os.path.abspath(save_blend)}")
+    say(f"track: {os.path.abspath(out_csv)}")
+    say(track.summary_line(results))
+    return results

@@ -1,0 +1,127 @@
+"""Architecture A as a run over many frames, without Blender: reference map from a render on disk,
+frames in, one CSV row per frame out. The Blender side (semtwin.blender.track_run) adds the rig,
+the reference render and keyframes on top of this."""
+
+import csv
+import json
+import math
+import os
+import sys
+import time
+
+import cv2
+import numpy as np
+
+from . import _native
+from .frames import FrameError, frames
+
+CSV_TAIL = ("reprojection_px", "matches", "inliers")
+
+
+def marker_mask_from_index_pass(index_path, sidecar):
+    """Pixels where the object-index pass shows the marker's body."""
+    index = cv2.imread(index_path, cv2.IMREAD_UNCHANGED)
+    if index is None:
+        raise ValueError(f"{index_path}: cannot read the object-index pass")
+    if index.ndim == 3:
+        index = index[..., 0]
+    marker_body = None
+    setup = _native.load_setup(sidecar["setup"])
+    for key, body in sidecar["body_of_index"].items():
+        if body == setup.marker.body:
+            marker_body = int(key)
+    return np.rint(index).astype(np.int32) == marker_body
+
+
+def reference_from_render(setup, sidecar_path, hessian_threshold=16.0):
+    """The reference map of a render written by `semtwin render --passes index` (its sidecar JSON
+    names the image, the passes and the joints it was taken at)."""
+    with open(sidecar_path, encoding="utf-8") as f:
+        sidecar = json.load(f)
+    image = cv2.imread(sidecar["image"], cv2.IMREAD_UNCHANGED)
+    if image is None:
+        raise ValueError(f"{sidecar['image']}: cannot read the reference render")
+    mask = None
+    if "index" in sidecar.get("passes", {}):
+        mask = marker_mask_from_index_pass(sidecar["passes"]["index"], sidecar)
+    return _native.build_reference_map(setup, image, mask, sidecar["joints"], hessian_threshold), sidecar["joints"]
+
+
+class Progress:
+    """A one-line progress bar on the terminal for long runs."""
+
+    def __init__(self, total=None, stream=sys.stderr):
+        self.total, self.stream, self.started = total, stream, time.perf_counter()
+
+    def update(self, done, status):
+        if not self.stream.isatty() and done % 10 and done != self.total:
+            return
+        rate = done / max(time.perf_counter() - self.started, 1e-9)
+        if self.total:
+            filled = int(30 * done / self.total)
+            bar = "#" * filled + "-" * (30 - filled)
+            line = f"[{bar}] {done}/{self.total} {rate:5.1f} frames/s  {status}"
+        else:
+            line = f"{done} frames {rate:5.1f} frames/s  {status}"
+        end = "\r" if self.stream.isatty() else "\n"
+        self.stream.write(line[:110].ljust(110) + end)
+        self.stream.flush()
+
+    def close(self):
+        if self.stream.isatty():
+            self.stream.write("\n")
+
+
+class TrackWriter:
+    """track.csv: frame,status,<the joints that carry the marker>,reprojection_px,matches,inliers.
+    A lost frame writes no joint values: the twin kept its last good state."""
+
+    def __init__(self, path, joint_names):
+        self.joint_names = list(joint_names)
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+        self.file = open(path, "w", newline="", encoding="utf-8")
+        self.csv = csv.writer(self.file)
+        self.csv.writerow(["frame", "status", *self.joint_names, *CSV_TAIL])
+
+    def write(self, frame, result):
+        lost = result["status"] == "lost"
+        joints = ["" if lost else f"{result['joints'][j]:.6f}" for j in self.joint_names]
+        self.csv.writerow([frame, result["status"], *joints,
+                           "" if lost else f"{result['reprojection_px']:.4f}", result["matches"], result["inliers"]])
+        self.file.flush()
+
+    def close(self):
+        self.file.close()
+
+
+def lost_result(message):
+    return {"status": "lost", "message": message, "joints": {}, "reprojection_px": math.nan, "matches": 0,
+            "inliers": 0}
+
+
+def summary_line(results):
+    n = len(results)
+    counts = {s: sum(1 for r in results if r["status"] == s) for s in ("tracked", "low_confidence", "lost")}
+    mapped = [r["reprojection_px"] for r in results if r["status"] != "lost"]
+    mean = f"{np.mean(mapped):.3f} px" if mapped else "n/a"
+    return (f"{n} frames: {counts['tracked']} tracked, {counts['low_confidence']} low-confidence, "
+            f"{counts['lost']} lost; mean reprojection {mean}")
+
+
+def map_frames(mapper, source, on_result=None, render=None, max_renders=2):
+    """Maps every frame of `source` (see semtwin.frames.frames). on_result(index, name, image, result) is
+    called per frame; unreadable frames come back as lost results. With `render`, each mapped
+    frame is corrected against renders of the twin (process_with_render_loop)."""
+    results = []
+    for index, name, image in frames(source):
+        if isinstance(image, FrameError):
+            result = lost_result(str(image))
+        elif render is not None:
+            result = mapper.process_with_render_loop(image, render, max_renders)
+        else:
+            result = mapper.process(image)
+        result["name"] = name
+        results.append(result)
+        if on_result:
+            on_result(index, name, None if isinstance(image, FrameError) else image, result)
+    return results

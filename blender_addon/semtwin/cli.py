@@ -143,6 +143,78 @@ def cmd_sequence(args):
     _say(f"{len(trajectory)} captured frames (IR camera model on) and truth.csv in {out_dir}")
 
 
+PAPER_MOVES = (  # the paper's experiment (a 0.5 mm stage move) and one move of each other stage joint
+    ("stage.x +0.5 mm", {"stage.x": 13.0}),
+    ("stage.y +0.5 mm", {"stage.y": 13.0}),
+    ("stage.z +0.5 mm", {"stage.z": 15.5}),
+    ("stage.rz +2 deg", {"stage.rz": 2.0}),
+    ("stage.tilt +2 deg", {"stage.tilt": 2.0}),
+)
+
+
+def paper_experiment(rig, out_dir, samples):
+    """Captured frames (IR camera model) at home and after each move, mapped against the twin's
+    reference at home; the measured move against the true one."""
+    from . import _native
+    from .blender import rig as rig_module
+    from .blender.track_run import HESSIAN_THRESHOLD, TwinCamera
+
+    setup, kin = rig_module.setup_of(rig)
+    home = kin.home()
+    camera = TwinCamera(rig, max(samples, 32), out_dir)
+    image, mask = camera(home)
+    reference = _native.build_reference_map(setup, image, mask, home, HESSIAN_THRESHOLD)
+    _say(f"reference map at home: {reference.size} marker features")
+
+    def measure(joints, name, seed):
+        path = os.path.join(out_dir, f"captured_{name}.png")
+        render_captured(rig, joints, path, samples, seed)
+        mapper = _native.Mapper(setup, reference, home, hessian_threshold=HESSIAN_THRESHOLD)
+        result = mapper.process(cv2.imread(path, cv2.IMREAD_UNCHANGED))
+        rig_module.set_joints(rig, home, limit_motion=False)
+        return result
+
+    import cv2
+
+    before = measure(home, "home", 500)
+    if before["status"] == "lost":
+        _say(f"home frame lost: {before['message']}")
+        return []
+    rows = []
+    marker_home = kin.chamber_from_frame("marker", before["joints"])
+    _say("", f"{'move':18s} {'true':>9s} {'measured':>9s} {'error':>9s} {'rot. err':>9s} {'reproj.':>8s}  status")
+    for i, (label, change) in enumerate(PAPER_MOVES):
+        truth = kin.validate(change)
+        after = measure(truth, label.split()[0].replace(".", "_"), 501 + i)
+        if after["status"] == "lost":
+            _say(f"{label:18s} lost: {after['message']}")
+            rows.append((label, None))
+            continue
+        marker_after = kin.chamber_from_frame("marker", after["joints"])
+        true_after = kin.chamber_from_frame("marker", truth)
+        true_home = kin.chamber_from_frame("marker", home)
+        true_move = true_after[:3, 3] - true_home[:3, 3]
+        measured_move = marker_after[:3, 3] - marker_home[:3, 3]
+        r_true = true_after[:3, :3] @ true_home[:3, :3].T
+        r_meas = marker_after[:3, :3] @ marker_home[:3, :3].T
+        rot_err = np.degrees(np.arccos(np.clip((np.trace(r_true.T @ r_meas) - 1) / 2, -1, 1)))
+        unit = "deg" if "deg" in label else "mm"
+        if unit == "deg":
+            name = label.split()[0]
+            true_v = truth[name] - home[name]
+            meas_v = (after["joints"][name] - before["joints"][name] + 180.0) % 360.0 - 180.0
+        else:
+            true_v, meas_v = np.linalg.norm(true_move), np.linalg.norm(measured_move)
+        error = np.linalg.norm(measured_move - true_move)
+        rows.append((label, {"true": true_v, "measured": meas_v, "translation_error_mm": error,
+                             "rotation_error_deg": rot_err, "reprojection_px": after["reprojection_px"]}))
+        _say(f"{label:18s} {true_v:9.4f} {meas_v:9.4f} {error * 1000:7.1f} um {rot_err:7.3f} d "
+             f"{after['reprojection_px']:6.3f}px  {after['status']}")
+    _say("(error: the measured marker displacement against the true one, in the chamber; the paper: "
+         "0.4 mm measured for 0.5 mm, 19 deg, 11.6 px)")
+    return rows
+
+
 def cmd_demo(args):
     import bpy
 
@@ -156,6 +228,8 @@ def cmd_demo(args):
     _render(args, rig)
     args.out, args.passes, args.view = os.path.join(out_dir, "overview.png"), "", "overview"
     _render(args, rig)
+    _say("", "== architecture A on simulated captured frames (IR camera model on)")
+    paper_experiment(rig, out_dir, args.samples)
 
 
 def _parser():

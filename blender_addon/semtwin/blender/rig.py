@@ -271,13 +271,15 @@ def clear(scene=None):
     collection = bpy.data.collections.get(COLLECTION)
     if collection is None:
         return
+    owned = [(type(o.data).__name__, o.data.name) for o in collection.objects if o.data is not None]
     for obj in list(collection.objects):
-        data = obj.data
         bpy.data.objects.remove(obj, do_unlink=True)
+    stores = {"Mesh": bpy.data.meshes, "Camera": bpy.data.cameras}
+    for kind, name in owned:
+        store = stores.get(kind, bpy.data.lights)
+        data = store.get(name)
         if data is not None and data.users == 0:
-            for store in (bpy.data.meshes, bpy.data.cameras, bpy.data.lights):
-                if data.name in store and store[data.name] == data:
-                    store.remove(data)
+            store.remove(data)
     bpy.data.collections.remove(collection)
 
 

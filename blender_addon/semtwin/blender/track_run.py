@@ -39,6 +39,20 @@ class TwinCamera:
             rig_module.set_joints(self.rig, before, limit_motion=False)
 
 
+HESSIAN_THRESHOLD = 4.0  # the marker is small in the IR view: take its weaker blobs too
+# The reference is rendered again where the twin is once it has moved this far from it: SURF
+# matches and the corners' patches are best between nearby views.
+REFERENCE_DRIFT_MM = 0.3
+REFERENCE_DRIFT_DEG = 2.0
+
+
+def _drift(kin, a, b):
+    pa, pb = kin.chamber_from_frame("marker", a), kin.chamber_from_frame("marker", b)
+    r = pa[:3, :3].T @ pb[:3, :3]
+    angle = np.degrees(np.arccos(np.clip((np.trace(r) - 1) / 2, -1, 1)))
+    return np.linalg.norm(pa[:3, 3] - pb[:3, 3]), angle
+
+
 def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=None, render_loop=0,
             samples=32, say=print):
     rig = rig_module.build_rig(setup_path)
@@ -49,13 +63,14 @@ def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=
     camera = TwinCamera(rig, samples, work)
     reference_joints = rig_module.joint_values(rig)
     image, mask = camera(reference_joints)
-    reference = _native.build_reference_map(setup, image, mask, reference_joints)
+    reference = _native.build_reference_map(setup, image, mask, reference_joints, HESSIAN_THRESHOLD)
     say(f"reference map: {reference.size} marker features (of {reference.detected}) at "
         + ", ".join(f"{k}={v:g}" for k, v in reference_joints.items() if k in kin.joints_moving("marker")))
     if debug_dir:
         os.makedirs(debug_dir, exist_ok=True)
         cv2.imwrite(os.path.join(debug_dir, "reference_map.png"), debug_images.reference_map(image, reference))
-    mapper = _native.Mapper(setup, reference, reference_joints)
+    mapper = _native.Mapper(setup, reference, reference_joints, hessian_threshold=HESSIAN_THRESHOLD)
+    state = {"reference_joints": reference_joints, "renders": 1}
     solved = mapper.solved_joints
     writer = track.TrackWriter(out_csv, solved)
     progress = track.Progress()
@@ -67,6 +82,13 @@ def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=
             rig_module.set_joints(rig, {j: result["joints"][j] for j in solved}, limit_motion=False)
             for a, b, depth in rig_module.collisions(rig):
                 say(f"frame {index} ({name}): flagged: the mapped configuration puts {a} {depth:.3f} mm into {b}")
+            moved_mm, moved_deg = _drift(kin, state["reference_joints"], result["joints"])
+            if moved_mm > REFERENCE_DRIFT_MM or moved_deg > REFERENCE_DRIFT_DEG:
+                here = rig_module.joint_values(rig)
+                view, view_mask = camera(here)
+                mapper.set_reference(mapper.build_reference(view, view_mask, here, HESSIAN_THRESHOLD))
+                state["reference_joints"] = here
+                state["renders"] += 1
             if save_blend:
                 for j in solved:
                     rig.keyframe_insert(data_path=f'["{j}"]', frame=index + 1)
@@ -87,6 +109,6 @@ def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=
         scene.frame_start, scene.frame_end = 1, max(1, len(results))
         bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(save_blend), check_existing=False)
         say(f"scene with keyframes: {os.path.abspath(save_blend)}")
-    say(f"track: {os.path.abspath(out_csv)}")
+    say(f"track: {os.path.abspath(out_csv)} ({state['renders']} reference renders)")
     say(track.summary_line(results))
     return results

@@ -1,0 +1,97 @@
+"""Architecture A in headless Blender: captured frames (the IR camera model on the twin's renders,
+with their own noise) mapped onto the rig by the same code `semtwin map` runs, bad frames
+included."""
+import csv
+import os
+
+import bpy
+import cv2
+import numpy as np
+import pytest
+
+from semtwin import cli
+from semtwin.blender import rig as rig_module
+from semtwin.blender import track_run
+
+from conftest import REFERENCE
+
+
+@pytest.fixture(scope="module")
+def mapped(tmp_path_factory):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    rig = rig_module.build_rig(REFERENCE)
+    _, kin = rig_module.setup_of(rig)
+    frames = tmp_path_factory.mktemp("frames")
+
+    def capture(name, joints, seed, hide_marker=False):
+        marker = bpy.data.objects["body:marker"]
+        marker.hide_render = hide_marker
+        cli.render_captured(rig, kin.validate(joints), str(frames / name), 16, seed)
+        marker.hide_render = False
+        rig_module.set_joints(rig, kin.home(), limit_motion=False)
+
+    capture("00_home.png", {}, 11)
+    capture("01_x_plus_half.png", {"stage.x": 13.0}, 12)
+    cv2.imwrite(str(frames / "02_black.png"), np.zeros((576, 604), np.uint8))
+    capture("03_no_marker.png", {"stage.x": 13.0}, 13, hide_marker=True)
+    (frames / "04_corrupt.png").write_bytes(b"\x89PNG\r\n\x1a\n" + os.urandom(2000))
+    small = cv2.resize(cv2.imread(str(frames / "01_x_plus_half.png"), cv2.IMREAD_UNCHANGED), (320, 240))
+    cv2.imwrite(str(frames / "05_wrong_size.png"), small)
+    capture("06_x_plus_half_again.png", {"stage.x": 13.0}, 14)
+    capture("07_jump.png", {"stage.x": 18.0}, 15)
+
+    out = tmp_path_factory.mktemp("track") / "track.csv"
+    blend = out.parent / "track.blend"
+    results = track_run.run_map(REFERENCE, str(frames), str(out), save_blend=str(blend), samples=32)
+    rig = rig_module.find_rig(bpy.context.scene)
+    return {"results": results, "csv": out, "blend": blend, "rig": rig, "kin": kin}
+
+
+def test_good_frames_are_mapped_near_the_truth(mapped):
+    r = mapped["results"]
+    for i, x in ((0, 12.5), (1, 13.0), (6, 13.0)):
+        assert r[i]["status"] != "lost", r[i]["message"]
+        print(f"frame {i}: stage.x {r[i]['joints']['stage.x']:.4f} (true {x}), "
+              f"y {r[i]['joints']['stage.y']:.4f}, z {r[i]['joints']['stage.z']:.4f}, "
+              f"reprojection {r[i]['reprojection_px']:.3f} px")
+        # Single frames of a 10 mm marker at 100 mm through a noisy analogue camera, no render
+        # loop: measured 0.06-0.45 mm off here (docs/mapping.md); the reprojection stays far
+        # under a pixel. The bound catches a broken chain (a wrong branch, a unit or pixel error).
+        assert abs(r[i]["joints"]["stage.x"] - x) < 0.6
+        assert abs(r[i]["joints"]["stage.y"] - 12.5) < 0.6
+        assert abs(r[i]["joints"]["stage.z"] - 15.0) < 0.6
+        assert r[i]["reprojection_px"] < 0.6
+
+
+@pytest.mark.parametrize("index,why", [(2, "no features"), (3, "match the marker|agree|survive"),
+                                       (4, "not an image OpenCV can read"), (5, "the camera gives 604x576"),
+                                       (7, "sudden jump|agree|match the marker|survive")])
+def test_bad_frames_are_lost_with_their_reason(mapped, index, why):
+    import re
+
+    r = mapped["results"][index]
+    assert r["status"] == "lost"
+    assert re.search(why, r["message"]), r["message"]
+
+
+def test_the_rig_holds_the_last_good_frame(mapped):
+    r = mapped["results"]
+    rig_values = rig_module.joint_values(mapped["rig"])
+    # Frame 7 (a jump) was not written: the rig shows frame 6.
+    for name in ("stage.x", "stage.y", "stage.z"):
+        assert rig_values[name] == pytest.approx(r[6]["joints"][name], abs=1e-9)
+
+
+def test_csv_and_keyframes(mapped):
+    with open(mapped["csv"], newline="") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == ["frame", "status", "stage.z", "stage.tilt", "stage.y", "stage.x", "stage.rz",
+                       "reprojection_px", "matches", "inliers"]
+    assert len(rows) == 1 + 8
+    assert rows[3][1] == "lost" and rows[3][2] == ""  # a lost frame writes no joints
+    assert float(rows[2][5]) == pytest.approx(mapped["results"][1]["joints"]["stage.x"], abs=1e-6)
+    bpy.ops.wm.open_mainfile(filepath=str(mapped["blend"]))
+    rig = rig_module.find_rig(bpy.context.scene)
+    curve = next(c for c in rig.animation_data.action.fcurves if c.data_path == '["stage.x"]')
+    frames = sorted(int(k.co[0]) for k in curve.keyframe_points)
+    assert frames == [1, 2, 7]  # one keyframe per mapped frame

@@ -135,8 +135,8 @@ def register():
 
     bpy.types.Scene.semtwin_measure_a = StringProperty(name="From", default="left.tip",
                                                        description="A frame (left.tip) or body (marker)")
-    bpy.types.Scene.semtwin_measure_b = StringProperty(name="To", default="marker",
-                                                       description="A frame (right.tip) or body (column)")
+    bpy.types.Scene.semtwin_measure_b = StringProperty(name="To", default="body:marker",
+                                                       description="A frame (right.tip) or a body (body:column)")
     for cls in CLASSES:
         bpy.utils.register_class(cls)
 

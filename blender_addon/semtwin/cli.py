@@ -166,6 +166,8 @@ def paper_experiment(rig, out_dir, samples):
     reference = _native.build_reference_map(setup, image, mask, home, HESSIAN_THRESHOLD)
     _say(f"reference map at home: {reference.size} marker features")
 
+    import cv2
+
     def measure(joints, name, seed):
         path = os.path.join(out_dir, f"captured_{name}.png")
         render_captured(rig, joints, path, samples, seed)
@@ -173,8 +175,6 @@ def paper_experiment(rig, out_dir, samples):
         result = mapper.process(cv2.imread(path, cv2.IMREAD_UNCHANGED))
         rig_module.set_joints(rig, home, limit_motion=False)
         return result
-
-    import cv2
 
     before = measure(home, "home", 500)
     if before["status"] == "lost":

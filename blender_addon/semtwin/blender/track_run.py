@@ -2,6 +2,7 @@
 frames are mapped and every good frame's joints are written into the rig (keyframed with
 --save-blend). Lost frames leave the rig as it was."""
 
+import json
 import os
 import tempfile
 
@@ -30,8 +31,6 @@ class TwinCamera:
             out = render_module.render_ir(path, passes=("index",), samples=self.samples)
             image = cv2.imread(out["image"], cv2.IMREAD_UNCHANGED)
             with open(out["sidecar"], encoding="utf-8") as f:
-                import json
-
                 sidecar = json.load(f)
             mask = track.marker_mask_from_index_pass(out["passes"]["index"], sidecar)
             return image, mask

@@ -2,6 +2,7 @@
 #include <pybind11/stl.h>
 
 #include "bindings.hpp"
+#include "joint_values.hpp"
 #include "core/error.hpp"
 #include "kinematics/inverse_kinematics.hpp"
 #include "kinematics/kinematic_tree.hpp"
@@ -10,24 +11,7 @@ namespace py = pybind11;
 
 namespace semtwin::python {
 
-namespace {
-
-using Values = std::map<std::string, double>;
-
-// Python speaks in {joint name: value}; joints not named keep the base's values (home by default).
-Configuration configuration(const KinematicTree& tree, const Values& values, const std::optional<Values>& base) {
-  Configuration q = tree.home();
-  if (base) q = tree.with(q, *base);
-  return tree.with(q, values);
-}
-
-Values named(const KinematicTree& tree, const Configuration& q) {
-  Values out;
-  for (int i = 0; i < tree.dof(); ++i) out[tree.joint_names()[i]] = q[i];
-  return out;
-}
-
-}  // namespace
+using Values = JointValues;
 
 void bind_kinematics(py::module_& m) {
   py::class_<InverseKinematicsResult>(m, "InverseKinematicsResult")

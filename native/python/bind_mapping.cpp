@@ -9,6 +9,7 @@
 
 #include "array_conversions.hpp"
 #include "bindings.hpp"
+#include "joint_values.hpp"
 #include "core/error.hpp"
 #include "mapping/frame_mapper.hpp"
 #include "mapping/render_loop.hpp"
@@ -19,17 +20,7 @@ namespace semtwin::python {
 
 namespace {
 
-using Values = std::map<std::string, double>;
-
-Configuration configuration(const KinematicTree& tree, const Values& values) {
-  return tree.with(tree.home(), values);
-}
-
-Values named(const KinematicTree& tree, const Configuration& q) {
-  Values out;
-  for (int i = 0; i < tree.dof(); ++i) out[tree.joint_names()[i]] = q[i];
-  return out;
-}
+using Values = JointValues;
 
 Eigen::Matrix4d matrix(const geometry::Pose& p) {
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();

@@ -6,6 +6,19 @@ from . import rig as rig_module
 from .limits_handler import last_error, proximity_warnings
 
 
+class _RigPanel:
+    """A sub-panel shown once the scene holds a rig."""
+
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "semtwin"
+    bl_parent_id = "SEMTWIN_PT_main"
+
+    @classmethod
+    def poll(cls, context):
+        return rig_module.find_rig(context.scene) is not None
+
+
 class SEMTWIN_PT_main(bpy.types.Panel):
     bl_idname = "SEMTWIN_PT_main"
     bl_label = "semtwin"
@@ -29,17 +42,9 @@ class SEMTWIN_PT_main(bpy.types.Panel):
             box.label(text=error, icon="ERROR")
 
 
-class SEMTWIN_PT_joints(bpy.types.Panel):
+class SEMTWIN_PT_joints(_RigPanel, bpy.types.Panel):
     bl_idname = "SEMTWIN_PT_joints"
     bl_label = "Joints"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "semtwin"
-    bl_parent_id = "SEMTWIN_PT_main"
-
-    @classmethod
-    def poll(cls, context):
-        return rig_module.find_rig(context.scene) is not None
 
     def draw(self, context):
         layout = self.layout
@@ -61,17 +66,9 @@ class SEMTWIN_PT_joints(bpy.types.Panel):
             col.prop(rig, f'["{joint.name}"]', text=joint.name.split(".", 1)[1] + suffix)
 
 
-class SEMTWIN_PT_camera(bpy.types.Panel):
+class SEMTWIN_PT_camera(_RigPanel, bpy.types.Panel):
     bl_idname = "SEMTWIN_PT_camera"
     bl_label = "Virtual IR camera"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "semtwin"
-    bl_parent_id = "SEMTWIN_PT_main"
-
-    @classmethod
-    def poll(cls, context):
-        return rig_module.find_rig(context.scene) is not None
 
     def draw(self, context):
         layout = self.layout
@@ -87,17 +84,9 @@ class SEMTWIN_PT_camera(bpy.types.Panel):
         row.operator("semtwin.render_ir", icon="RENDER_STILL")
 
 
-class SEMTWIN_PT_sensors(bpy.types.Panel):
+class SEMTWIN_PT_sensors(_RigPanel, bpy.types.Panel):
     bl_idname = "SEMTWIN_PT_sensors"
     bl_label = "Virtual sensors"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "semtwin"
-    bl_parent_id = "SEMTWIN_PT_main"
-
-    @classmethod
-    def poll(cls, context):
-        return rig_module.find_rig(context.scene) is not None
 
     def draw(self, context):
         layout = self.layout

@@ -152,8 +152,40 @@ PAPER_MOVES = (  # the paper's experiment (a 0.5 mm stage move) and one move of 
 )
 
 
-FRAMES_PER_POSITION = 32  # 0.64 s of the 50 Hz camera, averaged while the stage stands still
+FRAMES_PER_POSITION = 128  # 2.6 s of the 50 Hz camera, averaged while the stage stands still
 LOOP_RENDERS = 1  # renders of the twin at the estimate per position (closing the loop)
+# Cycles samples: of the twin's own renders (the box around the marker only), and of the simulated
+# "real" frames, whose marker box gets MARKER_SAMPLES (the rest of the frame `samples`): a real
+# camera has no Monte Carlo noise, so the simulated scene's radiance is made clean where it counts.
+TWIN_SAMPLES = 1024
+MARKER_SAMPLES = 1024
+
+
+def clean_radiance(rig, path, samples, seed):
+    """A linear render of the IR camera (float32, H x W) with little Monte Carlo noise on the
+    marker: the frame at `samples`, its marker box again at MARKER_SAMPLES, pasted in."""
+    import cv2
+
+    from . import track
+    from .blender import render, rig as rig_module
+
+    def linear(p):
+        image = cv2.imread(p, cv2.IMREAD_UNCHANGED)
+        if image is None:
+            raise OSError(f"could not read {p}")
+        return np.ascontiguousarray((image[..., 0] if image.ndim == 3 else image).astype(np.float32))
+
+    setup, kin = rig_module.setup_of(rig)
+    render.render_ir(path, samples=samples, seed=seed)
+    frame = linear(path)
+    box = track.marker_pixel_box(setup, kin, rig_module.joint_values(rig))
+    if box is not None:
+        box_path = path.replace(".exr", "_marker.exr")
+        render.render_ir(box_path, samples=MARKER_SAMPLES, seed=seed + 7919, region=box)
+        x0, y0, x1, y1 = box
+        frame[y0:y1, x0:x1] = linear(box_path)[y0:y1, x0:x1]
+        cv2.imwrite(path, frame)
+    return frame
 
 
 def paper_experiment(rig, out_dir, samples):
@@ -170,8 +202,7 @@ def paper_experiment(rig, out_dir, samples):
 
     setup, kin = rig_module.setup_of(rig)
     home = kin.home()
-    samples = max(samples, 64)  # Monte Carlo noise is the renderer's, not the camera's: keep it low
-    camera = TwinCamera(rig, samples, out_dir)
+    camera = TwinCamera(rig, max(samples, TWIN_SAMPLES), out_dir)
     image, mask = camera(home)
     reference = _native.build_reference_map(setup, image, mask, home, HESSIAN_THRESHOLD)
     _say(f"reference map at home: {reference.size} marker features, {reference.surface_pixels} textured pixels")
@@ -179,12 +210,8 @@ def paper_experiment(rig, out_dir, samples):
     def measure(joints, name, seed):
         rig_module.set_joints(rig, joints, limit_motion=False)  # the truth, as the real stage went
         linear_path = os.path.join(out_dir, f"captured_{name}_radiance.exr")
-        render.render_ir(linear_path, samples=samples, seed=seed)
+        linear = clean_radiance(rig, linear_path, max(samples, 32), seed)
         rig_module.set_joints(rig, home, limit_motion=False)
-        linear = cv2.imread(linear_path, cv2.IMREAD_UNCHANGED)
-        if linear is None:
-            raise OSError(f"could not read {linear_path}")
-        linear = np.ascontiguousarray((linear[..., 0] if linear.ndim == 3 else linear).astype(np.float32))
         averager = _native.FrameAverage(max_frames=FRAMES_PER_POSITION)
         for k in range(FRAMES_PER_POSITION):
             frame = _native.simulate_ir_capture(linear, seed=seed * 1000 + k)
@@ -290,7 +317,8 @@ def _parser():
     mp.add_argument("--start", default="", help="the configuration the frames start near (default: home)")
     mp.add_argument("--render-loop", type=int, default=0,
                     help="correct each frame against up to N renders of the twin at the estimate (slow, precise)")
-    mp.add_argument("--samples", type=int, default=32, help="Cycles samples of the twin's renders")
+    mp.add_argument("--samples", type=int, default=256,
+                    help="Cycles samples of the twin's renders (of the box around the marker only)")
     mp.add_argument("--average", type=int, default=1,
                     help="temporal noise filter: average up to N frames while the scene stays still")
     mp.set_defaults(run=cmd_map)

@@ -78,6 +78,8 @@ py::dict result_dict(const KinematicTree& tree, const mapping::FrameResult& r) {
   d["corners"] = r.corners;
   d["surface_pixels"] = r.surface_pixels;
   d["photometric_message"] = r.photometric_message;
+  d["frame_blur_px"] = r.frame_blur_px;
+  d["frame_blur_anisotropy_px2"] = r.frame_blur_anisotropy_px2;
   d["roi"] = py::make_tuple(r.roi.x, r.roi.y, r.roi.width, r.roi.height);
   d["frame_px"] = rows_of(r.frame_px);
   d["marker_xyz"] = rows_of(r.marker_xyz);
@@ -134,7 +136,7 @@ void bind_mapping(py::module_& m) {
                        "matches, inliers and the correspondences at each filter for debugging.")
       .def(py::init([](const Setup& setup, const mapping::ReferenceMap& reference, const Values& joints,
                        bool frame_to_frame, int corner_passes, double hessian_threshold, double max_jump_mm,
-                       bool photometric) {
+                       bool photometric, bool anisotropic_blur) {
              auto p = std::make_unique<PyMapper>();
              p->setup = setup;
              const KinematicTree tree(setup);
@@ -144,12 +146,13 @@ void bind_mapping(py::module_& m) {
              options.surf.hessian_threshold = hessian_threshold;
              options.max_jump_mm = max_jump_mm;
              options.photometric = photometric;
+             options.photometric_alignment.anisotropic_blur = anisotropic_blur;
              p->mapper = std::make_unique<mapping::FrameMapper>(p->setup, reference, configuration(tree, joints), options);
              return p;
            }),
            py::arg("setup"), py::arg("reference"), py::arg("joints") = Values{}, py::arg("frame_to_frame") = true,
            py::arg("corner_passes") = 2, py::arg("hessian_threshold") = 16.0, py::arg("max_jump_mm") = 3.0,
-           py::arg("photometric") = true)
+           py::arg("photometric") = true, py::arg("anisotropic_blur") = true)
       .def_property_readonly("joints", [](const PyMapper& p) {
         return named(p.mapper->kinematics(), p.mapper->configuration());
       }, "The last good configuration.")

@@ -80,14 +80,18 @@ def _compositor_for_passes(scene, directory, stem, passes):
 
 
 def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMPLES, sensor=None, sensor_seed=1,
-              seed=None):
+              seed=None, region=None):
     """Renders the rig's IR camera to out_path (.png grey 8/16-bit or .exr float) and
     the chosen passes beside it. Returns a dict: image, passes {name: path}, sidecar, seconds, K.
 
     sensor="ir" passes the linear render through the analogue IR camera model
     (semtwin.simulate_ir_capture, seeded by sensor_seed) before writing a PNG: a "captured" frame,
     for tests and demos, never for the twin's own reference. `seed` is Cycles' Monte Carlo seed
-    (default: sensor_seed for a captured frame, 0 for the twin's own renders)."""
+    (default: sensor_seed for a captured frame, 0 for the twin's own renders).
+
+    region=(x0, y0, x1, y1), in pixels (x1, y1 exclusive), renders only that box at full size,
+    the rest black: the twin's reference needs only the marker, and a box a few percent of the
+    frame buys many more samples (less Monte Carlo noise on the marker's edges) for the same time."""
     scene = scene or bpy.context.scene
     rig = rig_module.find_rig(scene)
     if rig is None:
@@ -129,9 +133,13 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
         settings.compression = 15
     scene.render.filepath = render_path
     scene.render.use_file_extension = False
+    region = _border(scene, region, setup.camera.width, setup.camera.height)
 
     started = time.perf_counter()
-    bpy.ops.render.render(write_still=True, scene=scene.name)
+    try:
+        bpy.ops.render.render(write_still=True, scene=scene.name)
+    finally:
+        scene.render.use_border = False
     seconds = time.perf_counter() - started
     if sensor:
         _capture_through_sensor(render_path, out_path, bit_depth, sensor_seed)
@@ -157,6 +165,7 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
         "resolution": [setup.camera.width, setup.camera.height],
         "body_of_index": {str(i + 1): b.name for i, b in enumerate(setup.bodies)},
         "samples": int(samples),
+        "region": list(region) if region else None,
         "render_seconds": seconds,
         "camera": scene.camera.name,
         "sensor": {"model": sensor, "seed": int(sensor_seed)} if sensor else None,
@@ -165,6 +174,24 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
     with open(sidecar_path, "w", encoding="utf-8") as f:
         json.dump(sidecar, f, indent=1)
     return {"image": out_path, "passes": pass_paths, "sidecar": sidecar_path, "seconds": seconds, "K": K}
+
+
+def _border(scene, region, width, height):
+    """Sets Cycles' render border to the pixel box `region` (or clears it); returns the box used."""
+    scene.render.use_border = False
+    if region is None:
+        return None
+    x0, y0, x1, y1 = (int(v) for v in region)
+    x0, x1 = max(0, min(x0, width)), max(0, min(x1, width))
+    y0, y1 = max(0, min(y0, height)), max(0, min(y1, height))
+    if x1 - x0 < 1 or y1 - y0 < 1:
+        raise ValueError(f"render region {tuple(region)} holds no pixel of the {width}x{height} frame")
+    r = scene.render
+    r.use_border, r.use_crop_to_border = True, False
+    # Blender's border is a fraction of the frame with y up; OpenCV's rows go down.
+    r.border_min_x, r.border_max_x = x0 / width, x1 / width
+    r.border_min_y, r.border_max_y = 1 - y1 / height, 1 - y0 / height
+    return (x0, y0, x1, y1)
 
 
 def _capture_through_sensor(linear_path, out_path, bit_depth, seed):

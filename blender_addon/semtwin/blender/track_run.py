@@ -17,10 +17,14 @@ from . import rig as rig_module
 
 class TwinCamera:
     """The rig's IR camera as a renderer of (image, marker mask) at any configuration; the rig is
-    put back where it was afterwards."""
+    put back where it was afterwards. With marker_only (the default) it renders just the box
+    around the marker (the rest black): a reference needs nothing else, and at a tenth of the
+    frame's pixels it affords ten times the samples, which is what decides the Monte Carlo noise
+    left on the marker's edges (the photometric step's pixels)."""
 
-    def __init__(self, rig, samples, directory):
+    def __init__(self, rig, samples, directory, marker_only=True):
         self.rig, self.samples, self.directory, self.count = rig, samples, directory, 0
+        self.marker_only = marker_only
 
     def __call__(self, joints):
         before = rig_module.joint_values(self.rig)
@@ -28,7 +32,11 @@ class TwinCamera:
             rig_module.set_joints(self.rig, joints, limit_motion=False)
             self.count += 1
             path = os.path.join(self.directory, f"virtual_{self.count:05d}.png")
-            out = render_module.render_ir(path, passes=("index",), samples=self.samples)
+            region = None
+            if self.marker_only:
+                setup, kin = rig_module.setup_of(self.rig)
+                region = track.marker_pixel_box(setup, kin, rig_module.joint_values(self.rig))
+            out = render_module.render_ir(path, passes=("index",), samples=self.samples, region=region)
             image = cv2.imread(out["image"], cv2.IMREAD_UNCHANGED)
             with open(out["sidecar"], encoding="utf-8") as f:
                 sidecar = json.load(f)
@@ -54,7 +62,7 @@ def _drift(kin, a, b):
 
 
 def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=None, render_loop=0,
-            samples=32, average=1, say=print):
+            samples=256, average=1, say=print):
     rig = rig_module.build_rig(setup_path)
     if start:
         rig_module.set_joints(rig, start)

@@ -83,6 +83,8 @@ struct FrameResult {
   int corners = 0;                       // aligned marker corners the final pose rests on (0: features)
   int surface_pixels = 0;                // marker pixels of the photometric alignment (0: not used)
   std::string photometric_message;       // why it was not used, when it was tried
+  double frame_blur_px = 0;              // the photometric step's blur of the frame over the render's
+  double frame_blur_anisotropy_px2 = 0;  // and its anisotropy, (var_x - var_y) / 2
   Region roi;
   // For debugging images: every correspondence considered (frame pixel, marker mm, plane, source:
   // 0 map, 1 previous frame) and the stage at which each was dropped (0 kept to the end,

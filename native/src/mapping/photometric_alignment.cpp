@@ -200,11 +200,16 @@ MarkerSurface sample_marker_surface(const GrayImage& render, const std::vector<s
     const cv::Vec3d p = xyz.at<cv::Vec3d>(candidates[i]);
     surface.marker_xyz.emplace_back(p[0], p[1], p[2]);
     std::uint32_t active = 0;
+    const int x = candidates[i].x, y = candidates[i].y;
     for (int k = 0; k < surface.levels; ++k)
       for (int g = 0; g < groups; ++g) {
-        const float v = level[k][g].at<float>(candidates[i]);
+        const cv::Mat& l = level[k][g];
+        const float v = l.at<float>(y, x);
+        // 1/2 (d2/dx2 - d2/dy2) by central differences (the levels are smooth at sigma >= 1 px).
+        const float a = 0.5f * (l.at<float>(y, x + 1) + l.at<float>(y, x - 1) - l.at<float>(y + 1, x) - l.at<float>(y - 1, x));
         surface.values.push_back(v);
-        if (std::abs(v) > kNegligible) active |= 1u << g;
+        surface.anisotropy.push_back(a);
+        if (std::abs(v) > kNegligible || std::abs(a) > kNegligible) active |= 1u << g;
       }
     surface.active.push_back(active);
   }
@@ -230,19 +235,23 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   struct Components {
     int count = 0;
     std::array<int, 16> group;
-    std::array<double, 16> value, slope;  // at most 12 face kinds and the rest
+    std::array<double, 16> value, slope, anisotropy;  // at most 12 face kinds and the rest
   };
+  const bool anisotropic = options.anisotropic_blur && surface.anisotropy.size() == surface.values.size();
   auto components_at = [&](std::size_t i, double u, Components& c) {
     const double s = std::clamp(u / surface.blur_step_px2, 0.0, levels - 1.0);
     const int k = std::min(static_cast<int>(s), levels - 2);
-    const float* lo = &surface.values[(i * levels + k) * groups];
+    const std::size_t at = (i * levels + k) * groups;
+    const float* lo = &surface.values[at];
     const float* hi = lo + groups;
+    const float* alo = anisotropic ? &surface.anisotropy[at] : nullptr;
     c.count = 0;
     for (std::uint32_t bits = surface.active[i]; bits; bits &= bits - 1) {
       const int g = __builtin_ctz(bits);
       c.group[c.count] = g;
       c.slope[c.count] = (hi[g] - lo[g]) / surface.blur_step_px2;
       c.value[c.count] = lo[g] + (s - k) * (hi[g] - lo[g]);
+      c.anisotropy[c.count] = alo ? alo[g] + (s - k) * (alo[g + groups] - alo[g]) : 0.0;
       ++c.count;
     }
   };
@@ -272,6 +281,8 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   const cv::Mat image = smoothed(linearised(frame, options.frame_response, rx0, ry0, rx1, ry1), surface.smoothing_sigma_px);
 
   double variance = std::clamp(options.initial_blur_px * options.initial_blur_px, 0.0, max_variance);
+  double anisotropy = 0;
+  const double max_anisotropy = anisotropic ? std::max(options.max_anisotropy_px2, 0.0) : 0.0;
   // Brightness: one least-squares gain and offset from render to frame at the initial pose, for
   // every group to start from.
   Eigen::VectorXd gain(groups);
@@ -302,9 +313,11 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   }
 
   // Parameters: rotation (3, about the camera axes, at the marker), translation (3), blur
-  // variance, offset, then one gain per brightness group.
-  const int P = 8 + groups;
-  std::vector<Eigen::Matrix<double, 8, 1>> jacobian(n);  // pose, blur, offset; the gains' are -components
+  // variance, its anisotropy, offset, then one gain per brightness group.
+  constexpr int kBlur = 6, kAnisotropy = 7, kOffset = 8, kDense = 9;
+  const int P = kDense + groups;
+  using DenseVector = Eigen::Matrix<double, kDense, 1>;
+  std::vector<DenseVector> jacobian(n);  // pose, blur, anisotropy, offset; the gains' are -components
   std::vector<Components> components(n);
   std::vector<double> residual(n), magnitude;
   std::vector<char> used(n);
@@ -326,10 +339,13 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       if (!sample_with_gradient(image, x, y, f, fx, fy)) continue;
       Components& ci = components[i];
       components_at(i, variance, ci);
-      double model = offset, blur_slope = 0;
+      double model = offset, blur_slope = 0, anisotropy_slope = 0;
       for (int a = 0; a < ci.count; ++a) {
+        // The component blurred further by (anisotropy, -anisotropy) along (x, y), to first order.
+        ci.value[a] += anisotropy * ci.anisotropy[a];
         model += gain[ci.group[a]] * ci.value[a];
         blur_slope += gain[ci.group[a]] * ci.slope[a];
+        anisotropy_slope += gain[ci.group[a]] * ci.anisotropy[a];
       }
       residual[i] = f - model;
       // d(pixel)/d(camera point), then the perturbation R <- exp(w) R, t <- t + v (refine_pose's):
@@ -337,11 +353,12 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       const double iz = 1.0 / p.z();
       const Eigen::RowVector3d du = Eigen::RowVector3d(camera.fx * iz, 0, -camera.fx * p.x() * iz * iz) * fx +
                                     Eigen::RowVector3d(0, camera.fy * iz, -camera.fy * p.y() * iz * iz) * fy;
-      Eigen::Matrix<double, 8, 1>& j = jacobian[i];
+      DenseVector& j = jacobian[i];
       j.head<3>() = (p - pose.t).cross(du.transpose());  // du . (w x RX) = w . (RX x du)
       j.segment<3>(3) = du.transpose();
-      j(6) = -blur_slope;
-      j(7) = -1;
+      j(kBlur) = -blur_slope;
+      j(kAnisotropy) = -anisotropy_slope;
+      j(kOffset) = -1;
       used[i] = 1;
       ++count;
       magnitude.push_back(std::abs(residual[i]));
@@ -355,44 +372,52 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
     const double sigma = std::max(1.4826 * magnitude[magnitude.size() / 2], 1e-9);
     const double k = options.huber_k * sigma;
     normal.setZero();
-    Eigen::Matrix<double, 8, 8> dense = Eigen::Matrix<double, 8, 8>::Zero();
+    Eigen::Matrix<double, kDense, kDense> dense = Eigen::Matrix<double, kDense, kDense>::Zero();
     Eigen::VectorXd gradient = Eigen::VectorXd::Zero(P);
     double weighted = 0;
     for (std::size_t i = 0; i < n; ++i) {
       if (!used[i]) continue;
       const double r = residual[i], a = std::abs(r);
       const double weight = a <= k ? 1.0 : k / a;
-      const Eigen::Matrix<double, 8, 1>& j = jacobian[i];
+      const DenseVector& j = jacobian[i];
       const Components& ci = components[i];
       dense.selfadjointView<Eigen::Lower>().rankUpdate(j, weight);
-      gradient.head<8>() += weight * r * j;
+      gradient.head<kDense>() += weight * r * j;
       for (int p = 0; p < ci.count; ++p) {  // the gains' Jacobian: -component, sparse
-        const int col = 8 + ci.group[p];
+        const int col = kDense + ci.group[p];
         const double wc = weight * ci.value[p];
-        normal.block<8, 1>(0, col) -= wc * j;
-        for (int q = 0; q < ci.count; ++q) normal(8 + ci.group[q], col) += wc * ci.value[q];
+        normal.block<kDense, 1>(0, col) -= wc * j;
+        for (int q = 0; q < ci.count; ++q) normal(kDense + ci.group[q], col) += wc * ci.value[q];
         gradient(col) -= wc * r;
       }
       weighted += weight * r * r;
     }
-    normal.topLeftCorner<8, 8>() = dense.selfadjointView<Eigen::Lower>();
-    normal.bottomLeftCorner(groups, 8) = normal.topRightCorner(8, groups).transpose();
+    normal.topLeftCorner<kDense, kDense>() = dense.selfadjointView<Eigen::Lower>();
+    normal.bottomLeftCorner(groups, kDense) = normal.topRightCorner(kDense, groups).transpose();
     // A group barely in view (the rest: what is behind the marker) keeps its gain near the
     // others' rather than wander.
     const double mean_gain = gain.mean();
     for (int g = 0; g < groups; ++g) {
       const double damping = 1e-6 * normal.diagonal().head<6>().maxCoeff() + 1e-12;
-      normal(8 + g, 8 + g) += damping;
-      gradient(8 + g) += damping * (gain[g] - mean_gain);
+      normal(kDense + g, kDense + g) += damping;
+      gradient(kDense + g) += damping * (gain[g] - mean_gain);
     }
     out.rms = std::sqrt(weighted / count);
+    // A parameter held where it is (at a bound, or switched off): solve for the rest.
+    auto hold = [&](int index) {
+      normal.row(index).setZero();
+      normal.col(index).setZero();
+      normal(index, index) = 1;
+      gradient(index) = 0;
+    };
+    if (!anisotropic) hold(kAnisotropy);
     Eigen::VectorXd step = normal.ldlt().solve(-gradient);
-    if ((variance <= 0 && step(6) < 0) || (variance >= max_variance && step(6) > 0)) {
-      // The blur is at a bound of the template's levels: hold it there and solve for the rest.
-      normal.row(6).setZero();
-      normal.col(6).setZero();
-      normal(6, 6) = 1;
-      gradient(6) = 0;
+    const bool blur_bound = (variance <= 0 && step(kBlur) < 0) || (variance >= max_variance && step(kBlur) > 0);
+    const bool anisotropy_bound = (anisotropy <= -max_anisotropy && step(kAnisotropy) < 0) ||
+                                  (anisotropy >= max_anisotropy && step(kAnisotropy) > 0);
+    if (blur_bound || anisotropy_bound) {
+      if (blur_bound) hold(kBlur);
+      if (anisotropy_bound) hold(kAnisotropy);
       step = normal.ldlt().solve(-gradient);
     }
     if (!step.allFinite()) {
@@ -406,12 +431,15 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       const Eigen::Vector3d a = pose * surface.marker_xyz[i], b = next * surface.marker_xyz[i];
       if (a.z() > 0 && b.z() > 0) moved = std::max(moved, (project(camera, a) - project(camera, b)).norm());
     }
-    const double next_variance = std::clamp(variance + step(6), 0.0, max_variance);
+    const double next_variance = std::clamp(variance + step(kBlur), 0.0, max_variance);
+    const double next_anisotropy = std::clamp(anisotropy + step(kAnisotropy), -max_anisotropy, max_anisotropy);
     pose = next;
-    offset += step(7);
+    offset += step(kOffset);
     gain += step.tail(groups);
-    converged = moved < options.tolerance_px && std::abs(next_variance - variance) < 1e-3;
+    converged = moved < options.tolerance_px && std::abs(next_variance - variance) < 1e-3 &&
+                std::abs(next_anisotropy - anisotropy) < 1e-3;
     variance = next_variance;
+    anisotropy = next_anisotropy;
   }
   if (!converged) {
     out.message = "the alignment did not settle in " + std::to_string(options.max_iterations) + " iterations";
@@ -433,7 +461,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       if (!used[i]) continue;
       components_at(i, variance, c);
       double model = offset;
-      for (int a = 0; a < c.count; ++a) model += gain[c.group[a]] * c.value[a];
+      for (int a = 0; a < c.count; ++a) model += gain[c.group[a]] * (c.value[a] + anisotropy * c.anisotropy[a]);
       const double f = model + residual[i];
       sm += model, sf += f, smm += model * model, sff += f * f, smf += model * f, ++m;
     }
@@ -459,6 +487,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   out.pose = pose;
   out.pixels = count;
   out.blur_px = std::sqrt(variance);
+  out.anisotropy_px2 = anisotropy;
   out.gain = gain.maxCoeff();  // the brightest face's
   out.offset = offset;
   out.ok = true;

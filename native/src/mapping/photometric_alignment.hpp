@@ -8,8 +8,12 @@
 // (with their curvature), so a sharper template reads a blurrier frame as a change of scale: 0.7 px
 // of blur put the marker 0.23 mm off along the line of sight at 100 mm. So the
 // comparison is on linear radiance (where gain and black level are affine) and the template is
-// blurred as the frame is, the blur being estimated with the pose. Both images are also smoothed
-// alike against noise. Used after the corner step, from its pose: the basin is about 1-2 px.
+// blurred as the frame is, the blur being estimated with the pose. An analogue camera blurs more
+// along its lines than across them (line jitter, the video bandwidth); an isotropic blur model
+// reads that difference as scale too (0.15 px of line jitter: 36 um), so the blur has an
+// anisotropic part as well, to first order (the heat equation: d/d(var_x) = 1/2 d2/dx2). Both
+// images are also smoothed alike against noise. Used after the corner step, from its pose: the
+// basin is about 1-2 px.
 #pragma once
 
 #include <cstdint>
@@ -34,6 +38,7 @@ namespace semtwin::mapping {
 struct MarkerSurface {
   std::vector<Eigen::Vector3d> marker_xyz;  // mm, where each pixel's ray meets the marker
   std::vector<float> values;                // values[(i * levels + k) * groups + g]
+  std::vector<float> anisotropy;            // same layout: 1/2 (d2/dx2 - d2/dy2) of each value
   std::vector<std::uint32_t> active;        // per pixel: bit g set where group g contributes
   int levels = 0;
   int groups = 0;
@@ -69,6 +74,10 @@ struct PhotometricOptions {
   double max_shift_px = 3.0;   // further from the initial pose than this: a wrong basin, refused
   double min_correlation = 0.8;  // between the fitted model and the frame, over the marker's pixels
   double initial_blur_px = 0.7;  // where the blur estimate starts
+  // Estimate the blur's anisotropy (variance along the lines minus across, halved) with the rest;
+  // bounded by +-max_anisotropy_px2, where the first-order model still holds.
+  bool anisotropic_blur = true;
+  double max_anisotropy_px2 = 0.5;
 };
 
 struct PhotometricAlignment {
@@ -82,6 +91,7 @@ struct PhotometricAlignment {
   double rms = 0;       // residual RMS, linear radiance (0..1)
   double gain = 1, offset = 0;  // the brightest group's gain; the offset
   double blur_px = 0;   // the frame's blur over the render's (Gaussian sigma)
+  double anisotropy_px2 = 0;  // (var_x - var_y) / 2 of that blur, px^2
   int pixels = 0, iterations = 0;
   double shift_px = 0;  // largest image motion of a marker pixel from the initial pose
 };

@@ -35,9 +35,11 @@ struct Scene {
                                  marker, camera, reference, options);
   }
   // What a camera with more blur, another gain and black level and a gamma of 0.45 records.
-  GrayImage capture(const geometry::Pose& pose, double blur, double noise, unsigned seed = 3) const {
+  // blur_y < 0: as blur (isotropic); else the blur across the lines differs from along them.
+  GrayImage capture(const geometry::Pose& pose, double blur, double noise, unsigned seed = 3,
+                    double blur_y = -1) const {
     cv::Mat linear = draw(pose).image / 255.0;
-    if (blur > 0) cv::GaussianBlur(linear, linear, cv::Size(0, 0), blur);
+    if (blur > 0) cv::GaussianBlur(linear, linear, cv::Size(0, 0), blur, blur_y < 0 ? blur : blur_y);
     linear = 0.8 * linear + 0.03;
     cv::Mat noisy(linear.size(), CV_32F);
     cv::RNG rng(seed);
@@ -102,6 +104,28 @@ TEST(PhotometricAlignment, RecoversThePoseThroughBlurGainAndGamma) {
     EXPECT_GT(a.pixels, 500);
     EXPECT_GT(a.covariance(5, 5), 0);
   }
+}
+
+TEST(PhotometricAlignment, ModelsABlurThatIsWiderAlongTheLinesThanAcross) {
+  // An analogue camera's line jitter and video bandwidth blur along the lines more than across;
+  // an isotropic blur model reads the difference as a change of scale, i.e. of depth.
+  const Scene s;
+  const MarkerSurface surface = s.surface();
+  const geometry::Pose truth = s.moved(0.05, 0.1);
+  const GrayImage frame = s.capture(truth, 1.0, 0.002, 3, 0.7);
+  PhotometricOptions isotropic = gamma_camera();
+  isotropic.anisotropic_blur = false;
+  const PhotometricAlignment with = align_marker_surface(surface, frame, s.camera, s.reference, gamma_camera());
+  const PhotometricAlignment without = align_marker_surface(surface, frame, s.camera, s.reference, isotropic);
+  ASSERT_TRUE(with.ok) << with.message;
+  ASSERT_TRUE(without.ok) << without.message;
+  EXPECT_NEAR(with.anisotropy_px2, (1.0 - 0.49) / 2, 0.06);
+  EXPECT_EQ(without.anisotropy_px2, 0.0);
+  const double depth_with = std::abs(with.pose.t.z() - truth.t.z());
+  const double depth_without = std::abs(without.pose.t.z() - truth.t.z());
+  std::printf("depth error: anisotropic model %.1f um, isotropic %.1f um\n", 1000 * depth_with, 1000 * depth_without);
+  EXPECT_LT(depth_with, 0.5 * depth_without);
+  EXPECT_LT(depth_with, 0.06);  // the drawing's own limit, as above
 }
 
 TEST(PhotometricAlignment, NoisierFramesScatterAsTheCovarianceSays) {

@@ -1,0 +1,53 @@
+"""Rendering only the box around the marker: the twin's references use it to afford many more
+Cycles samples. Inside the box the pixels must be the full frame's (same seed, same samples:
+Cycles' sampling pattern is per pixel), the rest black, and the box must hold the whole marker."""
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from semtwin import track
+from semtwin.blender import rig as rig_module
+from semtwin.blender import render
+
+
+def _linear(path):
+    image = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    assert image is not None, path
+    return (image[..., 0] if image.ndim == 3 else image).astype(np.float32)
+
+
+def test_marker_box_render_equals_the_full_frame_inside_and_is_black_outside(rig, tmp_path):
+    setup, kin = rig_module.setup_of(rig)
+    joints = kin.validate({"stage.x": 12.8, "stage.tilt": 3.0})
+    rig_module.set_joints(rig, joints)
+    box = track.marker_pixel_box(setup, kin, joints)
+    assert box is not None
+    x0, y0, x1, y1 = box
+    # A tenth or so of the frame: that is the saving.
+    assert (x1 - x0) * (y1 - y0) < 0.2 * setup.camera.width * setup.camera.height
+
+    full = render.render_ir(str(tmp_path / "full.exr"), passes=("index",), samples=4, seed=3)
+    part = render.render_ir(str(tmp_path / "part.exr"), passes=("index",), samples=4, seed=3, region=box)
+    a, b = _linear(full["image"]), _linear(part["image"])
+    assert a.shape == b.shape == (setup.camera.height, setup.camera.width)
+    inside = np.zeros(a.shape, bool)
+    inside[y0:y1, x0:x1] = True
+    # One pixel in from the box's edge: the pixel filter's reach differs at the border itself.
+    core = np.zeros(a.shape, bool)
+    core[y0 + 2:y1 - 2, x0 + 2:x1 - 2] = True
+    assert np.max(np.abs(a[core] - b[core])) < 1e-4
+    assert np.max(np.abs(b[~inside])) == 0.0
+
+    # The whole marker (its index-pass pixels) lies inside the box, with room to spare.
+    with open(full["sidecar"], encoding="utf-8") as f:
+        mask = track.marker_mask_from_index_pass(full["passes"]["index"], json.load(f))
+    ys, xs = np.nonzero(mask)
+    assert xs.size > 1000
+    assert xs.min() >= x0 + 20 and xs.max() < x1 - 20 and ys.min() >= y0 + 20 and ys.max() < y1 - 20
+
+
+def test_a_region_outside_the_frame_is_refused(rig, tmp_path):
+    with pytest.raises(ValueError, match="holds no pixel"):
+        render.render_ir(str(tmp_path / "x.png"), samples=1, region=(700, 0, 800, 10))

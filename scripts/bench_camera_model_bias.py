@@ -1,8 +1,9 @@
 """What each part of the IR camera model does to the marker's pose, step by step: the twin's
 reference render at home (Cycles) is passed through one part of the camera model at a time and
-mapped against itself, with the photometric step off (features + corners) and on. Same view, same
-radiance: any pose error is the camera model's doing. Prints the camera-frame error (um) and the
-rotation error (deg).
+mapped against itself, with the photometric step off (features + corners), on with an isotropic
+blur model, and on with the blur's anisotropy (the default). Same view, same radiance: any pose
+error is the camera model's doing. Prints the camera-frame depth error (um) and the rotation
+error (deg).
 
     blender --background --factory-startup -noaudio --python-exit-code 1 \\
         --python scripts/bench_camera_model_bias.py [-- --samples 64 --seeds 4]
@@ -30,6 +31,9 @@ PARTS = {
     "none (response only)": {},
     "blur 0.7 px": dict(blur_sigma_px=0.7),
     "blur 1.2 px": dict(blur_sigma_px=1.2),
+    # (sigma along the lines, across them): what line jitter and the video bandwidth do
+    "blur 0.78 x 0.7 px": dict(blur_xy=(0.78, 0.7)),
+    "blur 1.0 x 0.7 px": dict(blur_xy=(1.0, 0.7)),
     "vignetting 25 %": dict(vignetting=0.25),
     "black level 0.02": dict(black_level=0.02),
     "line jitter 0.15 px": dict(line_jitter_px=0.15),
@@ -65,16 +69,21 @@ def main():
     truth = np.linalg.inv(kin.chamber_from_camera(home)) @ kin.chamber_from_frame("marker", home)
 
     print(f"reference: {args.samples} samples, {reference.size} features, {reference.surface_pixels} textured px")
-    print(f"{'camera model part':32s} {'corners: z um':>14s} {'deg':>6s} {'photometric: z um':>18s} {'deg':>6s}")
+    print(f"{'camera model part':32s} {'corners: z um':>14s} {'deg':>6s} {'isotropic: z um':>16s} {'deg':>6s}"
+          f" {'anisotropic: z um':>18s} {'deg':>6s}")
+    steps = ((False, False), (True, False), (True, True))  # (photometric, anisotropic blur)
     for name, part in PARTS.items():
         params = dict(NONE, **part)
+        blur_xy = params.pop("blur_xy", None)
+        source = linear if blur_xy is None else cv2.GaussianBlur(linear, (0, 0), blur_xy[0], sigmaY=blur_xy[1])
         random = params["shot_noise"] > 0 or params["line_jitter_px"] > 0
         cells = []
-        for photometric in (False, True):
+        for photometric, anisotropic in steps:
             z, deg = [], []
             for seed in range(args.seeds if random else 1):
-                frame = semtwin.simulate_ir_capture(linear, seed=7 + seed, **params)
-                r = semtwin.Mapper(setup, reference, home, hessian_threshold=4.0, photometric=photometric).process(frame)
+                frame = semtwin.simulate_ir_capture(source, seed=7 + seed, **params)
+                r = semtwin.Mapper(setup, reference, home, hessian_threshold=4.0, photometric=photometric,
+                                   anisotropic_blur=anisotropic).process(frame)
                 if r["status"] == "lost":
                     continue
                 P = r["camera_from_marker"]
@@ -83,7 +92,7 @@ def main():
                 deg.append(np.degrees(np.arccos(c)))
             spread = f"±{np.std(z):.0f}" if len(z) > 1 else ""
             cells.append(f"{np.mean(z):8.1f}{spread:>6s} {np.mean(deg):6.3f}")
-        print(f"{name:32s} {cells[0]:>21s} {cells[1]:>25s}")
+        print(f"{name:32s} {cells[0]:>21s} {cells[1]:>23s} {cells[2]:>25s}")
 
 
 main()

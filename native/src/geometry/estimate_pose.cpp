@@ -39,6 +39,21 @@ struct Candidate {
   bool valid = false;
 };
 
+// Unit normal of (nearly) coplanar points: the cross product of the centred point farthest from
+// the centroid with the one spanning the largest area with it.
+Eigen::Vector3d plane_normal(const Eigen::Matrix3Xd& X) {
+  const Eigen::Vector3d c = X.rowwise().mean();
+  Eigen::Index far = 0;
+  (X.colwise() - c).colwise().squaredNorm().maxCoeff(&far);
+  const Eigen::Vector3d a = X.col(far) - c;
+  Eigen::Vector3d best = Eigen::Vector3d::Zero();
+  for (Eigen::Index i = 0; i < X.cols(); ++i) {
+    const Eigen::Vector3d n = a.cross(X.col(i) - c);
+    if (n.squaredNorm() > best.squaredNorm()) best = n;
+  }
+  return best.normalized();
+}
+
 }  // namespace
 
 PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& image, const Camera& cam,
@@ -87,29 +102,38 @@ PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& im
   const bool try_both = c[1].valid && c[1].rms <= refine_ratio * c[0].rms + 1e-9;
   if (o.refine) {
     for (int b = 0; b < (try_both ? 2 : 1); ++b) {
+      detail::EarlyStop stop;
       if (b == 1 && c[0].refined_ok && !previous) {
-        // Two steps tell whether the other branch can come near: LM has done nearly all its work
-        // by then. If it is still clearly behind (not ambiguous), it stays the partly refined
-        // alternative; an ambiguous alternative is always refined in full.
-        RefineOptions two = o.refinement;
-        two.max_iterations = 2;
-        const RefinedPose probe = detail::refine_pose_ideal(X, ideal, cam, c[1].pose, two);
-        out.refine_iterations += probe.iterations;
-        if (probe.in_front && probe.rms_px > c[0].rms * o.ambiguity_ratio) {
-          c[1].pose = probe.pose;
-          c[1].rms = probe.rms_px;
-          continue;
-        }
-        if (probe.converged) out.refine_iterations -= probe.iterations;  // counted below
-        c[1].refined = probe.converged ? probe : detail::refine_pose_ideal(X, ideal, cam, probe.pose, o.refinement);
-      } else {
-        c[b].refined = detail::refine_pose_ideal(X, ideal, cam, c[b].pose, o.refinement);
+        // The other branch stops early when it cannot come near or has run into the first one's
+        // basin: (1) after two LM steps (nearly all of LM's work) it is still not within
+        // ambiguity_ratio of the better RMS: it stays the partly refined alternative; (2) a step
+        // puts its plane normal nearer the first branch's normal than that normal's mirror about
+        // the line of sight: it is on its way to the same optimum, which is then the alternative
+        // too. An ambiguous alternative of its own is refined in full.
+        stop.after_iterations = 2;
+        stop.cost_above = o.ambiguity_ratio * o.ambiguity_ratio * c[0].rms * c[0].rms * double(n);
+        const Eigen::Vector3d u = plane_normal(X);
+        const Pose& p0 = c[0].pose;
+        const Eigen::Vector3d sight = (p0.R * X.rowwise().mean() + p0.t).normalized();
+        stop.plane_normal = u;
+        stop.toward = p0.R * u;
+        stop.away = 2 * stop.toward.dot(sight) * sight - stop.toward;
+      }
+      c[b].refined = detail::refine_pose_ideal(X, ideal, cam, c[b].pose, o.refinement, &stop);
+      out.refine_iterations += c[b].refined.iterations;
+      if (stop.reason == detail::EarlyStop::Reason::not_competitive && c[b].refined.in_front) {
+        c[b].pose = c[b].refined.pose;
+        c[b].rms = c[b].refined.rms_px;
+        continue;
+      }
+      if (stop.reason == detail::EarlyStop::Reason::crossed) {
+        c[1] = c[0];
+        continue;
       }
       if (!c[b].refined.in_front) continue;
       c[b].refined_ok = true;
       c[b].pose = c[b].refined.pose;
       c[b].rms = c[b].refined.rms_px;
-      out.refine_iterations += c[b].refined.iterations;
     }
   }
   int best = (c[1].valid && c[1].rms < c[0].rms) ? 1 : 0;

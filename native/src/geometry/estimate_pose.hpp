@@ -6,8 +6,11 @@
 //   3. coplanar object points: coplanar POSIT, both branches; others: classic POSIT;
 //   4. Levenberg-Marquardt refinement of the better branch, and of the other one too when its
 //      POSIT error is within `refine_alternative_ratio` of the better (otherwise it is returned
-//      unrefined); two LM steps first tell whether it comes within `ambiguity_ratio` of the
-//      better: if not, it is returned after those two steps, else refined in full;
+//      unrefined). Without a previous pose, the other branch stops early: if after two LM steps
+//      it is not within `ambiguity_ratio` of the better, it is returned as it is then; if a step
+//      puts its plane normal nearer the better branch's normal than that normal's mirror about
+//      the line of sight, it is on its way to the same optimum, which is then returned as the
+//      alternative too (ambiguous); otherwise it is refined in full;
 //   5. the branch with the smaller reprojection RMS is chosen, except that when both fit
 //      (RMS within ambiguity_ratio) and a previous pose is given the one nearer to it wins;
 //   6. a final check: every point in front of the camera, the RMS below max_rms_px.

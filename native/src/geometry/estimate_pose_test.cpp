@@ -50,6 +50,32 @@ TEST(EstimatePose, NoisyViewsMatchTheRefinedOptimum) {
   }
 }
 
+TEST(EstimatePose, StoppingTheOtherBranchEarlyNeverLosesABetterFit) {
+  // The second branch's refinement stops when a step takes it across to the first branch's side of
+  // the planar ambiguity (it is then on its way to the first's optimum) or when, after two steps,
+  // it is not within ambiguity_ratio. On flip-prone views (sigma = 1 px) refining it in full from
+  // the same POSIT start must never end at a better fit than the one returned.
+  const Camera cam = paper_camera();
+  const Eigen::Matrix3Xd X = marker_grid();
+  std::mt19937_64 rng(24);
+  int crossed = 0;
+  for (int k = 0; k < 300; ++k) {
+    const Pose truth = testing::random_paper_pose(rng);
+    const Eigen::Matrix2Xd x = testing::add_noise(project(cam, truth, X), 1.0, rng);
+    const PoseEstimate e = estimate_pose(X, x, cam);
+    ASSERT_EQ(e.status, PoseStatus::ok) << e.message;
+    const EstimatePoseOptions o;
+    const PositResult pr = posit_coplanar(X, x, cam, o.posit);
+    // Views whose other branch is not refined at all (POSIT RMS beyond refine_alternative_ratio)
+    // are another rule's business (1 of these 300 views ends flipped by it).
+    if (!pr.branches[1].valid || pr.branches[1].rms_px > o.refine_alternative_ratio * pr.branches[0].rms_px) continue;
+    const RefinedPose other = refine_pose(X, x, cam, pr.branches[1].pose);
+    EXPECT_GE(other.rms_px, e.rms_px * (1 - 1e-7)) << "view " << k;
+    crossed += e.ambiguous && rotation_angle_deg(e.pose.R, e.alternative.R) == 0;
+  }
+  EXPECT_GT(crossed, 10);  // the rule is exercised
+}
+
 TEST(EstimatePose, DistortedImagesAndNonCoplanarObjects) {
   Camera cam = paper_camera();
   cam.distortion = {-0.25, 0.08, 5e-4, -1e-3, 0.0};

@@ -303,7 +303,7 @@ Eigen::Matrix2Xd residuals(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& x,
 }
 
 RefinedPose refine_pose_ideal(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& x, const Camera& cam,
-                              const Pose& initial, const RefineOptions& o) {
+                              const Pose& initial, const RefineOptions& o, EarlyStop* stop) {
   RefinedPose out;
   Pose P = initial;
   Linearisation L, Ln;
@@ -312,7 +312,12 @@ RefinedPose refine_pose_ideal(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd&
   int it = 0;
   bool converged = false;
   if (L.in_front) {
+    const bool crossing_test = stop && stop->plane_normal.squaredNorm() > 0;
     for (; it < o.max_iterations; ++it) {
+      if (stop && it == stop->after_iterations && L.cost > stop->cost_above) {
+        stop->reason = EarlyStop::Reason::not_competitive;
+        break;
+      }
       Mat6 A = L.JtJ;
       A.diagonal() *= 1 + lambda;
       A.diagonal().array() += 1e-12;
@@ -350,6 +355,14 @@ RefinedPose refine_pose_ideal(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd&
           converged = true;
           ++it;
           break;
+        }
+        if (crossing_test) {
+          const Eigen::Vector3d n = P.R * stop->plane_normal;
+          if (n.dot(stop->toward) > n.dot(stop->away)) {
+            stop->reason = EarlyStop::Reason::crossed;
+            ++it;
+            break;
+          }
         }
       } else {
         if (small) {

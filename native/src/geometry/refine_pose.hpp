@@ -50,9 +50,24 @@ RefinedPose refine_pose(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& 
                         const Pose& initial, const RefineOptions& options = {});
 
 namespace detail {
+// Reasons for estimate_pose to stop refining a second branch before it converges.
+struct EarlyStop {
+  // When `after_iterations` iterations have run, stop if the cost is still above `cost_above`
+  // (the branch cannot compete). Negative: off.
+  int after_iterations = -1;
+  double cost_above = 0;
+  // Stop after an accepted step that puts the object plane's normal (marker frame `plane_normal`,
+  // camera frame R * plane_normal) nearer `toward` than `away`: the run has crossed into the basin
+  // of the pose whose normal is `toward` (`away` being that normal mirrored about the line of
+  // sight). Zero plane_normal: off.
+  Eigen::Vector3d plane_normal = Eigen::Vector3d::Zero();
+  Eigen::Vector3d toward = Eigen::Vector3d::Zero(), away = Eigen::Vector3d::Zero();
+  enum class Reason { none, not_competitive, crossed };
+  Reason reason = Reason::none;  // out: why the run stopped early (converged is then false)
+};
 // On ideal pixels (distortion already removed, inputs already checked).
 RefinedPose refine_pose_ideal(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& ideal_px, const Camera& camera,
-                              const Pose& initial, const RefineOptions& options);
+                              const Pose& initial, const RefineOptions& options, EarlyStop* stop = nullptr);
 // The covariance of a refined pose from its normal matrix (zero if that is not positive definite).
 Eigen::Matrix<double, 6, 6> pose_covariance(const RefinedPose& refined);
 // Residuals r_i = projection - x_i (2 x N) of a pose on ideal pixels.

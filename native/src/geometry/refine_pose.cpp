@@ -46,10 +46,13 @@ struct Linearisation {
 // The common case (squared loss, no skew) with the zeros of the interaction matrix left out:
 // ju = fx (-xy, 1 + x^2, -y, 1/z, 0, -x/z), jv = fy (-(1 + y^2), xy, x, 0, 1/z, -y/z), so that
 // (JtJ)_34 = 0 and the rows of t_x and t_y take one product each. Two points at a time in
-// two-lane vectors (SSE2 on x86-64, NEON on ARM; GCC/Clang vector extensions), the odd one last:
-// the sums over points do not vectorise by themselves (floating-point addition is not
-// reassociated), so each lane keeps its own sums, added at the end.
+// two-lane vectors (SSE2 on x86-64, NEON on ARM; GCC/Clang vector extensions), or four at a time
+// in four-lane vectors where the processor has AVX2 (chosen at run time: the build has no -march),
+// the rest one by one: the sums over points do not vectorise by themselves (floating-point
+// addition is not reassociated), so each lane keeps its own sums, added at the end.
 using V2 = double __attribute__((vector_size(16)));
+using V4 = double __attribute__((vector_size(32)));
+#define SEMTWIN_INLINE inline __attribute__((always_inline))
 
 template <typename T>
 struct NormalSums {
@@ -60,11 +63,12 @@ struct NormalSums {
 
 struct SquaredModel {
   double r00, r01, r02, r10, r11, r12, r20, r21, r22, t0, t1, t2, fx, fy, cx, cy;
-  // One point (or two, T = V2): cost, r2, and if `jacobian` the sums. Returns 1 / z for the
-  // caller's test of z > 0 (T = V2: both lanes).
+  // One point (or one per lane, T = V2 or V4): cost, r2, and if `jacobian` the sums; z for the
+  // caller's test of z > 0 (every lane).
   template <typename T>
-  T point(T X0, T X1, T X2, T u, T v, bool jacobian, NormalSums<T>* S, T* r2_out) const {
+  SEMTWIN_INLINE void point(T X0, T X1, T X2, T u, T v, bool jacobian, NormalSums<T>* S, T* r2_out, T* z_out) const {
     const T pz = r20 * X0 + r21 * X1 + r22 * X2 + t2;
+    *z_out = pz;
     const T iz = 1.0 / pz;
     const T xn = (r00 * X0 + r01 * X1 + r02 * X2 + t0) * iz;
     const T yn = (r10 * X0 + r11 * X1 + r12 * X2 + t1) * iz;
@@ -72,7 +76,7 @@ struct SquaredModel {
     const T r2 = ru * ru + rv * rv;
     *r2_out = r2;
     S->cost += r2;
-    if (!jacobian) return pz;
+    if (!jacobian) return;
     const T xy = xn * yn;
     const T u0 = -fx * xy, u1 = fx * (1 + xn * xn), u2 = -fx * yn, u3 = fx * iz, u5 = -fx * xn * iz;
     const T v0 = -fy * (1 + yn * yn), v1 = fy * xy, v2 = fy * xn, v4 = fy * iz, v5 = -fy * yn * iz;
@@ -104,9 +108,66 @@ struct SquaredModel {
     g[3] += u3 * ru;
     g[4] += v4 * rv;
     g[5] += u5 * ru + v5 * rv;
-    return pz;
   }
 };
+
+// Lane l of a W-lane vector from p[l * stride].
+// (Written through a pointer: returning a four-lane vector from a function compiled without AVX
+// would be an ABI question, and GCC warns about it.)
+template <typename V, int W>
+SEMTWIN_INLINE void load_lanes(V* v, const double* p, int stride) {
+  for (int l = 0; l < W; ++l) (*v)[l] = p[l * stride];
+}
+
+// The points [0, n - n % W) W at a time, their sums added into S and r2 written; false as soon as
+// a point is at or behind the camera.
+template <typename V, int W>
+SEMTWIN_INLINE bool sum_points(const SquaredModel& m, const double* Xp, const double* xp, Eigen::Index n,
+                               bool jacobian, double* r2_out, NormalSums<double>* S) {
+  NormalSums<V> SV;
+  for (Eigen::Index i = 0; i + W <= n; i += W) {
+    const double* a = Xp + 3 * i;
+    const double* b = xp + 2 * i;
+    V X0, X1, X2, u, v, r2, pz;
+    load_lanes<V, W>(&X0, a, 3);
+    load_lanes<V, W>(&X1, a + 1, 3);
+    load_lanes<V, W>(&X2, a + 2, 3);
+    load_lanes<V, W>(&u, b, 2);
+    load_lanes<V, W>(&v, b + 1, 2);
+    m.point(X0, X1, X2, u, v, jacobian, &SV, &r2, &pz);
+    for (int l = 0; l < W; ++l) {
+      if (!(pz[l] > 0)) return false;
+      r2_out[i + l] = r2[l];
+    }
+  }
+  for (int l = 0; l < W; ++l) {
+    for (int k = 0; k < 20; ++k) S->A[k] += SV.A[k][l];
+    for (int k = 0; k < 6; ++k) S->g[k] += SV.g[k][l];
+    S->cost += SV.cost[l];
+  }
+  return true;
+}
+
+bool sum_points_sse2(const SquaredModel& m, const double* Xp, const double* xp, Eigen::Index n, bool jacobian,
+                     double* r2_out, NormalSums<double>* S) {
+  return sum_points<V2, 2>(m, Xp, xp, n, jacobian, r2_out, S);
+}
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+__attribute__((target("avx2,fma"))) bool sum_points_avx2(const SquaredModel& m, const double* Xp, const double* xp,
+                                                         Eigen::Index n, bool jacobian, double* r2_out,
+                                                         NormalSums<double>* S) {
+  return sum_points<V4, 4>(m, Xp, xp, n, jacobian, r2_out, S);
+}
+const bool kHaveAvx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+constexpr int kWide = 4;
+#else
+constexpr bool kHaveAvx2 = false;
+constexpr int kWide = 2;
+bool sum_points_avx2(const SquaredModel&, const double*, const double*, Eigen::Index, bool, double*, NormalSums<double>*) {
+  return false;
+}
+#endif
 
 void linearise_squared(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& x, const Camera& cam, const Pose& P,
                        bool jacobian, Linearisation* L) {
@@ -115,34 +176,21 @@ void linearise_squared(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& x, con
   const double* Xp = X.data();
   const double* xp = x.data();
   const Eigen::Index n = X.cols();
-  NormalSums<V2> S2;
-  Eigen::Index i = 0;
-  for (; i + 1 < n; i += 2) {
-    const double* a = Xp + 3 * i;
-    const double* b = xp + 2 * i;
-    V2 r2;
-    const V2 pz = m.point(V2{a[0], a[3]}, V2{a[1], a[4]}, V2{a[2], a[5]}, V2{b[0], b[2]}, V2{b[1], b[3]}, jacobian, &S2, &r2);
-    if (!(pz[0] > 0) || !(pz[1] > 0)) {
-      L->in_front = false;
-      L->cost = std::numeric_limits<double>::infinity();
-      return;
-    }
-    L->r2[i] = r2[0];
-    L->r2[i + 1] = r2[1];
-  }
+  double* r2 = L->r2.data();
   NormalSums<double> S;
-  for (int k = 0; k < 20; ++k) S.A[k] = S2.A[k][0] + S2.A[k][1];
-  for (int k = 0; k < 6; ++k) S.g[k] = S2.g[k][0] + S2.g[k][1];
-  S.cost = S2.cost[0] + S2.cost[1];
-  if (i < n) {
-    double r2;
-    const double pz = m.point(Xp[3 * i], Xp[3 * i + 1], Xp[3 * i + 2], xp[2 * i], xp[2 * i + 1], jacobian, &S, &r2);
-    if (!(pz > 0)) {
-      L->in_front = false;
-      L->cost = std::numeric_limits<double>::infinity();
-      return;
-    }
-    L->r2[i] = r2;
+  const int W = kHaveAvx2 ? kWide : 2;
+  const bool ok = kHaveAvx2 ? sum_points_avx2(m, Xp, xp, n, jacobian, r2, &S) : sum_points_sse2(m, Xp, xp, n, jacobian, r2, &S);
+  bool in_front = ok;
+  for (Eigen::Index i = n - n % W; in_front && i < n; ++i) {
+    double r2i, pz;
+    m.point(Xp[3 * i], Xp[3 * i + 1], Xp[3 * i + 2], xp[2 * i], xp[2 * i + 1], jacobian, &S, &r2i, &pz);
+    in_front = pz > 0;
+    r2[i] = r2i;
+  }
+  if (!in_front) {
+    L->in_front = false;
+    L->cost = std::numeric_limits<double>::infinity();
+    return;
   }
   L->cost = S.cost;
   if (!jacobian) return;
@@ -306,52 +354,55 @@ RefinedPose refine_pose_ideal(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd&
                               const Pose& initial, const RefineOptions& o, EarlyStop* stop) {
   RefinedPose out;
   Pose P = initial;
-  Linearisation L, Ln;
-  linearise(X, x, cam, P, o, true, &L);
+  // Two linearisations, the accepted one and the trial, swapped by pointer (not by copy).
+  Linearisation buffers[2];
+  Linearisation* cur = &buffers[0];
+  Linearisation* trial = &buffers[1];
+  linearise(X, x, cam, P, o, true, cur);
   double lambda = 1e-6;
   int it = 0;
   bool converged = false;
-  if (L.in_front) {
+  if (cur->in_front) {
     const bool crossing_test = stop && stop->plane_normal.squaredNorm() > 0;
     for (; it < o.max_iterations; ++it) {
-      if (stop && it == stop->after_iterations && L.cost > stop->cost_above) {
+      if (stop && it == stop->after_iterations && cur->cost > stop->cost_above) {
         stop->reason = EarlyStop::Reason::not_competitive;
         break;
       }
-      Mat6 A = L.JtJ;
+      Mat6 A = cur->JtJ;
       A.diagonal() *= 1 + lambda;
       A.diagonal().array() += 1e-12;
       if (!cholesky6(&A)) break;
-      const Vec6 d = cholesky6_solve(A, -L.Jtr);
+      const Vec6 d = cholesky6_solve(A, -cur->Jtr);
       if (!d.allFinite()) break;
       // Gauss-Newton's predicted decrease of the cost: when it is at rounding level, we are there.
-      const double predicted = -(d.dot(L.Jtr) + 0.5 * d.dot(L.JtJ * d));
-      if (predicted <= o.cost_tolerance * L.cost || predicted <= 0) {
+      const double predicted = -(d.dot(cur->Jtr) + 0.5 * d.dot(cur->JtJ * d));
+      if (predicted <= o.cost_tolerance * cur->cost || predicted <= 0) {
         converged = true;
         break;
       }
       const Pose Pn = apply_step(P, d);
-      if (predicted <= o.last_step_tolerance * L.cost) {
-        // The last step: its cost only. L keeps the Jacobian (for the covariance), r2 and cost
+      if (predicted <= o.last_step_tolerance * cur->cost) {
+        // The last step: its cost only. cur keeps the Jacobian (for the covariance), r2 and cost
         // follow the pose.
-        linearise(X, x, cam, Pn, o, false, &Ln);
+        linearise(X, x, cam, Pn, o, false, trial);
         ++it;
-        if (Ln.in_front && Ln.cost <= L.cost) {
+        if (trial->in_front && trial->cost <= cur->cost) {
           P = Pn;
-          L.cost = Ln.cost;
-          L.r2.swap(Ln.r2);
+          cur->cost = trial->cost;
+          cur->r2.swap(trial->r2);
         }
         converged = true;
         break;
       }
-      linearise(X, x, cam, Pn, o, true, &Ln);
+      linearise(X, x, cam, Pn, o, true, trial);
       const bool small = d.head<3>().norm() < o.step_tolerance &&
                          d.tail<3>().norm() < o.step_tolerance * std::max(1.0, P.t.norm());
-      if (Ln.in_front && Ln.cost <= L.cost) {
+      if (trial->in_front && trial->cost <= cur->cost) {
         P = Pn;
-        std::swap(L, Ln);
+        std::swap(cur, trial);
         lambda = std::max(lambda * 0.1, 1e-12);
-        if (small || L.cost > (1 - o.cost_tolerance) * Ln.cost) {  // no step left, or no decrease left
+        if (small || cur->cost > (1 - o.cost_tolerance) * trial->cost) {  // no step left, or no decrease left
           converged = true;
           ++it;
           break;
@@ -378,18 +429,19 @@ RefinedPose refine_pose_ideal(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd&
   out.pose = P;
   out.iterations = it;
   out.converged = converged;
-  out.in_front = L.in_front;
+  out.in_front = cur->in_front;
   // The accepted linearisation holds the residuals at P (recomputed only if P is not valid).
-  const Eigen::VectorXd r2 = L.in_front ? L.r2 : Eigen::VectorXd(residuals(X, x, cam, P).colwise().squaredNorm().transpose());
+  if (!cur->in_front) cur->r2 = residuals(X, x, cam, P).colwise().squaredNorm().transpose();
+  const Eigen::VectorXd& r2 = cur->r2;
   out.errors_px = r2.cwiseSqrt();
   const Eigen::Index n = X.cols();
   out.rms_px = std::sqrt(r2.sum() / double(n));
-  if (L.in_front && 2 * n > 6) {
+  if (cur->in_front && 2 * n > 6) {
     // sigma^2 from the weighted residuals; the covariance from the normal matrix.
     double wsum = 0;
     for (Eigen::Index i = 0; i < n; ++i) wsum += weight(o.loss, r2[i], o.loss_scale_px) * r2[i];
     out.sigma2 = wsum / double(2 * n - 6);
-    out.normal_matrix = L.JtJ;
+    out.normal_matrix = cur->JtJ;
     if (o.covariance) out.covariance = pose_covariance(out);
   }
   return out;

@@ -39,19 +39,30 @@ int repeated(const Eigen::Matrix<double, D, Eigen::Dynamic>& p, double rel_tol) 
   // Extent: the largest side of the bounding box (cheap, and within sqrt(N) of the largest sigma).
   const double extent = (p.rowwise().maxCoeff() - p.rowwise().minCoeff()).maxCoeff();
   const double tol = rel_tol * extent;
-  // Sorted by x as (x, index) pairs: on the stack for the usual small sets.
+  // Sorted as (key, index) pairs, on the stack for the usual small sets, by a key that mixes the
+  // coordinates with irrational weights: sorting by x alone, a grid's columns (equal x) would make
+  // every point of a column a candidate for every other. Points within tol in every coordinate
+  // have keys within tol times the sum of the weights.
+  constexpr double kWeight[3] = {1.0, 0.7548776662466927, 0.5698402909980532};
+  double key_tol = 0;
+  for (int d = 0; d < D; ++d) key_tol += kWeight[d] * tol;
+  key_tol *= 1 + 1e-12;
   using Key = std::pair<double, int>;
   constexpr Eigen::Index kStack = 128;
   Key stack[kStack];
   std::vector<Key> heap;
   Key* keys = stack;
   if (n > kStack) heap.resize(n), keys = heap.data();
-  for (Eigen::Index i = 0; i < n; ++i) keys[i] = {p(0, i), int(i)};
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double k = 0;
+    for (int d = 0; d < D; ++d) k += kWeight[d] * p(d, i);
+    keys[i] = {k, int(i)};
+  }
   std::sort(keys, keys + n, [](const Key& a, const Key& b) { return a.first < b.first; });
   int count = 0;
   for (Eigen::Index a = 0; a < n; ++a) {
-    // Only points within tol in x can coincide; scan backwards over that window.
-    for (Eigen::Index b = a - 1; b >= 0 && keys[a].first - keys[b].first <= tol; --b) {
+    // Only points within key_tol in the key can coincide; scan backwards over that window.
+    for (Eigen::Index b = a - 1; b >= 0 && keys[a].first - keys[b].first <= key_tol; --b) {
       if ((p.col(keys[a].second) - p.col(keys[b].second)).template lpNorm<Eigen::Infinity>() <= tol) {
         ++count;
         break;

@@ -142,6 +142,17 @@ void evaluate(const Setup& st, Candidate* c) {
   c->rms = c->valid ? std::sqrt(sum2 / st.n) : std::numeric_limits<double>::infinity();
 }
 
+// Only whether every point of the candidate is in front of the real camera (its error stays
+// unknown): what the first candidates need, whose errors nothing reads.
+void check_in_front(const Setup& st, Candidate* c) {
+  const Eigen::Matrix3d R = st.Q.transpose() * c->R;
+  const double z = (st.Q.transpose() * c->T0).z();
+  const double* A = st.a.data();
+  bool ok = true;
+  for (int i = 0; i < st.n; ++i) ok &= R(2, 0) * A[3 * i] + R(2, 1) * A[3 * i + 1] + R(2, 2) * A[3 * i + 2] + z > 0;
+  c->valid = ok;
+}
+
 // I0 = B xi, J0 = B eta for the current eps.
 void solve_IJ(const Setup& st, const Eigen::VectorXd& eps, Eigen::Vector3d* I0, Eigen::Vector3d* J0) {
   const Eigen::Matrix2Xd& m = st.mv;
@@ -162,11 +173,11 @@ Candidate from_IJ(const Setup& st, const Eigen::Vector3d& I, const Eigen::Vector
   Candidate c;
   const double ni = I.norm(), nj = J.norm();
   if (!(ni > 0) || !(nj > 0) || !std::isfinite(ni) || !std::isfinite(nj)) return c;
-  c.s = std::sqrt(ni * nj);
   const Eigen::Vector3d i = I / ni, j = J / nj;
   Eigen::Vector3d k = i.cross(j);
   const double nk = k.norm();
-  if (!(nk > 0)) return c;
+  if (!(nk > 0)) return c;  // (s stays 0: no pose was formed)
+  c.s = std::sqrt(ni * nj);
   k /= nk;
   c.R.row(0) = i;
   c.R.row(1) = j;
@@ -289,7 +300,9 @@ PositResult posit_coplanar_normalised(const Eigen::Matrix3Xd& object, const Eige
   const Setup st = make_setup(object, m, fx, fy, true);
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(st.n);
   Candidate first[2];
-  coplanar_candidates(st, zero, first, true);
+  coplanar_candidates(st, zero, first, false);
+  for (Candidate& c : first)
+    if (c.s > 0) check_in_front(st, &c);
   PositResult r;
   for (int b = 0; b < 2; ++b)
     if (first[b].valid) r.branches[b] = iterate_coplanar(st, first[b], o);

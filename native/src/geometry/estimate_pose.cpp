@@ -144,7 +144,7 @@ PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& im
     const double d_other = rotation_angle_deg(previous->R, c[other].pose.R);
     if (d_other < d_best) best = other;
   }
-  const Candidate& chosen = c[best];
+  Candidate& chosen = c[best];
   const Candidate& alt = c[1 - best];
   out.pose = chosen.pose;
   if (alt.valid) {
@@ -153,7 +153,7 @@ PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& im
     out.alternative_rms_px = alt.rms;
   }
   if (chosen.refined_ok) {
-    out.errors_px = chosen.refined.errors_px;
+    out.errors_px = std::move(chosen.refined.errors_px);
     out.rms_px = chosen.refined.rms_px;
     out.covariance = o.refinement.covariance ? chosen.refined.covariance : detail::pose_covariance(chosen.refined);
   } else {

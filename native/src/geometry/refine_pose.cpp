@@ -257,7 +257,7 @@ void linearise(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& x, const Camer
 }
 
 // Cholesky factorisation of a symmetric positive definite 6 x 6 matrix in place (lower triangle:
-// A = L L^T); false if it is not positive definite. Then solves with it.
+// A = L L^T); false if it is not positive definite (for the covariance).
 bool cholesky6(Mat6* A) {
   Mat6& a = *A;
   for (int j = 0; j < 6; ++j) {
@@ -275,20 +275,41 @@ bool cholesky6(Mat6* A) {
   }
   return true;
 }
-Vec6 cholesky6_solve(const Mat6& l, const Vec6& b) {
-  // Six independent divisions up front rather than twelve in the chain of substitutions.
-  double id[6];
-  for (int i = 0; i < 6; ++i) id[i] = 1.0 / l(i, i);
+// The LM step's factorisation without square roots: A = L D L^T with L unit lower triangular
+// (below the diagonal of A, in place) and the reciprocals of D in inv_d; false if A is not
+// positive definite. One division per column is all the chain of dependencies waits for.
+bool ldlt6(Mat6* A, double inv_d[6]) {
+  Mat6& a = *A;
+  double dk[6], ld[6];  // D, and L(j, k) d_k of the row being formed
+  for (int j = 0; j < 6; ++j) {
+    double d = a(j, j);
+    for (int k = 0; k < j; ++k) {
+      ld[k] = a(j, k) * dk[k];
+      d -= a(j, k) * ld[k];
+    }
+    if (!(d > 0)) return false;
+    dk[j] = d;
+    inv_d[j] = 1.0 / d;
+    for (int i = j + 1; i < 6; ++i) {
+      double v = a(i, j);
+      for (int k = 0; k < j; ++k) v -= a(i, k) * ld[k];
+      a(i, j) = v * inv_d[j];
+    }
+  }
+  return true;
+}
+Vec6 ldlt6_solve(const Mat6& l, const double inv_d[6], const Vec6& b) {
   Vec6 y;
   for (int i = 0; i < 6; ++i) {
     double v = b[i];
     for (int k = 0; k < i; ++k) v -= l(i, k) * y[k];
-    y[i] = v * id[i];
+    y[i] = v;
   }
+  for (int i = 0; i < 6; ++i) y[i] *= inv_d[i];
   for (int i = 5; i >= 0; --i) {
     double v = y[i];
     for (int k = i + 1; k < 6; ++k) v -= l(k, i) * y[k];
-    y[i] = v * id[i];
+    y[i] = v;
   }
   return y;
 }
@@ -372,8 +393,9 @@ RefinedPose refine_pose_ideal(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd&
       Mat6 A = cur->JtJ;
       A.diagonal() *= 1 + lambda;
       A.diagonal().array() += 1e-12;
-      if (!cholesky6(&A)) break;
-      const Vec6 d = cholesky6_solve(A, -cur->Jtr);
+      double inv_d[6];
+      if (!ldlt6(&A, inv_d)) break;
+      const Vec6 d = ldlt6_solve(A, inv_d, -cur->Jtr);
       if (!d.allFinite()) break;
       // Gauss-Newton's predicted decrease of the cost: when it is at rounding level, we are there.
       const double predicted = -(d.dot(cur->Jtr) + 0.5 * d.dot(cur->JtJ * d));

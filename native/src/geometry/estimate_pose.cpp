@@ -78,9 +78,11 @@ PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& im
   if (spread(image, 1e-3) < Spread::plane) return fail(PoseStatus::collinear_points, "image points are collinear");
 
   Eigen::Matrix2Xd ideal(2, n), normal(2, n);
+  const bool distorted = cam.distortion.any();
   for (Eigen::Index i = 0; i < n; ++i) {
-    normal.col(i) = cam.undistort(cam.normalised(image.col(i)));
-    ideal.col(i) = cam.distortion.any() ? cam.pixel(normal.col(i)) : Eigen::Vector2d(image.col(i));
+    const Eigen::Vector2d m = cam.normalised(image.col(i));
+    normal.col(i) = distorted ? cam.undistort(m) : m;  // (undistort is the identity without distortion)
+    ideal.col(i) = distorted ? cam.pixel(normal.col(i)) : Eigen::Vector2d(image.col(i));
   }
 
   PoseEstimate out;

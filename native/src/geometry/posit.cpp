@@ -89,7 +89,10 @@ Setup make_setup(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& m, doub
     P = S.inverse();
     st.u.setZero();
   }
-  st.b = P * st.a;
+  // b = P a column by column (the general product of a dynamic matrix goes through Eigen's
+  // blocked kernel).
+  st.b.resize(3, st.n);
+  for (int i = 0; i < st.n; ++i) st.b.col(i) = P * st.a.col(i);
   st.b_sum = st.b.rowwise().sum();
   return st;
 }

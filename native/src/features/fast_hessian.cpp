@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "core/error.hpp"
@@ -120,10 +121,13 @@ struct Window {
   Window grown(int d) const { return {x0 - d, y0 - d, x1 + d, y1 + d}; }
 };
 
-// Quadratic fit through the 3x3x3 neighbourhood of a maximum; false when the fit has no
+// Three rows (j - 1, j, j + 1) of each of three adjacent layers (smaller, own, larger): rows[s][dy + 1].
+using Neighbourhood = const float* [3][3];
+
+// Quadratic fit through the 3x3x3 neighbourhood of a maximum at cell i; false when the fit has no
 // well-defined peak within one sample.
-bool interpolate(const ResponseLayer* layer[3], int i, int j, Eigen::Vector3d& offset) {
-  auto v = [&](int ds, int dy, int dx) { return static_cast<double>(layer[ds + 1]->at(i + dx, j + dy)); };
+bool interpolate(const Neighbourhood& rows, int i, Eigen::Vector3d& offset) {
+  auto v = [&](int ds, int dy, int dx) { return static_cast<double>(rows[ds + 1][dy + 1][i + dx]); };
   const double c = v(0, 0, 0);
   Eigen::Vector3d g((v(0, 0, 1) - v(0, 0, -1)) / 2, (v(0, 1, 0) - v(0, -1, 0)) / 2, (v(1, 0, 0) - v(-1, 0, 0)) / 2);
   Eigen::Matrix3d h;
@@ -151,13 +155,13 @@ int row_candidates(const float* row, int i0, int i1, float threshold, int* out) 
   return n;
 }
 
-bool is_maximum(const ResponseLayer* layer[3], int i, int j, float value) {
+bool is_maximum(const Neighbourhood& rows, int i, float value) {
   // Its own layer first: most candidates fail there.
   for (int s : {1, 0, 2}) {
-    for (int dy = -1; dy <= 1; ++dy) {
-      const float* row = &layer[s]->det[static_cast<std::size_t>(j + dy) * layer[s]->cols + i];
+    for (int dy = 0; dy < 3; ++dy) {
+      const float* row = rows[s][dy] + i;
       for (int dx = -1; dx <= 1; ++dx) {
-        if ((s != 1 || dy != 0 || dx != 0) && !(value > row[dx])) return false;
+        if ((s != 1 || dy != 1 || dx != 0) && !(value > row[dx])) return false;
       }
     }
   }
@@ -187,6 +191,43 @@ int detector_margin(const SurfOptions& options) {
 
 namespace {
 
+// The cells of one layer that get computed: those of `wanted` where the filter lies inside the image
+// and its margin.
+struct LayerPlan {
+  int filter_size = 0;
+  Window cells{0, 0, 0, 0};
+  float norm = 0;  // fixed point to grey levels, divided by the filter area
+};
+
+LayerPlan plan_layer(const IntegralImage& integral, int filter_size, int step, const Window& wanted) {
+  const int r = (filter_size - 1) / 2;
+  int vx0, vx1, vy0, vy1;
+  valid_cells(integral.width(), r, step, integral.margin(), vx0, vx1);
+  valid_cells(integral.height(), r, step, integral.margin(), vy0, vy1);
+  LayerPlan plan;
+  plan.filter_size = filter_size;
+  plan.cells.x0 = std::max(wanted.x0, vx0);
+  plan.cells.x1 = std::max(plan.cells.x0, std::min(wanted.x1, vx1));
+  plan.cells.y0 = std::max(wanted.y0, vy0);
+  plan.cells.y1 = std::max(plan.cells.y0, std::min(wanted.y1, vy1));
+  plan.norm = integral.unit() / static_cast<float>(filter_size * filter_size);
+  return plan;
+}
+
+// Row j of a layer's determinants into out[plan.cells.x0, plan.cells.x1) (cell units); zeros for a
+// row outside the computed cells. Entries outside that column range are not touched.
+void layer_row(const PhaseTable& table, const LayerPlan& plan, int step, int j, float* out) {
+  const int n = plan.cells.x1 - plan.cells.x0;
+  if (n <= 0) return;
+  if (j < plan.cells.y0 || j >= plan.cells.y1) {
+    std::fill(out + plan.cells.x0, out + plan.cells.x1, 0.0f);
+    return;
+  }
+  Corners c = corners(table, plan.filter_size, j * step);
+  for (auto& p : c.p) p += plan.cells.x0;
+  hessian_row(c, n, plan.norm, out + plan.cells.x0);
+}
+
 ResponseLayer response_layer(const IntegralImage& integral, const PhaseTable& table, int filter_size, int step,
                              int x0, int y0, int x1, int y1, int threads) {
   ResponseLayer layer;
@@ -194,24 +235,16 @@ ResponseLayer response_layer(const IntegralImage& integral, const PhaseTable& ta
   layer.step = step;
   layer.cols = (integral.width() - 1) / step + 1;
   layer.rows = (integral.height() - 1) / step + 1;
-  const int r = (filter_size - 1) / 2;
-  int vx0, vx1, vy0, vy1;
-  valid_cells(integral.width(), r, step, integral.margin(), vx0, vx1);
-  valid_cells(integral.height(), r, step, integral.margin(), vy0, vy1);
-  layer.x0 = std::max(x0, vx0);
-  layer.x1 = std::max(layer.x0, std::min(x1, vx1));
-  layer.y0 = std::max(y0, vy0);
-  layer.y1 = std::max(layer.y0, std::min(y1, vy1));
+  const LayerPlan plan = plan_layer(integral, filter_size, step, Window{x0, y0, x1, y1});
+  layer.x0 = plan.cells.x0;
+  layer.x1 = plan.cells.x1;
+  layer.y0 = plan.cells.y0;
+  layer.y1 = plan.cells.y1;
   layer.det.assign(static_cast<std::size_t>(layer.cols) * layer.rows, 0.0f);
-  if (layer.x1 <= layer.x0 || layer.y1 <= layer.y0) return layer;
-
-  const float norm = integral.unit() / static_cast<float>(filter_size * filter_size);
-  const int n = layer.x1 - layer.x0;
+  if (plan.cells.empty()) return layer;
   parallel_for(layer.y1 - layer.y0, threads, [&](int begin, int end) {
     for (int j = layer.y0 + begin; j < layer.y0 + end; ++j) {
-      Corners c = corners(table, filter_size, j * step);
-      for (auto& p : c.p) p += layer.x0;
-      hessian_row(c, n, norm, &layer.det[static_cast<std::size_t>(j) * layer.cols + layer.x0]);
+      layer_row(table, plan, step, j, &layer.det[static_cast<std::size_t>(j) * layer.cols]);
     }
   });
   return layer;
@@ -268,68 +301,94 @@ std::vector<Feature> detect_fast_hessian(const IntegralImage& integral, const Su
 
   for (int octave = 0; octave < options.octaves; ++octave) {
     const int step = options.initial_step << octave;
+    const int cols = (width - 1) / step + 1;
     // Cells whose pixel lies in the roi, plus one for the neighbours and one for interpolation
     // that lands a feature inside from a sample just outside.
     const Window roi_cells{floor_div(roi.x, step), floor_div(roi.y, step), ceil_div(roi.x + roi.width, step),
                            ceil_div(roi.y + roi.height, step)};
     const Window wanted = roi_cells.grown(2);
-    const PhaseTable table(integral, step);
-    std::vector<ResponseLayer> layers;
-    for (int l = 0; l < options.layers; ++l) {
-      layers.push_back(response_layer(integral, table, filter_size(octave, l), step, wanted.x0, wanted.y0,
-                                      wanted.x1, wanted.y1, options.threads));
-    }
-    bool any = false;
+    std::vector<LayerPlan> plans;
+    for (int l = 0; l < options.layers; ++l) plans.push_back(plan_layer(integral, filter_size(octave, l), step, wanted));
+    // The cells searched in each inner layer.
+    struct Search {
+      int layer;
+      Window cells;
+    };
+    std::vector<Search> searches;
+    int first_row = std::numeric_limits<int>::max(), last_row = std::numeric_limits<int>::min();
     for (int l = 1; l + 1 < options.layers; ++l) {
-      const ResponseLayer* three[3] = {&layers[l - 1], &layers[l], &layers[l + 1]};
-      // The largest filter fits least far out; its computed cells bound every neighbour look-up.
-      const ResponseLayer& outer = layers[l + 1];
       // Features whose own filter lies inside the image; only the scale neighbours one size up (and
-      // the next cells) may reach into the margin's repeated edge.
+      // the next cells) may reach into the margin's repeated edge. The largest filter fits least far
+      // out; its computed cells bound every neighbour look-up.
       int ix0, ix1, iy0, iy1;
-      valid_cells(width, (layers[l].filter_size - 1) / 2, step, 0, ix0, ix1);
-      valid_cells(height, (layers[l].filter_size - 1) / 2, step, 0, iy0, iy1);
-      const Window inner{ix0, iy0, ix1, iy1};
-      const Window search = Window{outer.x0, outer.y0, outer.x1, outer.y1}
-                                .grown(-1)
-                                .intersect(inner)
-                                .intersect(roi_cells.grown(1));
+      valid_cells(width, (plans[l].filter_size - 1) / 2, step, 0, ix0, ix1);
+      valid_cells(height, (plans[l].filter_size - 1) / 2, step, 0, iy0, iy1);
+      const Window search =
+          plans[l + 1].cells.grown(-1).intersect(Window{ix0, iy0, ix1, iy1}).intersect(roi_cells.grown(1));
       if (search.empty()) continue;
-      any = true;
-      const int size = layers[l].filter_size;
-      const double size_step = layers[l + 1].filter_size - size;
-      const float threshold = static_cast<float>(options.hessian_threshold);
-      std::vector<int> candidates(search.x1 - search.x0);
-      for (int j = search.y0; j < search.y1; ++j) {
-        const float* row = &layers[l].det[static_cast<std::size_t>(j) * layers[l].cols];
-        const int count = row_candidates(row, search.x0, search.x1, threshold, candidates.data());
-        for (int c = 0; c < count; ++c) {
-          const int i = candidates[c];
-          const float value = row[i];
-          if (!is_maximum(three, i, j, value)) continue;
-          Eigen::Vector3d offset;
-          if (!interpolate(three, i, j, offset)) continue;
-          Feature f;
-          f.x = (i + offset.x()) * step;
-          f.y = (j + offset.y()) * step;
-          if (f.x < roi.x - 0.5 || f.x >= roi.x + roi.width - 0.5 || f.y < roi.y - 0.5 ||
-              f.y >= roi.y + roi.height - 0.5) {
-            continue;  // its nearest pixel lies outside the roi
+      searches.push_back({l, search});
+      first_row = std::min(first_row, search.y0);
+      last_row = std::max(last_row, search.y1);
+    }
+    if (searches.empty()) break;  // larger filters fit even less
+    const PhaseTable table(integral, step);
+    const float threshold = static_cast<float>(options.hessian_threshold);
+    // The determinants are made row by row, as the search needs them, into three rows per layer
+    // (j - 1, j, j + 1) that stay in cache: whole layers would be megabytes, written, read once and
+    // freed again per image (on this project's machines, page faults for fresh memory cost more
+    // than the filtering). Bands of rows run independently, each recomputing its two edge rows.
+    std::vector<std::vector<Feature>> found(last_row - first_row);  // by the band's first row
+    parallel_for(last_row - first_row, options.threads, [&](int begin, int end) {
+      const int layers = options.layers;
+      std::vector<float> ring(static_cast<std::size_t>(layers) * 3 * cols, 0.0f);
+      auto row_of = [&](int l, int j) { return ring.data() + (static_cast<std::size_t>(l) * 3 + (j + 3) % 3) * cols; };
+      const int j0 = first_row + begin, j1 = first_row + end;
+      for (int l = 0; l < layers; ++l) {
+        layer_row(table, plans[l], step, j0 - 1, row_of(l, j0 - 1));
+        layer_row(table, plans[l], step, j0, row_of(l, j0));
+      }
+      std::vector<int> candidates(cols);
+      std::vector<Feature>& out = found[begin];
+      for (int j = j0; j < j1; ++j) {
+        for (int l = 0; l < layers; ++l) layer_row(table, plans[l], step, j + 1, row_of(l, j + 1));
+        for (const Search& s : searches) {
+          if (j < s.cells.y0 || j >= s.cells.y1) continue;
+          const int l = s.layer;
+          Neighbourhood rows;
+          for (int ds = 0; ds < 3; ++ds)
+            for (int dy = 0; dy < 3; ++dy) rows[ds][dy] = row_of(l - 1 + ds, j - 1 + dy);
+          const int size = plans[l].filter_size;
+          const double size_step = plans[l + 1].filter_size - size;
+          const float* row = rows[1][1];
+          const int count = row_candidates(row, s.cells.x0, s.cells.x1, threshold, candidates.data());
+          for (int c = 0; c < count; ++c) {
+            const int i = candidates[c];
+            const float value = row[i];
+            if (!is_maximum(rows, i, value)) continue;
+            Eigen::Vector3d offset;
+            if (!interpolate(rows, i, offset)) continue;
+            Feature f;
+            f.x = (i + offset.x()) * step;
+            f.y = (j + offset.y()) * step;
+            if (f.x < roi.x - 0.5 || f.x >= roi.x + roi.width - 0.5 || f.y < roi.y - 0.5 ||
+                f.y >= roi.y + roi.height - 0.5) {
+              continue;  // its nearest pixel lies outside the roi
+            }
+            const int px = std::clamp(static_cast<int>(std::lround(f.x)), 0, width - 1);
+            const int py = std::clamp(static_cast<int>(std::lround(f.y)), 0, height - 1);
+            if (options.mask && options.mask[static_cast<std::size_t>(py) * width + px] == 0) continue;
+            f.scale = 1.2 / 9.0 * (size + offset.z() * size_step);
+            f.response = value;
+            const BoxHessian h = box_hessian(integral, size, i * step, j * step);
+            f.laplacian = h.dxx + h.dyy >= 0 ? 1 : -1;
+            f.octave = octave;
+            f.layer = l;
+            out.push_back(f);
           }
-          const int px = std::clamp(static_cast<int>(std::lround(f.x)), 0, width - 1);
-          const int py = std::clamp(static_cast<int>(std::lround(f.y)), 0, height - 1);
-          if (options.mask && options.mask[static_cast<std::size_t>(py) * width + px] == 0) continue;
-          f.scale = 1.2 / 9.0 * (size + offset.z() * size_step);
-          f.response = value;
-          const BoxHessian h = box_hessian(integral, size, i * step, j * step);
-          f.laplacian = h.dxx + h.dyy >= 0 ? 1 : -1;
-          f.octave = octave;
-          f.layer = l;
-          features.push_back(f);
         }
       }
-    }
-    if (!any) break;  // larger filters fit even less
+    });
+    for (const auto& band : found) features.insert(features.end(), band.begin(), band.end());
   }
   std::sort(features.begin(), features.end(), [](const Feature& a, const Feature& b) {
     if (a.response != b.response) return a.response > b.response;

@@ -1,4 +1,8 @@
 target_sources(semtwin_core PRIVATE fast_hessian.cpp orientation.cpp descriptor.cpp surf.cpp matcher.cpp evaluation.cpp)
+# Nothing here reads floating-point exception flags; without this GCC will not turn the selects in
+# orientation's atan2 into vector blends (an operation that might trap may not be speculated), and
+# the loop stays scalar. Results are unchanged: no reassociation, no change of rounding.
+set_source_files_properties(orientation.cpp TARGET_DIRECTORY semtwin_core PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 find_package(Threads REQUIRED)
 target_link_libraries(semtwin_core PUBLIC Threads::Threads)
 semtwin_add_test(features_test fast_hessian_test.cpp orientation_test.cpp descriptor_test.cpp matcher_test.cpp)

@@ -150,12 +150,14 @@ void bind_features(py::module_& m) {
         py::gil_scoped_release release;
         return detect_and_describe(gray, o);
       },
-      py::arg("image"), py::arg("hessian_threshold") = SurfOptions{}.hessian_threshold, py::arg("octaves") = 4,
-      py::arg("layers") = 4, py::arg("upright") = false, py::arg("extended") = false, py::arg("mask") = py::none(),
+      py::arg("image"), py::arg("hessian_threshold") = SurfOptions{}.hessian_threshold,
+      py::arg("octaves") = SurfOptions{}.octaves, py::arg("layers") = SurfOptions{}.layers, py::arg("upright") = false,
+      py::arg("extended") = false, py::arg("mask") = py::none(),
       py::arg("roi") = py::none(), py::arg("initial_step") = 1, py::arg("threads") = 1,
       "SURF (Bay et al. 2008) on a 2-D uint8, uint16 or float32 ([0, 1]) grey image.\n\n"
       "hessian_threshold is on Bay's scale (box responses normalised by filter area, 0-255 grey levels); "
-      "16 is about OpenCV SURF's 400 (it normalises each lobe by its own area). mask: bool/uint8 array of the image's shape, features "
+      "16 is about OpenCV SURF's 400 (it normalises each lobe by its own area); the default 28 goes with the "
+      "default 6 layers (4 scales searched per octave; Bay's layout is layers=4 with 16). mask: bool/uint8 array of the image's shape, features "
       "kept where nonzero. roi: (x, y, width, height) in pixels, only features inside it are sought (and only "
       "there is work done). threads: 1 (default, deterministic) or more / 0 for every core; results are the same.\n"
       "Raises ValueError for anything else, empty or NaN images, images under 9x9.");

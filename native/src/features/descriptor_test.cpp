@@ -91,9 +91,15 @@ TEST(Descriptor, EqualsTheDirectComputation) {
       describe(integral, features[k], extended, fast.data());
       std::vector<double> slack;
       std::vector<float> slow = direct_descriptor(image, features[k], extended, integral.margin(), &slack);
+      // A partner moved to the other sum also changes the vector's length, and so every element in
+      // proportion: by at most the slack's own length.
+      double moved = 0;
+      for (double v : slack) moved += v * v;
+      moved = std::sqrt(moved);
       double norm = 0;
       for (std::size_t i = 0; i < fast.size(); ++i) {
-        ASSERT_NEAR(fast[i], slow[i], 2e-3 + slack[i]) << "feature " << k << " element " << i;
+        ASSERT_NEAR(fast[i], slow[i], 2e-3 + slack[i] + 2 * moved * std::abs(slow[i]))
+            << "feature " << k << " element " << i;
         norm += fast[i] * fast[i];
       }
       EXPECT_NEAR(norm, 1.0, 1e-5);

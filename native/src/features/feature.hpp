@@ -20,9 +20,13 @@ struct SurfOptions {
   // Minimum determinant of the box-filter Hessian, each second derivative normalised by the filter
   // area (Bay et al.), on the 0-255 grey scale. OpenCV's SURF normalises each lobe by its own area,
   // which makes its determinants 20-30 times larger: its hessianThreshold 400 is about 16 here.
-  double hessian_threshold = 16.0;
+  // 28 with 6 layers keeps about as many features as 16 did with Bay's 4 (graf img1: 5064 / 4646).
+  double hessian_threshold = 28.0;
   int octaves = 4;        // 1..6
-  int layers = 4;         // filter sizes per octave, >= 3 (maxima are sought in the inner ones)
+  // Filter sizes per octave, >= 3 (maxima are sought in the inner ones). Bay use 4 (2 scales
+  // searched per octave: 9, 15, 21, 27, ...); 6 searches 4 per octave (9 ... 39), whose finer scale
+  // sampling is what makes features repeatable under zoom (docs/surf.md).
+  int layers = 6;
   int initial_step = 1;   // sampling step of the first octave in pixels; doubles each octave
   bool upright = false;   // U-SURF: no orientation, angle 0
   bool extended = false;  // 128-dimensional descriptor instead of 64

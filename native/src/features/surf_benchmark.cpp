@@ -19,9 +19,14 @@ const GrayImage& graf() {
   return image;
 }
 
-// 604 x 576, the size of the marker renders; until the renderer lands, a crop of boat img1
-// (a textured scene of about the same feature density).
-const GrayImage& marker_sized() {
+// A marker render (tests/data/README.md): the IR camera's 604 x 576 view of the home configuration.
+const GrayImage& marker_render() {
+  static const GrayImage image = read_gray_image(SEMTWIN_SOURCE_DIR "/tests/data/marker_render_604x576.png");
+  return image;
+}
+
+// A 604 x 576 crop of boat img1: the render's size, but a textured scene (about 3400 features).
+const GrayImage& boat_crop() {
   static const GrayImage image = [] {
     GrayImage boat = read_gray_image(SEMTWIN_SOURCE_DIR "/../shared/data/oxford/boat/img1.png");
     GrayImage crop(604, 576);
@@ -32,10 +37,12 @@ const GrayImage& marker_sized() {
   return image;
 }
 
-void surf(benchmark::State& state, const GrayImage& image, int threads, double threshold = SurfOptions{}.hessian_threshold) {
+// threshold and layers: 0 for the defaults.
+void surf(benchmark::State& state, const GrayImage& image, int threads, double threshold = 0, int layers = 0) {
   SurfOptions options;
   options.threads = threads;
-  options.hessian_threshold = threshold;
+  if (threshold > 0) options.hessian_threshold = threshold;
+  if (layers > 0) options.layers = layers;
   std::size_t n = 0;
   for (auto _ : state) {
     SurfFeatures f = detect_and_describe(image, options);
@@ -64,7 +71,8 @@ void sift(benchmark::State& state, const GrayImage& image) {
 const std::pair<SurfFeatures, SurfFeatures>& sets3000() {
   static const std::pair<SurfFeatures, SurfFeatures> sets = [] {
     SurfOptions o;
-    o.hessian_threshold = 8;  // about 5300 features; the 3000 strongest are kept
+    o.layers = 4;
+    o.hessian_threshold = 8;  // Bay's 4 layers, about 5300 features (as before); the 3000 strongest are kept
     SurfFeatures a = detect_and_describe(graf(), o);
     SurfFeatures b = detect_and_describe(
         read_gray_image(SEMTWIN_SOURCE_DIR "/../shared/data/oxford/graf/img2.png"), o);
@@ -110,10 +118,15 @@ void opencv_match3000(benchmark::State& state, bool flann) {
 
 BENCHMARK_CAPTURE(surf, graf_800x640, graf(), 1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(sift, graf_800x640, graf())->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(surf, marker_604x576, marker_sized(), 1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(sift, marker_604x576, marker_sized())->Unit(benchmark::kMillisecond);
-// The OpenCV SURF figure was for about 3000 features on graf img1: the same count here.
-BENCHMARK_CAPTURE(surf, graf_800x640_3000features, graf(), 1, 40.0)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(surf, marker_render_604x576, marker_render(), 1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(sift, marker_render_604x576, marker_render())->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(surf, boat_crop_604x576, boat_crop(), 1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(sift, boat_crop_604x576, boat_crop())->Unit(benchmark::kMillisecond);
+// The OpenCV SURF figure was for about 3000 features on graf img1: the same count here
+// (2995 at threshold 72 with the default 6 layers).
+BENCHMARK_CAPTURE(surf, graf_800x640_3000features, graf(), 1, 72.0)->Unit(benchmark::kMillisecond);
+// Bay's 4 layers at threshold 16 (the default before layers=6): what the denser scales cost.
+BENCHMARK_CAPTURE(surf, graf_800x640_4layers, graf(), 1, 16.0, 4)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(surf, graf_800x640_2threads, graf(), 2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(match3000, 1thread, 1)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(match3000, 2threads, 2)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -145,7 +158,8 @@ int main(int argc, char** argv) {
   semtwin::RatioReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   // Wall-clock and CPU time: on a shared machine the CPU-time ratio is the steadier of the two.
-  for (const char* image : {"graf_800x640", "graf_800x640_3000features", "marker_604x576"}) {
+  for (const char* image : {"graf_800x640", "graf_800x640_3000features", "graf_800x640_4layers",
+                            "marker_render_604x576", "boat_crop_604x576"}) {
     const std::string surf = std::string("surf/") + image;
     const std::string sift = std::string("sift/") + (std::string(image).rfind("graf", 0) == 0 ? "graf_800x640" : image);
     if (!reporter.ms.count(surf) || !reporter.ms.count(sift)) continue;

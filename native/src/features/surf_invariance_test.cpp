@@ -115,8 +115,10 @@ TEST_P(Rotation, StaysRepeatableAndMatchable) {
   std::printf("rotation %5.1f deg: repeatability %.3f, correct %d, inliers %.2f\n", GetParam(), o.repeatability,
               o.correct, o.inlier_ratio);
   EXPECT_GE(o.repeatability, 0.67);
-  EXPECT_GE(o.correct, 1450);
-  EXPECT_GE(o.inlier_ratio, 0.85);
+  EXPECT_GE(o.correct, 1500);
+  // 0.84 at 30 and 45 degrees with the 6-layer default (0.87 with Bay's 4): more matches, more of
+  // them wrong (docs/surf.md).
+  EXPECT_GE(o.inlier_ratio, 0.83);
 }
 INSTANTIATE_TEST_SUITE_P(Warps, Rotation, ::testing::ValuesIn(kRotations));
 
@@ -137,8 +139,8 @@ TEST_P(Scale, StaysRepeatableAndMatchable) {
   EXPECT_GE(o.inlier_ratio, 0.80);
 }
 INSTANTIATE_TEST_SUITE_P(Warps, Scale,
-                         ::testing::Values(ScaleCase{0.5, 0.77, 900}, ScaleCase{0.7, 0.76, 1580},
-                                           ScaleCase{1.4, 0.49, 1750}, ScaleCase{2.0, 0.26, 900}));
+                         ::testing::Values(ScaleCase{0.5, 0.86, 1500}, ScaleCase{0.7, 0.81, 2250},
+                                           ScaleCase{1.4, 0.53, 2100}, ScaleCase{2.0, 0.31, 1050}));
 
 TEST(Photometric, BrightnessContrastAndNoise) {
   for (const Photometric& c : kPhotometric) {
@@ -146,7 +148,7 @@ TEST(Photometric, BrightnessContrastAndNoise) {
     std::printf("%s: repeatability %.3f, correct %d, inliers %.2f\n", c.name, o.repeatability, o.correct,
                 o.inlier_ratio);
     EXPECT_GE(o.repeatability, 0.90) << c.name;
-    EXPECT_GE(o.correct, 3350) << c.name;
+    EXPECT_GE(o.correct, 3550) << c.name;
     EXPECT_GE(o.inlier_ratio, 0.95) << c.name;
   }
 }

@@ -29,7 +29,14 @@ struct ReferenceMap {
 };
 
 struct ReferenceMapOptions {
-  SurfOptions surf;
+  // Bay's 4 layers, with which the mapping was tuned and measured (docs/mapping.md); SURF's own
+  // default is 6 layers at threshold 28 since the detector change of docs/surf.md.
+  SurfOptions surf = [] {
+    SurfOptions o;
+    o.layers = 4;
+    o.hessian_threshold = 16.0;
+    return o;
+  }();
   // A feature is kept only if the marker shows the same face all around it, this far out: a blob
   // centred on an edge has no single 3D position.
   double face_margin_px = 1.0;

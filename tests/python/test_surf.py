@@ -104,8 +104,8 @@ def test_matches_graf_1_to_3_from_opencv_data():
     assert np.all(fa.laplacian[pairs[:, 0]] == fb.laplacian[pairs[:, 1]])
     d = np.sum((fa.descriptors[pairs[:, 0]] - fb.descriptors[pairs[:, 1]]) ** 2, axis=1)
     assert np.allclose(distances, d, atol=1e-5)
-    # OpenCV contrib's SURF: 212 correct on this pair; we measure about 340.
-    assert correct(fa, fb, pairs, h) >= 300
+    # OpenCV contrib's SURF: 212 correct on this pair; we measure 357 (341 with Bay's 4 layers at 16).
+    assert correct(fa, fb, pairs, h) >= 345
 
 
 @pytest.mark.parametrize("n, floor", [(2, 950), (4, 420), (6, 22)])

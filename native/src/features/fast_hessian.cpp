@@ -3,6 +3,8 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <string>
 
@@ -143,14 +145,32 @@ bool interpolate(const Neighbourhood& rows, int i, Eigen::Vector3d& offset) {
   return offset.cwiseAbs().maxCoeff() <= 1.0;
 }
 
-// Cells of row[i0, i1) above the threshold and both row neighbours, written to `out`; branch-free,
-// since on textured images the threshold test alone is a coin toss the predictor keeps losing.
-int row_candidates(const float* row, int i0, int i1, float threshold, int* out) {
-  int n = 0;
+// 1 for the cells of row[i0, i1) above the threshold and both row neighbours, else 0, at
+// flags[i - i0]. Compares only, so it vectorises; most cells fail.
+__attribute__((target_clones("avx2", "default"))) void peak_flags(const float* row, int i0, int i1, float threshold,
+                                                                  std::uint8_t* __restrict flags) {
   for (int i = i0; i < i1; ++i) {
     const float v = row[i];
-    out[n] = i;
-    n += static_cast<int>((v > threshold) & (v > row[i - 1]) & (v > row[i + 1]));
+    flags[i - i0] = static_cast<std::uint8_t>((v > threshold) & (v > row[i - 1]) & (v > row[i + 1]));
+  }
+}
+
+// Those cells' indices, written to `out`; `flags` holds at least i1 - i0 + 8 bytes. The flags are
+// read eight at a time, skipping the (usual) all-zero words, so the scan costs little more than the
+// compares: on textured images a per-cell threshold test is a coin toss the predictor keeps losing.
+int row_candidates(const float* row, int i0, int i1, float threshold, std::uint8_t* flags, int* out) {
+  const int count = i1 - i0;
+  if (count <= 0) return 0;
+  peak_flags(row, i0, i1, threshold, flags);
+  std::fill(flags + count, flags + count + 8, std::uint8_t{0});
+  int n = 0;
+  for (int k = 0; k < count; k += 8) {
+    std::uint64_t word;
+    std::memcpy(&word, flags + k, sizeof word);
+    while (word != 0) {
+      out[n++] = i0 + k + __builtin_ctzll(word) / 8;  // each flag byte is 0 or 1
+      word &= word - 1;
+    }
   }
   return n;
 }
@@ -348,6 +368,7 @@ std::vector<Feature> detect_fast_hessian(const IntegralImage& integral, const Su
         layer_row(table, plans[l], step, j0, row_of(l, j0));
       }
       std::vector<int> candidates(cols);
+      std::vector<std::uint8_t> flags(static_cast<std::size_t>(cols) + 8);
       std::vector<Feature>& out = found[begin];
       for (int j = j0; j < j1; ++j) {
         for (int l = 0; l < layers; ++l) layer_row(table, plans[l], step, j + 1, row_of(l, j + 1));
@@ -360,7 +381,7 @@ std::vector<Feature> detect_fast_hessian(const IntegralImage& integral, const Su
           const int size = plans[l].filter_size;
           const double size_step = plans[l + 1].filter_size - size;
           const float* row = rows[1][1];
-          const int count = row_candidates(row, s.cells.x0, s.cells.x1, threshold, candidates.data());
+          const int count = row_candidates(row, s.cells.x0, s.cells.x1, threshold, flags.data(), candidates.data());
           for (int c = 0; c < count; ++c) {
             const int i = candidates[c];
             const float value = row[i];

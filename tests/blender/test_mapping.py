@@ -42,7 +42,7 @@ def mapped(tmp_path_factory):
 
     out = tmp_path_factory.mktemp("track") / "track.csv"
     blend = out.parent / "track.blend"
-    results = track_run.run_map(REFERENCE, str(frames), str(out), save_blend=str(blend), samples=32)
+    results = track_run.run_map(REFERENCE, str(frames), str(out), save_blend=str(blend), samples=128)
     rig = rig_module.find_rig(bpy.context.scene)
     return {"results": results, "csv": out, "blend": blend, "rig": rig, "kin": kin}
 

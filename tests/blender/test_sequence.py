@@ -31,7 +31,7 @@ def test_a_trajectory_through_every_stage_joint_is_followed(tmp_path):
     assert all(span > 0 for span in spans.values()), spans
 
     out = tmp_path / "track.csv"
-    results = track_run.run_map(REFERENCE, str(frames), str(out), samples=32)
+    results = track_run.run_map(REFERENCE, str(frames), str(out), samples=128)
     assert all(r["status"] != "lost" for r in results), [r["message"] for r in results]
     with open(out, newline="", encoding="utf-8") as f:
         rows = list(csv.DictReader(f))

@@ -36,7 +36,9 @@ class TwinCamera:
             if self.marker_only:
                 setup, kin = rig_module.setup_of(self.rig)
                 region = track.marker_pixel_box(setup, kin, rig_module.joint_values(self.rig))
-            out = render_module.render_ir(path, passes=("index",), samples=self.samples, region=region)
+            # 16 bits: 8-bit sRGB steps are ~0.004 of radiance on the cubes' faces, as much as the
+            # Monte Carlo noise left at 1024 samples.
+            out = render_module.render_ir(path, passes=("index",), samples=self.samples, region=region, bit_depth=16)
             image = cv2.imread(out["image"], cv2.IMREAD_UNCHANGED)
             with open(out["sidecar"], encoding="utf-8") as f:
                 sidecar = json.load(f)

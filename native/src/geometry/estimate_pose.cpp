@@ -54,6 +54,15 @@ Eigen::Vector3d plane_normal(const Eigen::Matrix3Xd& X) {
   return best.normalized();
 }
 
+// The largest cost (sum of squared errors) of a branch that is still plausible beside a best
+// fit of cost `best` on n points: within ambiguity_ratio in RMS and within ambiguity_chi2 noise
+// variances (estimated from the best fit) in cost.
+double plausible_cost(double best, Eigen::Index n, const EstimatePoseOptions& o) {
+  const double by_ratio = o.ambiguity_ratio * o.ambiguity_ratio * best;
+  const double by_chi2 = best + o.ambiguity_chi2 * best / double(2 * n - 6);
+  return std::min(by_ratio, by_chi2) + 1e-9 * (1 + best);
+}
+
 }  // namespace
 
 PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& image, const Camera& cam,
@@ -62,6 +71,7 @@ PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& im
     throw InvalidInput("estimate_pose: object and image points differ in number (" + std::to_string(X.cols()) +
                        " vs " + std::to_string(image.cols()) + ")");
   if (!(o.ambiguity_ratio >= 1)) throw InvalidInput("estimate_pose: ambiguity_ratio must be >= 1");
+  if (!(o.ambiguity_chi2 > 0)) throw InvalidInput("estimate_pose: ambiguity_chi2 must be positive");
   if (!(o.refine_alternative_ratio >= 1)) throw InvalidInput("estimate_pose: refine_alternative_ratio must be >= 1");
   if (!(o.max_rms_px > 0)) throw InvalidInput("estimate_pose: max_rms_px must be positive");
   if (!(o.refinement.loss_scale_px > 0)) throw InvalidInput("estimate_pose: loss_scale_px must be positive");
@@ -107,13 +117,13 @@ PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& im
       detail::EarlyStop stop;
       if (b == 1 && c[0].refined_ok && !previous) {
         // The other branch stops early when it cannot come near or has run into the first one's
-        // basin: (1) after two LM steps (nearly all of LM's work) it is still not within
-        // ambiguity_ratio of the better RMS: it stays the partly refined alternative; (2) a step
+        // basin: (1) after two LM steps (nearly all of LM's work) its cost is still not plausible
+        // beside the first one's (plausible_cost): it stays the partly refined alternative; (2) a step
         // puts its plane normal nearer the first branch's normal than that normal's mirror about
         // the line of sight: it is on its way to the same optimum, which is then the alternative
         // too. An ambiguous alternative of its own is refined in full.
         stop.after_iterations = 2;
-        stop.cost_above = o.ambiguity_ratio * o.ambiguity_ratio * c[0].rms * c[0].rms * double(n);
+        stop.cost_above = plausible_cost(c[0].rms * c[0].rms * double(n), n, o);
         const Eigen::Vector3d u = plane_normal(X);
         const Pose& p0 = c[0].pose;
         const Eigen::Vector3d sight = (p0.R * X.rowwise().mean() + p0.t).normalized();
@@ -140,7 +150,8 @@ PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& im
   }
   int best = (c[1].valid && c[1].rms < c[0].rms) ? 1 : 0;
   const int other = 1 - best;
-  out.ambiguous = c[other].valid && c[other].rms <= o.ambiguity_ratio * c[best].rms + 1e-9;
+  out.ambiguous = c[other].valid && c[other].rms * c[other].rms * double(n) <=
+                                       plausible_cost(c[best].rms * c[best].rms * double(n), n, o);
   if (out.ambiguous && previous) {
     const double d_best = rotation_angle_deg(previous->R, c[best].pose.R);
     const double d_other = rotation_angle_deg(previous->R, c[other].pose.R);

@@ -7,12 +7,13 @@
 //   4. Levenberg-Marquardt refinement of the better branch, and of the other one too when its
 //      POSIT error is within `refine_alternative_ratio` of the better (otherwise it is returned
 //      unrefined). Without a previous pose, the other branch stops early: if after two LM steps
-//      it is not within `ambiguity_ratio` of the better, it is returned as it is then; if a step
+//      it is not plausible beside the better (see ambiguity_chi2), it is returned as it is then; if a step
 //      puts its plane normal nearer the better branch's normal than that normal's mirror about
 //      the line of sight, it is on its way to the same optimum, which is then returned as the
 //      alternative too (ambiguous); otherwise it is refined in full;
 //   5. the branch with the smaller reprojection RMS is chosen, except that when both fit
-//      (RMS within ambiguity_ratio) and a previous pose is given the one nearer to it wins;
+//      (ambiguous: RMS within ambiguity_ratio and costs within ambiguity_chi2 noise variances)
+//      and a previous pose is given the one nearer to it wins;
 //   6. a final check: every point in front of the camera, the RMS below max_rms_px.
 #pragma once
 
@@ -44,7 +45,16 @@ struct EstimatePoseOptions {
   bool refine = true;
   RefineOptions refinement = fast_refinement();  // loss, iterations, tolerances
   PositOptions posit{100, 1e-2};     // refinement finishes the job: POSIT need not be tight
-  double ambiguity_ratio = 1.5;      // branches whose RMS are within this factor are both plausible
+  // Two branches are both plausible (ambiguous) when their RMS are within ambiguity_ratio and
+  // their costs (sums of squared errors, px^2) differ by at most ambiguity_chi2 times sigma^2 =
+  // best cost / (2N - 6), the noise variance the better fit implies. Why 25: if the worse branch
+  // were the truth at separation d sigma^2 from the other, the better fit's margin would be
+  // about z^2 at most (cost difference -d + 2 sqrt(d) z, maximal over d at sqrt(d) = z) plus the
+  // difference of the two fits' own chi^2(6) terms (sd ~5): beyond 25 is a 4-sigma event. With 36
+  // points and sigma = 1 px the ratio 1.5 alone allows ~82 sigma^2; at 4-6 points it is the
+  // ratio that binds.
+  double ambiguity_ratio = 1.5;
+  double ambiguity_chi2 = 25;
   // The other branch is refined too when its POSIT RMS is within this factor of the better one's
   // (within ambiguity_ratio when a previous pose is given, so that continuity can choose).
   double refine_alternative_ratio = 1.2;
@@ -72,7 +82,7 @@ struct PoseEstimate {
   bool has_alternative = false;      // coplanar: the other POSIT branch
   Pose alternative;
   double alternative_rms_px = 0;
-  bool ambiguous = false;            // both branches fit within ambiguity_ratio
+  bool ambiguous = false;            // both branches plausible (ambiguity_ratio and ambiguity_chi2)
   bool coplanar = false;
   int posit_iterations = 0;
   int refine_iterations = 0;

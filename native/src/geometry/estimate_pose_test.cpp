@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+#include <cmath>
 #include <random>
 
 #include "core/error.hpp"
@@ -58,7 +60,7 @@ TEST(EstimatePose, StoppingTheOtherBranchEarlyNeverLosesABetterFit) {
   const Camera cam = paper_camera();
   const Eigen::Matrix3Xd X = marker_grid();
   std::mt19937_64 rng(24);
-  int crossed = 0;
+  int crossed = 0, implausible = 0;
   for (int k = 0; k < 300; ++k) {
     const Pose truth = testing::random_paper_pose(rng);
     const Eigen::Matrix2Xd x = testing::add_noise(project(cam, truth, X), 1.0, rng);
@@ -72,8 +74,28 @@ TEST(EstimatePose, StoppingTheOtherBranchEarlyNeverLosesABetterFit) {
     const RefinedPose other = refine_pose(X, x, cam, pr.branches[1].pose);
     EXPECT_GE(other.rms_px, e.rms_px * (1 - 1e-7)) << "view " << k;
     crossed += e.ambiguous && rotation_angle_deg(e.pose.R, e.alternative.R) == 0;
+    // A distinct alternative within ambiguity_ratio is ambiguous exactly when its cost is within
+    // ambiguity_chi2 noise variances (sigma^2 = best cost / (2N - 6)) of the best.
+    const double n = double(X.cols()), cost = e.rms_px * e.rms_px * n;
+    const double excess = (e.alternative_rms_px * e.alternative_rms_px * n - cost) / (cost / (2 * n - 6));
+    if (e.alternative_rms_px <= o.ambiguity_ratio * e.rms_px && rotation_angle_deg(e.pose.R, e.alternative.R) > 1) {
+      EXPECT_EQ(e.ambiguous, excess <= o.ambiguity_chi2 * (1 + 1e-9)) << "view " << k << ": excess " << excess;
+      if (e.ambiguous) {
+        // An ambiguous alternative is a refined optimum: refining it again to 1e-10 of the cost
+        // moves it by far less than its own standard deviation (Mahalanobis distance of the
+        // change in (rotation vector deg, t mm) under the covariance at the optimum; the
+        // alternatives' flat valleys make that a better measure than degrees).
+        const RefinedPose again = refine_pose(X, x, cam, e.alternative);
+        Eigen::Matrix<double, 6, 1> d;
+        d << vector_from_rotation(again.pose.R * e.alternative.R.transpose()) * (180 / M_PI),
+            again.pose.t - e.alternative.t;
+        EXPECT_LT(std::sqrt(d.dot(again.covariance.ldlt().solve(d))), 0.02) << "view " << k;
+      }
+      implausible += !e.ambiguous;
+    }
   }
   EXPECT_GT(crossed, 10);  // the rule is exercised
+  EXPECT_GT(implausible, 10);  // so is the cost criterion: these fit within 1.5 in RMS, not in cost
 }
 
 TEST(EstimatePose, DistortedImagesAndNonCoplanarObjects) {
@@ -178,6 +200,9 @@ TEST(EstimatePose, MalformedArgumentsThrow) {
   EXPECT_THROW(estimate_pose(X, x.leftCols(20), cam), InvalidInput);
   EstimatePoseOptions o;
   o.ambiguity_ratio = 0.5;
+  EXPECT_THROW(estimate_pose(X, x, cam, o), InvalidInput);
+  o = {};
+  o.ambiguity_chi2 = 0;
   EXPECT_THROW(estimate_pose(X, x, cam, o), InvalidInput);
   Pose nan;
   nan.t.x() = NAN;

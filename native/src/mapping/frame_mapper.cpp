@@ -83,6 +83,8 @@ void FrameMapper::reset(const Configuration& joints) {
   measured_ = false;
   jump_candidate_.reset();
   jump_votes_ = 0;
+  blur_px_ = -1;
+  blur_anisotropy_px2_ = 0;
 }
 
 geometry::Pose FrameMapper::kinematic_pose(const Configuration& q) const {
@@ -90,7 +92,8 @@ geometry::Pose FrameMapper::kinematic_pose(const Configuration& q) const {
 }
 
 FrameMapper::State FrameMapper::state() const {
-  return {joints_, pose_, radius_px_, lost_streak_, previous_, measured_, jump_candidate_, jump_votes_};
+  return {joints_, pose_, radius_px_, lost_streak_, previous_, measured_, jump_candidate_, jump_votes_,
+          blur_px_, blur_anisotropy_px2_};
 }
 
 void FrameMapper::restore(const State& s) {
@@ -102,6 +105,8 @@ void FrameMapper::restore(const State& s) {
   measured_ = s.measured;
   jump_candidate_ = s.jump_candidate;
   jump_votes_ = s.jump_votes;
+  blur_px_ = s.blur_px;
+  blur_anisotropy_px2_ = s.blur_anisotropy_px2;
 }
 
 std::vector<Eigen::Vector2d> FrameMapper::predicted_outline() const {
@@ -368,8 +373,12 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
   r.pose_rms_px = refined.rms_px;
   r.covariance = refined.covariance;
   if (options_.photometric && !map_.surface.empty()) {
-    const PhotometricAlignment dense =
-        align_marker_surface(map_.surface, frame, camera_, refined.pose, options_.photometric_alignment);
+    PhotometricOptions photometric = options_.photometric_alignment;
+    if (blur_px_ >= 0) {
+      photometric.initial_blur_px = blur_px_;
+      photometric.initial_anisotropy_px2 = blur_anisotropy_px2_;
+    }
+    const PhotometricAlignment dense = align_marker_surface(map_.surface, frame, camera_, refined.pose, photometric);
     if (dense.ok) {
       r.camera_from_marker = refined.pose = dense.pose;
       r.covariance = dense.covariance;
@@ -444,6 +453,10 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
   radius_px_ = options_.guided.radius_px;
   lost_streak_ = 0;
   measured_ = true;
+  if (r.surface_pixels > 0) {
+    blur_px_ = r.frame_blur_px;
+    blur_anisotropy_px2_ = r.frame_blur_anisotropy_px2;
+  }
   previous_ = {};
   previous_.features.descriptors.resize(static_cast<Eigen::Index>(alive.size()), current.descriptors.cols());
   for (std::size_t k = 0; k < alive.size(); ++k) {

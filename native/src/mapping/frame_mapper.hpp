@@ -154,6 +154,9 @@ class FrameMapper {
   bool measured_ = false;  // a frame has been mapped since the last reset
   std::optional<geometry::Pose> jump_candidate_;
   int jump_votes_ = 0;
+  // The camera's blur as the last good frame's photometric step found it (sigma < 0: none yet):
+  // the optics' and electronics' property, so the next frame starts there (fewer iterations).
+  double blur_px_ = -1, blur_anisotropy_px2_ = 0;
 
  public:
   struct State {
@@ -165,6 +168,7 @@ class FrameMapper {
     bool measured = false;
     std::optional<geometry::Pose> jump_candidate;
     int jump_votes = 0;
+    double blur_px = -1, blur_anisotropy_px2 = 0;
   };
 };
 

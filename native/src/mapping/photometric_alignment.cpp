@@ -281,8 +281,8 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   const cv::Mat image = smoothed(linearised(frame, options.frame_response, rx0, ry0, rx1, ry1), surface.smoothing_sigma_px);
 
   double variance = std::clamp(options.initial_blur_px * options.initial_blur_px, 0.0, max_variance);
-  double anisotropy = 0;
   const double max_anisotropy = anisotropic ? std::max(options.max_anisotropy_px2, 0.0) : 0.0;
+  double anisotropy = std::clamp(options.initial_anisotropy_px2, -max_anisotropy, max_anisotropy);
   // Brightness: one least-squares gain and offset from render to frame at the initial pose, for
   // every group to start from.
   Eigen::VectorXd gain(groups);

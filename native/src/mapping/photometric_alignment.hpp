@@ -78,6 +78,7 @@ struct PhotometricOptions {
   // bounded by +-max_anisotropy_px2, where the first-order model still holds.
   bool anisotropic_blur = true;
   double max_anisotropy_px2 = 0.5;
+  double initial_anisotropy_px2 = 0;  // where the anisotropy estimate starts
 };
 
 struct PhotometricAlignment {

@@ -87,13 +87,16 @@ PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& im
   if (!(sigma(1) >= 1e-3 * sigma(0))) return fail(PoseStatus::collinear_points, "object points are collinear");
   if (spread(image, 1e-3) < Spread::plane) return fail(PoseStatus::collinear_points, "image points are collinear");
 
-  Eigen::Matrix2Xd ideal(2, n), normal(2, n);
+  // Without distortion the ideal pixels are the image points themselves (no copy).
   const bool distorted = cam.distortion.any();
+  Eigen::Matrix2Xd normal(2, n), undistorted;
+  if (distorted) undistorted.resize(2, n);
   for (Eigen::Index i = 0; i < n; ++i) {
     const Eigen::Vector2d m = cam.normalised(image.col(i));
     normal.col(i) = distorted ? cam.undistort(m) : m;  // (undistort is the identity without distortion)
-    ideal.col(i) = distorted ? cam.pixel(normal.col(i)) : Eigen::Vector2d(image.col(i));
+    if (distorted) undistorted.col(i) = cam.pixel(normal.col(i));
   }
+  const Eigen::Matrix2Xd& ideal = distorted ? undistorted : image;
 
   PoseEstimate out;
   out.coplanar = sigma(2) < o.planar_tolerance * sigma(0);

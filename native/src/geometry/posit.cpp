@@ -3,9 +3,13 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <new>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/error.hpp"
 #include "geometry/point_checks.hpp"
@@ -16,12 +20,29 @@ namespace {
 
 constexpr double kPlanarTolerance = 1e-4;  // out-of-plane spread / in-plane spread
 
-// What every iteration needs, computed once per call.
+// Storage of n doubles per use, on the stack for the usual small sets (no heap allocation).
+constexpr int kStackPoints = 128;
+template <int PerPoint>
+struct Scratch {
+  double stack[PerPoint * kStackPoints];
+  std::vector<double> heap;
+  double* data(int n) {
+    if (n <= kStackPoints) return stack;
+    heap.resize(size_t(PerPoint) * size_t(n));
+    return heap.data();
+  }
+};
+
+// What every iteration needs, computed once per call (in place: a, b and mv point into store).
 struct Setup {
+  Setup() = default;
+  Setup(const Setup&) = delete;
+  Setup& operator=(const Setup&) = delete;
   int n = 0;
   int ref = 0;                 // index of M0
-  Eigen::Matrix3Xd a;          // a_i = M_i - M0
-  Eigen::Matrix3Xd b;          // columns of B (pseudo-)inverse: I0 = sum_i b_i xi_i
+  Scratch<8> store;
+  Eigen::Map<Eigen::Matrix3Xd> a{nullptr, 3, 0};  // a_i = M_i - M0
+  Eigen::Map<Eigen::Matrix3Xd> b{nullptr, 3, 0};  // columns of B (pseudo-)inverse: I0 = sum_i b_i xi_i
   Eigen::Vector3d b_sum;       // sum_i b_i
   Eigen::Vector3d u;           // plane normal (coplanar)
   Eigen::Vector3d M0;
@@ -29,7 +50,7 @@ struct Setup {
   // axis (the scaled orthographic model holds best there); mv are the image points in it. Image
   // errors are measured in the real camera, on m.
   Eigen::Matrix3d Q = Eigen::Matrix3d::Identity();
-  Eigen::Matrix2Xd mv;
+  Eigen::Map<Eigen::Matrix2Xd> mv{nullptr, 2, 0};
   const Eigen::Matrix2Xd* m = nullptr;
   double fx = 1, fy = 1;
 };
@@ -57,16 +78,19 @@ struct Candidate {
   bool valid = false;
 };
 
-Setup make_setup(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& m, double fx, double fy, bool coplanar) {
-  Setup st;
+void make_setup(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& m, double fx, double fy, bool coplanar,
+                Setup& st) {
   st.n = int(object.cols());
+  double* store = st.store.data(st.n);
+  new (&st.a) Eigen::Map<Eigen::Matrix3Xd>(store, 3, st.n);
+  new (&st.b) Eigen::Map<Eigen::Matrix3Xd>(store + 3 * st.n, 3, st.n);
+  new (&st.mv) Eigen::Map<Eigen::Matrix2Xd>(store + 6 * st.n, 2, st.n);
   st.m = &m;
   st.fx = fx, st.fy = fy;
   const Eigen::Vector3d c = object.rowwise().mean();
   (object.colwise() - c).colwise().squaredNorm().minCoeff(&st.ref);
   st.M0 = object.col(st.ref);
   st.Q = rotation_to_axis(m(0, st.ref), m(1, st.ref));
-  st.mv.resize(2, st.n);
   for (int i = 0; i < st.n; ++i) st.mv.col(i) = (st.Q * Eigen::Vector3d(m(0, i), m(1, i), 1)).hnormalized();
   st.a = object.colwise() - st.M0;
   // S = a a^T by its six sums (the general product goes through Eigen's blocked kernel).
@@ -91,10 +115,8 @@ Setup make_setup(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& m, doub
   }
   // b = P a column by column (the general product of a dynamic matrix goes through Eigen's
   // blocked kernel).
-  st.b.resize(3, st.n);
   for (int i = 0; i < st.n; ++i) st.b.col(i) = P * st.a.col(i);
   st.b_sum = st.b.rowwise().sum();
-  return st;
 }
 
 // Mean image distance (px) of a candidate; invalid if a point is at or behind the camera.
@@ -156,12 +178,12 @@ void check_in_front(const Setup& st, Candidate* c) {
   c->valid = ok;
 }
 
-// I0 = B xi, J0 = B eta for the current eps.
-void solve_IJ(const Setup& st, const Eigen::VectorXd& eps, Eigen::Vector3d* I0, Eigen::Vector3d* J0) {
-  const Eigen::Matrix2Xd& m = st.mv;
+// I0 = B xi, J0 = B eta for the current eps (n values; nullptr: all 0).
+void solve_IJ(const Setup& st, const double* eps, Eigen::Vector3d* I0, Eigen::Vector3d* J0) {
+  const auto& m = st.mv;
   Eigen::Vector3d sx = Eigen::Vector3d::Zero(), sy = Eigen::Vector3d::Zero();
   for (int i = 0; i < st.n; ++i) {
-    const double w = 1 + eps(i);
+    const double w = eps ? 1 + eps[i] : 1.0;
     sx += st.b.col(i) * (m(0, i) * w);
     sy += st.b.col(i) * (m(1, i) * w);
   }
@@ -193,7 +215,7 @@ Candidate from_IJ(const Setup& st, const Eigen::Vector3d& I, const Eigen::Vector
 }
 
 // The two coplanar solutions for the current eps.
-void coplanar_candidates(const Setup& st, const Eigen::VectorXd& eps, Candidate out[2], bool score) {
+void coplanar_candidates(const Setup& st, const double* eps, Candidate out[2], bool score) {
   Eigen::Vector3d I0, J0;
   solve_IJ(st, eps, &I0, &J0);
   double lambda, mu;
@@ -202,9 +224,14 @@ void coplanar_candidates(const Setup& st, const Eigen::VectorXd& eps, Candidate 
   out[1] = from_IJ(st, I0 - lambda * st.u, J0 - mu * st.u, false, score);
 }
 
-void update_eps(const Setup& st, const Candidate& c, Eigen::VectorXd* eps) {
+void update_eps(const Setup& st, const Candidate& c, double* eps) {
   const Eigen::Vector3d k = c.R.row(2).transpose();
-  eps->noalias() = c.s * (st.a.transpose() * k);
+  Eigen::Map<Eigen::VectorXd>(eps, st.n).noalias() = c.s * (st.a.transpose() * k);
+}
+
+// max_i |a_i - b_i|
+double max_abs_difference(const double* a, const double* b, int n) {
+  return (Eigen::Map<const Eigen::VectorXd>(a, n) - Eigen::Map<const Eigen::VectorXd>(b, n)).lpNorm<Eigen::Infinity>();
 }
 
 PositBranch to_branch(const Setup& st, const Candidate& c, int iterations, bool converged) {
@@ -226,8 +253,10 @@ void order(PositResult* r) {
 
 // Runs one branch from its first candidate until eps settles.
 PositBranch iterate_coplanar(const Setup& st, Candidate c, const PositOptions& o) {
-  Eigen::VectorXd eps(st.n), eps_new(st.n);
-  update_eps(st, c, &eps);
+  Scratch<2> store;
+  double* eps = store.data(st.n);
+  double* eps_new = eps + st.n;
+  update_eps(st, c, eps);
   int it = 1;
   bool converged = false;
   const bool by_error = o.branch_choice == BranchChoice::by_error;
@@ -247,16 +276,16 @@ PositBranch iterate_coplanar(const Setup& st, Candidate c, const PositOptions& o
     for (int q : order_) {
       const Candidate& cq = cand[q];
       if (!(cq.s > 0) || (by_error && !cq.valid)) continue;
-      update_eps(st, cq, &eps_new);
-      if ((eps_new.array() > -1).all()) {
+      update_eps(st, cq, eps_new);
+      if ((Eigen::Map<const Eigen::VectorXd>(eps_new, st.n).array() > -1).all()) {
         pick = q;
         break;
       }
     }
     if (pick < 0) break;  // both solutions put points behind the camera: keep the last valid pose
     c = cand[pick];
-    const double delta = (eps_new - eps).lpNorm<Eigen::Infinity>();
-    eps.swap(eps_new);
+    const double delta = max_abs_difference(eps_new, eps, st.n);
+    std::swap(eps, eps_new);
     if (delta < o.tolerance) {
       converged = true;
       break;
@@ -300,10 +329,10 @@ void coplanar_lambda_mu(const Eigen::Vector3d& I0, const Eigen::Vector3d& J0, do
 
 PositResult posit_coplanar_normalised(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& m, double fx, double fy,
                                       const PositOptions& o) {
-  const Setup st = make_setup(object, m, fx, fy, true);
-  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(st.n);
+  Setup st;
+  make_setup(object, m, fx, fy, true, st);
   Candidate first[2];
-  coplanar_candidates(st, zero, first, false);
+  coplanar_candidates(st, nullptr, first, false);
   for (Candidate& c : first)
     if (c.s > 0) check_in_front(st, &c);
   PositResult r;
@@ -315,8 +344,12 @@ PositResult posit_coplanar_normalised(const Eigen::Matrix3Xd& object, const Eige
 
 PositResult posit_normalised(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& m, double fx, double fy,
                              const PositOptions& o) {
-  const Setup st = make_setup(object, m, fx, fy, false);
-  Eigen::VectorXd eps = Eigen::VectorXd::Zero(st.n), eps_new(st.n);
+  Setup st;
+  make_setup(object, m, fx, fy, false, st);
+  Scratch<2> store;
+  double* eps = store.data(st.n);
+  double* eps_new = eps + st.n;
+  std::fill(eps, eps + st.n, 0.0);
   Candidate c;
   int it = 0;
   bool converged = false;
@@ -327,9 +360,9 @@ PositResult posit_normalised(const Eigen::Matrix3Xd& object, const Eigen::Matrix
     ++it;
     if (!next.valid) break;
     c = next;
-    update_eps(st, c, &eps_new);
-    const double delta = (eps_new - eps).lpNorm<Eigen::Infinity>();
-    eps.swap(eps_new);
+    update_eps(st, c, eps_new);
+    const double delta = max_abs_difference(eps_new, eps, st.n);
+    std::swap(eps, eps_new);
     if (delta < o.tolerance) {
       converged = true;
       break;

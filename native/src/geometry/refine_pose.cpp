@@ -4,6 +4,8 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/error.hpp"
 
@@ -40,7 +42,7 @@ struct Linearisation {
   Vec6 Jtr;
   double cost = 0;      // sum rho
   bool in_front = true;
-  Eigen::VectorXd r2;   // squared residual norm per point (valid when in_front)
+  double* r2 = nullptr;  // squared residual norm per point (valid when in_front); storage owned by the caller
 };
 
 // The common case (squared loss, no skew) with the zeros of the interaction matrix left out:
@@ -176,7 +178,7 @@ void linearise_squared(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& x, con
   const double* Xp = X.data();
   const double* xp = x.data();
   const Eigen::Index n = X.cols();
-  double* r2 = L->r2.data();
+  double* r2 = L->r2;
   NormalSums<double> S;
   const int W = kHaveAvx2 ? kWide : 2;
   const bool ok = kHaveAvx2 ? sum_points_avx2(m, Xp, xp, n, jacobian, r2, &S) : sum_points_sse2(m, Xp, xp, n, jacobian, r2, &S);
@@ -207,7 +209,6 @@ void linearise(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& x, const Camer
                const RefineOptions& o, bool jacobian, Linearisation* L) {
   L->cost = 0;
   L->in_front = true;
-  if (L->r2.size() != X.cols()) L->r2.resize(X.cols());
   if (jacobian) L->JtJ.setZero(), L->Jtr.setZero();
   if (o.loss == Loss::squared && cam.skew == 0) {
     linearise_squared(X, x, cam, P, jacobian, L);
@@ -376,7 +377,16 @@ RefinedPose refine_pose_ideal(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd&
   RefinedPose out;
   Pose P = initial;
   // Two linearisations, the accepted one and the trial, swapped by pointer (not by copy).
+  // Their per-point residuals live on the stack for the usual small sets (no heap allocation).
+  const Eigen::Index n = X.cols();
+  constexpr Eigen::Index kStack = 128;
+  double r2_stack[2 * kStack];
+  std::vector<double> r2_heap;
+  double* r2_store = r2_stack;
+  if (n > kStack) r2_heap.resize(2 * n), r2_store = r2_heap.data();
   Linearisation buffers[2];
+  buffers[0].r2 = r2_store;
+  buffers[1].r2 = r2_store + n;
   Linearisation* cur = &buffers[0];
   Linearisation* trial = &buffers[1];
   linearise(X, x, cam, P, o, true, cur);
@@ -412,7 +422,7 @@ RefinedPose refine_pose_ideal(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd&
         if (trial->in_front && trial->cost <= cur->cost) {
           P = Pn;
           cur->cost = trial->cost;
-          cur->r2.swap(trial->r2);
+          std::swap(cur->r2, trial->r2);
         }
         converged = true;
         break;
@@ -453,10 +463,9 @@ RefinedPose refine_pose_ideal(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd&
   out.converged = converged;
   out.in_front = cur->in_front;
   // The accepted linearisation holds the residuals at P (recomputed only if P is not valid).
-  if (!cur->in_front) cur->r2 = residuals(X, x, cam, P).colwise().squaredNorm().transpose();
-  const Eigen::VectorXd& r2 = cur->r2;
+  Eigen::Map<Eigen::VectorXd> r2(cur->r2, n);
+  if (!cur->in_front) r2 = residuals(X, x, cam, P).colwise().squaredNorm().transpose();
   out.errors_px = r2.cwiseSqrt();
-  const Eigen::Index n = X.cols();
   out.rms_px = std::sqrt(r2.sum() / double(n));
   if (cur->in_front && 2 * n > 6) {
     // sigma^2 from the weighted residuals; the covariance from the normal matrix.

@@ -82,9 +82,9 @@ PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& im
   if (!X.allFinite() || !image.allFinite()) return fail(PoseStatus::not_finite, "points must be finite");
   if (count_repeated(X) > 0) return fail(PoseStatus::repeated_points, "repeated object points");
   if (count_repeated(image) > 0) return fail(PoseStatus::repeated_points, "repeated image points");
-  Eigen::Vector3d sigma;
-  principal_sigmas(X, &sigma);
-  if (!(sigma(1) >= 1e-3 * sigma(0))) return fail(PoseStatus::collinear_points, "object points are collinear");
+  bool collinear = false, coplanar = false;
+  collinear_coplanar(X, 1e-3, o.planar_tolerance, &collinear, &coplanar);
+  if (collinear) return fail(PoseStatus::collinear_points, "object points are collinear");
   if (spread(image, 1e-3) < Spread::plane) return fail(PoseStatus::collinear_points, "image points are collinear");
 
   // Without distortion the ideal pixels are the image points themselves (no copy).
@@ -99,7 +99,7 @@ PoseEstimate estimate_pose(const Eigen::Matrix3Xd& X, const Eigen::Matrix2Xd& im
   const Eigen::Matrix2Xd& ideal = distorted ? undistorted : image;
 
   PoseEstimate out;
-  out.coplanar = sigma(2) < o.planar_tolerance * sigma(0);
+  out.coplanar = coplanar;
   const PositResult pr = out.coplanar ? detail::posit_coplanar_normalised(X, normal, cam.fx, cam.fy, o.posit)
                                       : detail::posit_normalised(X, normal, cam.fx, cam.fy, o.posit);
   if (!pr.branches[0].valid)

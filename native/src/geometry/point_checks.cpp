@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 #include <vector>
 
@@ -25,11 +26,16 @@ Eigen::Matrix<double, D, D> scatter(const Eigen::Matrix<double, D, Eigen::Dynami
 }
 
 template <int D>
-Eigen::Matrix<double, D, 1> sigmas(const Eigen::Matrix<double, D, Eigen::Dynamic>& p) {
+Eigen::Matrix<double, D, 1> sigmas_of_scatter(const Eigen::Matrix<double, D, D>& s) {
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, D, D>> es;
-  es.computeDirect(scatter<D>(p, nullptr), Eigen::EigenvaluesOnly);
+  es.computeDirect(s, Eigen::EigenvaluesOnly);
   Eigen::Matrix<double, D, 1> ev = es.eigenvalues().reverse().cwiseMax(0.0).cwiseSqrt();
   return ev;
+}
+
+template <int D>
+Eigen::Matrix<double, D, 1> sigmas(const Eigen::Matrix<double, D, Eigen::Dynamic>& p) {
+  return sigmas_of_scatter<D>(scatter<D>(p, nullptr));
 }
 
 template <int D>
@@ -91,6 +97,38 @@ Spread spread(const Eigen::Matrix3Xd& p, double rel_tol) { return spread_of<3>(p
 
 void principal_sigmas(const Eigen::Matrix3Xd& p, Eigen::Vector3d* sigma) {
   *sigma = p.cols() < 2 ? Eigen::Vector3d::Zero() : sigmas<3>(p);
+}
+
+void collinear_coplanar(const Eigen::Matrix3Xd& p, double line_tol, double plane_tol, bool* collinear,
+                        bool* coplanar) {
+  if (p.cols() < 2) {
+    *collinear = !(0.0 >= line_tol * 0.0);
+    *coplanar = 0.0 < plane_tol * 0.0;
+    return;
+  }
+  const Eigen::Matrix3d C = scatter<3>(p, nullptr);
+  // With eigenvalues l0 >= l1 >= l2 >= 0 (s_k^2): t = l0 + l1 + l2, q = l0 l1 + l0 l2 + l1 l2,
+  // d = l0 l1 l2. Since l0 l1 <= q <= 3 l0 l1 and t / 3 <= l0 <= t:
+  //   q / (3 t^2) <= l1 / l0 <= 9 q / t^2   and   d / (q t) <= l2 / l0 <= 9 d / (q t).
+  // eq and ed bound the rounding of q and d (entries of a PSD matrix are at most t in size).
+  const double t = C.trace();
+  const double q = C(0, 0) * C(1, 1) - C(0, 1) * C(0, 1) + C(0, 0) * C(2, 2) - C(0, 2) * C(0, 2) +
+                   C(1, 1) * C(2, 2) - C(1, 2) * C(1, 2);
+  const double d = C.determinant();
+  const double a2 = line_tol * line_tol, b2 = plane_tol * plane_tol;
+  const double eq = 1e-13 * t * t, ed = 1e-13 * t * t * t;
+  bool col_known = false, cop_known = false;
+  if (std::isfinite(t) && t > 0 && std::isfinite(q) && std::isfinite(d) && a2 >= 1e-10 && b2 >= 1e-10) {
+    if (q - eq >= 6 * a2 * t * t) {  // l1 / l0 >= 2 a^2
+      *collinear = false, col_known = true;
+      if (9 * (d + ed) <= 0.5 * b2 * t * (q - eq)) *coplanar = true, cop_known = true;  // l2 / l0 <= b^2 / 2
+      else if (d - ed >= 2 * b2 * t * (q + eq)) *coplanar = false, cop_known = true;     // l2 / l0 >= 2 b^2
+    }
+  }
+  if (col_known && cop_known) return;
+  const Eigen::Vector3d s = sigmas_of_scatter<3>(C);
+  *collinear = !(s(1) >= line_tol * s(0));
+  *coplanar = s(2) < plane_tol * s(0);
 }
 
 Eigen::Matrix3d principal_axes(const Eigen::Matrix3Xd& p, Eigen::Vector3d* sigma, Eigen::Vector3d* centroid) {

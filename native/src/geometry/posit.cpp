@@ -319,12 +319,23 @@ Eigen::Matrix2Xd normalise(const Eigen::Matrix2Xd& px, const Camera& cam) {
 namespace detail {
 
 void coplanar_lambda_mu(const Eigen::Vector3d& I0, const Eigen::Vector3d& J0, double* lambda, double* mu) {
+  // (lambda + i mu)^2 = re + i im: the principal square root (lambda >= 0, mu with the sign of im,
+  // as rho (cos, sin) of half of atan2(im, re)), without trigonometry. The root from the
+  // larger of |z| +- re first, the other part as im / 2 over it (no cancellation).
   const double re = J0.squaredNorm() - I0.squaredNorm();
   const double im = -2 * I0.dot(J0);
-  const double rho = std::sqrt(std::sqrt(re * re + im * im));
-  const double theta = 0.5 * std::atan2(im, re);
-  *lambda = rho * std::cos(theta);
-  *mu = rho * std::sin(theta);
+  const double r = std::sqrt(re * re + im * im);
+  if (!(r > 0)) {
+    *lambda = *mu = 0;
+    return;
+  }
+  if (re >= 0) {
+    *lambda = std::sqrt(0.5 * (r + re));
+    *mu = im / (2 * *lambda);
+  } else {
+    *mu = std::copysign(std::sqrt(0.5 * (r - re)), im);
+    *lambda = im / (2 * *mu);
+  }
 }
 
 PositResult posit_coplanar_normalised(const Eigen::Matrix3Xd& object, const Eigen::Matrix2Xd& m, double fx, double fy,

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
+#include <utility>
 
 #include "core/error.hpp"
 #include "geometry/synthetic_scene.hpp"
@@ -38,6 +40,24 @@ TEST(Posit, LambdaMuSatisfyTheConstraints) {
     // Direct: lambda mu = -I0.J0 and lambda^2 - mu^2 = J0^2 - I0^2.
     EXPECT_NEAR(l * m, -I0.dot(J0), 1e-12 * (I0.squaredNorm() + J0.squaredNorm()));
     EXPECT_NEAR(l * l - m * m, J0.squaredNorm() - I0.squaredNorm(), 1e-12 * (I0.squaredNorm() + J0.squaredNorm()));
+  }
+  // The first solution is the principal square root of re + i im (re = J0^2 - I0^2, im = -2 I0.J0):
+  // rho (cos, sin)(atan2(im, re) / 2), also on the axes and at 0.
+  auto polar = [](const Eigen::Vector3d& I0, const Eigen::Vector3d& J0, double* l, double* m) {
+    const double re = J0.squaredNorm() - I0.squaredNorm(), im = -2 * I0.dot(J0);
+    const double rho = std::sqrt(std::sqrt(re * re + im * im)), theta = 0.5 * std::atan2(im, re);
+    *l = rho * std::cos(theta), *m = rho * std::sin(theta);
+  };
+  const Eigen::Vector3d e0 = Eigen::Vector3d::UnitX(), e1 = Eigen::Vector3d::UnitY();
+  const std::pair<Eigen::Vector3d, Eigen::Vector3d> cases[] = {
+      {e0, 2 * e1}, {2 * e0, e1}, {e0, e1}, {e0, e0}, {e0, -e0}, {e0, 0 * e0}, {0 * e0, 0 * e0}, {e0, 1e-9 * e0 + e1},
+      {3 * e0 + e1, -e0 + 0.5 * e1}, {-e0 + 0.5 * e1, 3 * e0 + e1}};
+  for (const auto& [I0, J0] : cases) {
+    double l, m, lp, mp;
+    detail::coplanar_lambda_mu(I0, J0, &l, &m);
+    polar(I0, J0, &lp, &mp);
+    EXPECT_NEAR(l, lp, 1e-14) << I0.transpose() << " / " << J0.transpose();
+    EXPECT_NEAR(m, mp, 1e-14) << I0.transpose() << " / " << J0.transpose();
   }
 }
 

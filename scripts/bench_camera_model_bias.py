@@ -23,6 +23,7 @@ import numpy as np  # noqa: E402
 import semtwin  # noqa: E402
 from semtwin import track  # noqa: E402
 from semtwin.blender import render, rig as rig_module  # noqa: E402
+from semtwin.conventions import grey_from_colour  # noqa: E402
 
 SETUP = os.path.join(ROOT, "scenes", "hitachi_s4500.json")
 NONE = dict(blur_sigma_px=0.0, vignetting=0.0, gain=1.0, black_level=0.0, shot_noise=0.0, read_noise=0.0,
@@ -62,7 +63,7 @@ def main():
         sidecar = json.load(f)
     mask = track.marker_mask_from_index_pass(out["passes"]["index"], sidecar)
     linear = cv2.imread(out["image"], cv2.IMREAD_UNCHANGED)
-    linear = np.ascontiguousarray((linear[..., 0] if linear.ndim == 3 else linear).astype(np.float32))
+    linear = grey_from_colour(linear, "BGR")  # the grey the twin's PNG holds
     srgb = np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * np.clip(linear, 0, 1) ** (1 / 2.4) - 0.055)
     reference_png = np.rint(np.clip(srgb, 0, 1) * 255).astype(np.uint8)  # as the twin's PNG holds it
     reference = semtwin.build_reference_map(setup, reference_png, mask, home, 4.0)

@@ -168,12 +168,13 @@ def clean_radiance(rig, path, samples, seed):
 
     from . import track
     from .blender import render, rig as rig_module
+    from .conventions import grey_from_colour
 
     def linear(p):
         image = cv2.imread(p, cv2.IMREAD_UNCHANGED)
         if image is None:
             raise OSError(f"could not read {p}")
-        return np.ascontiguousarray((image[..., 0] if image.ndim == 3 else image).astype(np.float32))
+        return grey_from_colour(image, "BGR")
 
     setup, kin = rig_module.setup_of(rig)
     render.render_ir(path, samples=samples, seed=seed)

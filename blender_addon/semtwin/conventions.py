@@ -89,3 +89,30 @@ def opencv_image_from_blender_pixels(pixels, width, height, channels=4):
     with OpenCV's row order (rows from the top)."""
     image = np.asarray(pixels, dtype=np.float32).reshape(height, width, channels)
     return image[::-1].copy()
+
+
+# Grey from colour: the weights Blender's colour management (its default OCIO configuration,
+# Rec. 709 primaries) uses when it writes a "BW" PNG. A linear EXR keeps R, G and B, and the
+# chamber's materials and highlights are not quite grey: reducing an EXR with other weights (or
+# taking one channel) gives a different picture from the twin's PNG of the same render.
+LUMA_REC709 = (0.2126, 0.7152, 0.0722)
+
+
+def grey_from_colour(image, order="RGB"):
+    """An H x W float32 grey image from H x W x C pixels in channel order `order` ("RGB" for
+    Blender's pixel buffers, "BGR" for OpenCV's reads; a fourth channel, alpha, is ignored);
+    a 2-D or one-channel image is returned as float32."""
+    image = np.asarray(image)
+    if image.ndim == 2:
+        return np.ascontiguousarray(image, dtype=np.float32)
+    if image.ndim != 3:
+        raise ValueError(f"expected an H x W or H x W x C image, got shape {image.shape}")
+    if image.shape[2] == 1:
+        return np.ascontiguousarray(image[..., 0], dtype=np.float32)
+    if image.shape[2] < 3:
+        raise ValueError(f"expected 1, 3 or 4 channels, got {image.shape[2]}")
+    if order not in ("RGB", "BGR"):
+        raise ValueError(f"order must be 'RGB' or 'BGR', got {order!r}")
+    r, g, b = LUMA_REC709
+    weights = np.array([r, g, b] if order == "RGB" else [b, g, r], dtype=np.float32)
+    return np.ascontiguousarray(image[..., :3].astype(np.float32) @ weights)

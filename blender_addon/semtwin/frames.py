@@ -6,6 +6,8 @@ import os
 import cv2
 import numpy as np
 
+from .conventions import grey_from_colour
+
 IMAGE_EXTENSIONS = (".png", ".tif", ".tiff", ".jpg", ".jpeg", ".bmp", ".pgm", ".ppm", ".exr")
 
 
@@ -17,10 +19,14 @@ def to_grey(image, name="frame"):
     """A 2-D uint8, uint16 or float32 array from whatever a reader gave (colour is reduced to grey)."""
     if image is None or not hasattr(image, "ndim") or image.size == 0:
         raise FrameError(f"{name}: empty or unreadable image")
-    if image.ndim == 3:
-        if image.shape[2] == 4:
-            image = image[..., :3]
-        image = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY) if image.shape[2] == 3 else image[..., 0]
+    if image.ndim == 3 and image.shape[2] in (3, 4):
+        # The weights the twin's own grey renders use (OpenCV reads B, G, R).
+        grey = grey_from_colour(image, "BGR")
+        if image.dtype in (np.uint8, np.uint16):
+            grey = np.clip(np.rint(grey), 0, np.iinfo(image.dtype).max).astype(image.dtype)
+        image = grey
+    elif image.ndim == 3 and image.shape[2] == 1:
+        image = image[..., 0]
     if image.ndim != 2:
         raise FrameError(f"{name}: expected a grey or colour image, got shape {image.shape}")
     if image.dtype not in (np.uint8, np.uint16, np.float32):

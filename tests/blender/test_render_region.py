@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from semtwin import track
+from semtwin.conventions import grey_from_colour
 from semtwin.blender import rig as rig_module
 from semtwin.blender import render
 
@@ -15,7 +16,7 @@ from semtwin.blender import render
 def _linear(path):
     image = cv2.imread(path, cv2.IMREAD_UNCHANGED)
     assert image is not None, path
-    return (image[..., 0] if image.ndim == 3 else image).astype(np.float32)
+    return grey_from_colour(image, "BGR")
 
 
 def test_marker_box_render_equals_the_full_frame_inside_and_is_black_outside(rig, tmp_path):
@@ -51,3 +52,27 @@ def test_marker_box_render_equals_the_full_frame_inside_and_is_black_outside(rig
 def test_a_region_outside_the_frame_is_refused(rig, tmp_path):
     with pytest.raises(ValueError, match="holds no pixel"):
         render.render_ir(str(tmp_path / "x.png"), samples=1, region=(700, 0, 800, 10))
+
+
+def test_a_linear_exr_reduced_to_grey_is_the_png_of_the_same_render(rig, tmp_path):
+    """The "captured" frames come from linear EXRs, the twin's references from grey PNGs: both
+    must hold the same grey. The chamber is not quite grey (its materials and highlights are
+    tinted), so one channel of the EXR is a different picture."""
+    setup, kin = rig_module.setup_of(rig)
+    box = track.marker_pixel_box(setup, kin, kin.home())
+    png = render.render_ir(str(tmp_path / "a.png"), samples=4, seed=3, region=box, bit_depth=16)
+    exr = render.render_ir(str(tmp_path / "a.exr"), samples=4, seed=3, region=box)
+    encoded = cv2.imread(png["image"], cv2.IMREAD_UNCHANGED).astype(np.float64) / 65535
+    colour = cv2.imread(exr["image"], cv2.IMREAD_UNCHANGED)
+    assert colour.ndim == 3 and colour.shape[2] >= 3
+
+    def srgb(linear):
+        linear = np.clip(linear, 0, 1)
+        return np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * linear ** (1 / 2.4) - 0.055)
+
+    x0, y0, x1, y1 = box
+    inside = (slice(y0, y1), slice(x0, x1))
+    grey = srgb(grey_from_colour(colour, "BGR"))
+    assert np.max(np.abs(grey[inside] - encoded[inside])) < 2e-3  # 16-bit steps and Blender's dither
+    one_channel = srgb(colour[..., 0].astype(np.float64))
+    assert np.max(np.abs(one_channel[inside] - encoded[inside])) > 1e-2

@@ -37,3 +37,17 @@ def test_blender_image_rows_are_flipped_to_opencv_order():
     flat = np.arange(2 * 3 * 4, dtype=np.float32)  # rows from the bottom
     img = cv.opencv_image_from_blender_pixels(flat, 3, 2)
     assert img[0, 0, 0] == 12.0  # the top row is Blender's last
+
+
+def test_grey_from_colour_uses_rec709_weights_in_either_channel_order():
+    rgb = np.random.default_rng(1).uniform(0, 2, (5, 7, 3)).astype(np.float32)
+    expected = 0.2126 * rgb[..., 0] + 0.7152 * rgb[..., 1] + 0.0722 * rgb[..., 2]
+    np.testing.assert_allclose(cv.grey_from_colour(rgb, "RGB"), expected, rtol=1e-6)
+    bgra = np.concatenate([rgb[..., ::-1], np.ones((5, 7, 1), np.float32)], axis=-1)
+    np.testing.assert_allclose(cv.grey_from_colour(bgra, "BGR"), expected, rtol=1e-6)
+    grey = np.ones((5, 7), np.uint16)
+    assert cv.grey_from_colour(grey).dtype == np.float32
+    with pytest.raises(ValueError, match="order"):
+        cv.grey_from_colour(rgb, "GBR")
+    with pytest.raises(ValueError, match="channels"):
+        cv.grey_from_colour(rgb[..., :2])

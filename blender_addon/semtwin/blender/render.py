@@ -198,12 +198,12 @@ def _capture_through_sensor(linear_path, out_path, bit_depth, seed):
     import cv2
 
     from .. import _native
-    from ..conventions import opencv_image_from_blender_pixels
+    from ..conventions import grey_from_colour, opencv_image_from_blender_pixels
 
     image = bpy.data.images.load(linear_path)
     try:
         w, h = image.size
-        linear = opencv_image_from_blender_pixels(image.pixels[:], w, h, image.channels)[..., 0]
+        linear = grey_from_colour(opencv_image_from_blender_pixels(image.pixels[:], w, h, image.channels), "RGB")
     finally:
         bpy.data.images.remove(image)
         os.remove(linear_path)

@@ -90,7 +90,7 @@ def cmd_map(args):
 
     track_run.run_map(args.setup, args.frames, args.out, save_blend=args.save_blend, debug_dir=args.debug_dir,
                       start=parse_joint_assignments(args.start), render_loop=args.render_loop,
-                      samples=args.samples, average=args.average, say=_say)
+                      samples=args.samples, average=args.average, noise_threshold=args.noise_threshold, say=_say)
 
 
 def stage_trajectory(count, kin):
@@ -157,8 +157,13 @@ LOOP_RENDERS = 1  # renders of the twin at the estimate per position (closing th
 # Cycles samples: of the twin's own renders (the box around the marker only), and of the simulated
 # "real" frames, whose marker box gets MARKER_SAMPLES (the rest of the frame `samples`): a real
 # camera has no Monte Carlo noise, so the simulated scene's radiance is made clean where it counts.
-TWIN_SAMPLES = 1024
-MARKER_SAMPLES = 1024
+# Both adaptive (render.configure_cycles): a pixel stops at NOISE_THRESHOLD, so the marker's
+# edges get up to 4096 samples and its flat faces far fewer. At home, against 1024 fixed samples
+# in the same time or a little more, that cut the edges' noise 3.5-fold and the depth found
+# between two renders from 5-22 um to 4-7 um.
+TWIN_SAMPLES = 4096
+MARKER_SAMPLES = 4096
+NOISE_THRESHOLD = 0.005
 
 
 def clean_radiance(rig, path, samples, seed):
@@ -182,7 +187,7 @@ def clean_radiance(rig, path, samples, seed):
     box = track.marker_pixel_box(setup, kin, rig_module.joint_values(rig))
     if box is not None:
         box_path = path.replace(".exr", "_marker.exr")
-        render.render_ir(box_path, samples=MARKER_SAMPLES, seed=seed + 7919, region=box)
+        render.render_ir(box_path, samples=MARKER_SAMPLES, seed=seed + 7919, region=box, noise_threshold=NOISE_THRESHOLD)
         x0, y0, x1, y1 = box
         frame[y0:y1, x0:x1] = linear(box_path)[y0:y1, x0:x1]
         cv2.imwrite(path, frame)
@@ -203,7 +208,7 @@ def paper_experiment(rig, out_dir, samples):
 
     setup, kin = rig_module.setup_of(rig)
     home = kin.home()
-    camera = TwinCamera(rig, max(samples, TWIN_SAMPLES), out_dir)
+    camera = TwinCamera(rig, max(samples, TWIN_SAMPLES), out_dir, noise_threshold=NOISE_THRESHOLD)
     image, mask = camera(home)
     reference = _native.build_reference_map(setup, image, mask, home, HESSIAN_THRESHOLD)
     _say(f"reference map at home: {reference.size} marker features, {reference.surface_pixels} textured pixels")
@@ -319,7 +324,11 @@ def _parser():
     mp.add_argument("--render-loop", type=int, default=0,
                     help="correct each frame against up to N renders of the twin at the estimate (slow, precise)")
     mp.add_argument("--samples", type=int, default=256,
-                    help="Cycles samples of the twin's renders (of the box around the marker only)")
+                    help="Cycles samples of the twin's renders (of the box around the marker only; "
+                         "with --noise-threshold, each pixel's maximum)")
+    mp.add_argument("--noise-threshold", type=float, default=None,
+                    help="adaptive sampling of the twin's renders: a pixel stops once its noise is below this "
+                         "(e.g. 0.005 with --samples 4096: the marker's edges get the samples)")
     mp.add_argument("--average", type=int, default=1,
                     help="temporal noise filter: average up to N frames while the scene stays still")
     mp.set_defaults(run=cmd_map)

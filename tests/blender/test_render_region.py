@@ -3,6 +3,7 @@ Cycles samples. Inside the box the pixels must be the full frame's (same seed, s
 Cycles' sampling pattern is per pixel), the rest black, and the box must hold the whole marker."""
 import json
 
+import bpy
 import cv2
 import numpy as np
 import pytest
@@ -76,3 +77,21 @@ def test_a_linear_exr_reduced_to_grey_is_the_png_of_the_same_render(rig, tmp_pat
     assert np.max(np.abs(grey[inside] - encoded[inside])) < 2e-3  # 16-bit steps and Blender's dither
     one_channel = srgb(colour[..., 0].astype(np.float64))
     assert np.max(np.abs(one_channel[inside] - encoded[inside])) > 1e-2
+
+
+def test_adaptive_sampling_is_deterministic_recorded_and_checked(rig, tmp_path):
+    setup, kin = rig_module.setup_of(rig)
+    box = track.marker_pixel_box(setup, kin, kin.home())
+    a = render.render_ir(str(tmp_path / "a.exr"), samples=64, seed=5, region=box, noise_threshold=0.05)
+    b = render.render_ir(str(tmp_path / "b.exr"), samples=64, seed=5, region=box, noise_threshold=0.05)
+    fixed = render.render_ir(str(tmp_path / "c.exr"), samples=64, seed=5, region=box)
+    ga, gb, gc = (_linear(r["image"]) for r in (a, b, fixed))
+    assert np.array_equal(ga, gb)
+    assert not np.array_equal(ga, gc)  # some pixels stopped early
+    with open(a["sidecar"], encoding="utf-8") as f:
+        assert json.load(f)["noise_threshold"] == 0.05
+    with pytest.raises(ValueError, match="noise threshold"):
+        render.render_ir(str(tmp_path / "d.exr"), samples=64, noise_threshold=0.0)
+    # A fixed-sample render after an adaptive one is fixed again.
+    render.render_ir(str(tmp_path / "e.exr"), samples=1, region=box)
+    assert not bpy.context.scene.cycles.use_adaptive_sampling

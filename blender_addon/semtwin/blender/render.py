@@ -17,13 +17,23 @@ _PASS_SOCKETS = {"index": "IndexOB", "position": "Position", "depth": "Depth"}
 DEFAULT_SAMPLES = 16
 
 
-def configure_cycles(scene, samples=DEFAULT_SAMPLES, seed=0):
-    """Cycles on the CPU with fixed sampling, so the same configuration renders the same pixels."""
+def configure_cycles(scene, samples=DEFAULT_SAMPLES, seed=0, noise_threshold=None):
+    """Cycles on the CPU, deterministic: the same configuration and seed render the same pixels.
+
+    With noise_threshold, sampling is adaptive: `samples` is each pixel's maximum, and a pixel
+    stops once Cycles' estimate of its relative noise is below the threshold (after at least
+    1/32 of the maximum). The marker's edges and penumbrae, where the Monte Carlo noise sits and
+    where the pose is measured, then get the samples the flat faces do not need."""
+    if noise_threshold is not None and not noise_threshold > 0:
+        raise ValueError(f"the noise threshold must be positive, got {noise_threshold}")
     scene.render.engine = "CYCLES"
     cycles = scene.cycles
     cycles.device = "CPU"
     cycles.samples = int(samples)
-    cycles.use_adaptive_sampling = False
+    cycles.use_adaptive_sampling = noise_threshold is not None
+    if noise_threshold is not None:
+        cycles.adaptive_threshold = float(noise_threshold)
+        cycles.adaptive_min_samples = max(16, int(samples) // 32)
     cycles.use_denoising = False  # Debian's Blender has no OpenImageDenoise
     cycles.seed = int(seed)
     cycles.use_animated_seed = False
@@ -80,7 +90,7 @@ def _compositor_for_passes(scene, directory, stem, passes):
 
 
 def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMPLES, sensor=None, sensor_seed=1,
-              seed=None, region=None):
+              seed=None, region=None, noise_threshold=None):
     """Renders the rig's IR camera to out_path (.png grey 8/16-bit or .exr float) and
     the chosen passes beside it. Returns a dict: image, passes {name: path}, sidecar, seconds, K.
 
@@ -91,7 +101,8 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
 
     region=(x0, y0, x1, y1), in pixels (x1, y1 exclusive), renders only that box at full size,
     the rest black: the twin's reference needs only the marker, and a box a few percent of the
-    frame buys many more samples (less Monte Carlo noise on the marker's edges) for the same time."""
+    frame buys many more samples (less Monte Carlo noise on the marker's edges) for the same time.
+    noise_threshold makes the sampling adaptive (see configure_cycles), `samples` its maximum."""
     scene = scene or bpy.context.scene
     rig = rig_module.find_rig(scene)
     if rig is None:
@@ -115,7 +126,7 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
     # A captured frame gets its own Monte Carlo noise, as a real camera's noise is its own.
     if seed is None:
         seed = sensor_seed if sensor else 0
-    configure_cycles(scene, samples=samples, seed=seed)
+    configure_cycles(scene, samples=samples, seed=seed, noise_threshold=noise_threshold)
     view_layer = scene.view_layers[0]
     view_layer.use_pass_object_index = "index" in passes
     view_layer.use_pass_position = "position" in passes
@@ -165,6 +176,7 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
         "resolution": [setup.camera.width, setup.camera.height],
         "body_of_index": {str(i + 1): b.name for i, b in enumerate(setup.bodies)},
         "samples": int(samples),
+        "noise_threshold": noise_threshold,
         "region": list(region) if region else None,
         "render_seconds": seconds,
         "camera": scene.camera.name,

@@ -22,9 +22,9 @@ class TwinCamera:
     frame's pixels it affords ten times the samples, which is what decides the Monte Carlo noise
     left on the marker's edges (the photometric step's pixels)."""
 
-    def __init__(self, rig, samples, directory, marker_only=True):
+    def __init__(self, rig, samples, directory, marker_only=True, noise_threshold=None):
         self.rig, self.samples, self.directory, self.count = rig, samples, directory, 0
-        self.marker_only = marker_only
+        self.marker_only, self.noise_threshold = marker_only, noise_threshold
 
     def __call__(self, joints):
         before = rig_module.joint_values(self.rig)
@@ -38,7 +38,8 @@ class TwinCamera:
                 region = track.marker_pixel_box(setup, kin, rig_module.joint_values(self.rig))
             # 16 bits: 8-bit sRGB steps are ~0.004 of radiance on the cubes' faces, as much as the
             # Monte Carlo noise left at 1024 samples.
-            out = render_module.render_ir(path, passes=("index",), samples=self.samples, region=region, bit_depth=16)
+            out = render_module.render_ir(path, passes=("index",), samples=self.samples, region=region, bit_depth=16,
+                                          noise_threshold=self.noise_threshold)
             image = cv2.imread(out["image"], cv2.IMREAD_UNCHANGED)
             with open(out["sidecar"], encoding="utf-8") as f:
                 sidecar = json.load(f)
@@ -64,13 +65,13 @@ def _drift(kin, a, b):
 
 
 def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=None, render_loop=0,
-            samples=256, average=1, say=print):
+            samples=256, average=1, noise_threshold=None, say=print):
     rig = rig_module.build_rig(setup_path)
     if start:
         rig_module.set_joints(rig, start)
     setup, kin = rig_module.setup_of(rig)
     work = tempfile.mkdtemp(prefix="semtwin_map_")
-    camera = TwinCamera(rig, samples, work)
+    camera = TwinCamera(rig, samples, work, noise_threshold=noise_threshold)
     reference_joints = rig_module.joint_values(rig)
     image, mask = camera(reference_joints)
     reference = _native.build_reference_map(setup, image, mask, reference_joints, HESSIAN_THRESHOLD)

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.hpp"
+#include "mapping/photometric_normal_equations.hpp"
 
 namespace semtwin::mapping {
 
@@ -91,6 +92,30 @@ cv::Mat smoothed(const cv::Mat& linear, double sigma) {
   cv::Mat out;
   cv::GaussianBlur(linear, out, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
   return out;
+}
+
+// Where blur variance u falls between the template's levels: the lower level k and the fraction
+// of the way to k + 1. The same for every pixel, so found once per iteration.
+struct LevelBlend {
+  int k = 0;
+  double f = 0;
+};
+
+LevelBlend level_blend(const MarkerSurface& surface, double u) {
+  const double s = std::clamp(u / surface.blur_step_px2, 0.0, surface.levels - 1.0);
+  const int k = std::min(static_cast<int>(s), surface.levels - 2);
+  return {k, s - k};
+}
+
+// One group's component of a pixel at a blend, its derivative in blur variance and its anisotropy
+// part; lo and alo point at the pixel's values at level k (alo null: no anisotropy).
+struct Component {
+  double value, slope, anisotropy;
+};
+
+inline Component component_at(const float* lo, const float* alo, int g, int groups, double f, double step) {
+  const float* hi = lo + groups;
+  return {lo[g] + f * (hi[g] - lo[g]), (hi[g] - lo[g]) / step, alo ? alo[g] + f * (alo[g + groups] - alo[g]) : 0.0};
 }
 
 }  // namespace
@@ -227,33 +252,25 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
     return out;
   }
   const int levels = surface.levels, groups = surface.groups;
+  if (groups > kPhotometricMaxGroups) {
+    out.message = "the reference has " + std::to_string(groups) + " brightness groups";
+    return out;
+  }
   const double max_variance = (levels - 1) * surface.blur_step_px2;
-  // The template's components (and their derivatives in blur variance) at variance u, between
-  // levels.
-  // A pixel's active groups and their components (and derivatives in blur variance) at
-  // variance u, interpolated between the template's levels.
-  struct Components {
-    int count = 0;
-    std::array<int, 16> group;
-    std::array<double, 16> value, slope, anisotropy;  // at most 12 face kinds and the rest
-  };
   const bool anisotropic = options.anisotropic_blur && surface.anisotropy.size() == surface.values.size();
-  auto components_at = [&](std::size_t i, double u, Components& c) {
-    const double s = std::clamp(u / surface.blur_step_px2, 0.0, levels - 1.0);
-    const int k = std::min(static_cast<int>(s), levels - 2);
-    const std::size_t at = (i * levels + k) * groups;
-    const float* lo = &surface.values[at];
-    const float* hi = lo + groups;
-    const float* alo = anisotropic ? &surface.anisotropy[at] : nullptr;
-    c.count = 0;
-    for (std::uint32_t bits = surface.active[i]; bits; bits &= bits - 1) {
-      const int g = __builtin_ctz(bits);
-      c.group[c.count] = g;
-      c.slope[c.count] = (hi[g] - lo[g]) / surface.blur_step_px2;
-      c.value[c.count] = lo[g] + (s - k) * (hi[g] - lo[g]);
-      c.anisotropy[c.count] = alo ? alo[g] + (s - k) * (alo[g + groups] - alo[g]) : 0.0;
-      ++c.count;
-    }
+  // Each pixel's active groups, listed once: entries first[i] .. first[i + 1] - 1.
+  std::vector<int> first(n + 1);
+  std::vector<std::uint8_t> entry_group;
+  for (std::size_t i = 0; i < n; ++i) {
+    first[i] = static_cast<int>(entry_group.size());
+    for (std::uint32_t bits = surface.active[i]; bits; bits &= bits - 1)
+      entry_group.push_back(static_cast<std::uint8_t>(__builtin_ctz(bits)));
+  }
+  first[n] = static_cast<int>(entry_group.size());
+  // Pixel i's components at the lower of the two template levels around a blend.
+  auto values_at = [&](std::size_t i, const LevelBlend& b) { return &surface.values[(i * levels + b.k) * groups]; };
+  auto anisotropy_at = [&](std::size_t i, const LevelBlend& b) {
+    return anisotropic ? &surface.anisotropy[(i * levels + b.k) * groups] : nullptr;
   };
 
   // The part of the frame the marker can reach from the initial pose.
@@ -286,17 +303,18 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   // Brightness: one least-squares gain and offset from render to frame at the initial pose, for
   // every group to start from.
   Eigen::VectorXd gain(groups);
-  Components c;
   double offset = 0;
   {
+    const LevelBlend blend = level_blend(surface, variance);
     double st = 0, sf = 0, stt = 0, stf = 0;
     int m = 0;
     for (std::size_t i = 0; i < n; ++i) {
       float f;
       if (!sample(image, start[i].x() - rx0, start[i].y() - ry0, f)) continue;
-      components_at(i, variance, c);
+      const float* lo = values_at(i, blend);
       double t = 0;
-      for (int a = 0; a < c.count; ++a) t += c.value[a];
+      for (int e = first[i]; e < first[i + 1]; ++e)
+        t += component_at(lo, nullptr, entry_group[e], groups, blend.f, surface.blur_step_px2).value;
       st += t, sf += f, stt += t * t, stf += t * f, ++m;
     }
     if (m < options.min_pixels) {
@@ -314,21 +332,24 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
 
   // Parameters: rotation (3, about the camera axes, at the marker), translation (3), blur
   // variance, its anisotropy, offset, then one gain per brightness group.
-  constexpr int kBlur = 6, kAnisotropy = 7, kOffset = 8, kDense = 9;
+  constexpr int kBlur = 6, kAnisotropy = 7, kOffset = 8, kDense = kPhotometricDense;
   const int P = kDense + groups;
-  using DenseVector = Eigen::Matrix<double, kDense, 1>;
-  std::vector<DenseVector> jacobian(n);  // pose, blur, anisotropy, offset; the gains' are -components
-  std::vector<Components> components(n);
-  std::vector<double> residual(n), magnitude;
+  // Per pixel, what the weighted sums need once the robust scale is known (the gains' Jacobian
+  // is -component, per entry).
+  std::vector<PixelLinearisation> rows(n, PixelLinearisation{});
+  std::vector<double> component(entry_group.size()), magnitude;
+  magnitude.reserve(n);
   std::vector<char> used(n);
   geometry::Pose pose = initial;
   Eigen::MatrixXd normal(P, P);
+  Eigen::VectorXd gradient(P);
   int count = 0;
   bool converged = false;
   for (int iteration = 0; iteration < options.max_iterations && !converged; ++iteration) {
     out.iterations = iteration + 1;
     count = 0;
     magnitude.clear();
+    const LevelBlend blend = level_blend(surface, variance);
     for (std::size_t i = 0; i < n; ++i) {
       used[i] = 0;
       const Eigen::Vector3d p = pose * surface.marker_xyz[i];
@@ -337,23 +358,27 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       float f, fx, fy;
       const double x = u.x() - rx0, y = u.y() - ry0;
       if (!sample_with_gradient(image, x, y, f, fx, fy)) continue;
-      Components& ci = components[i];
-      components_at(i, variance, ci);
+      const float* lo = values_at(i, blend);
+      const float* alo = anisotropy_at(i, blend);
       double model = offset, blur_slope = 0, anisotropy_slope = 0;
-      for (int a = 0; a < ci.count; ++a) {
+      for (int e = first[i]; e < first[i + 1]; ++e) {
+        const int g = entry_group[e];
+        Component c = component_at(lo, alo, g, groups, blend.f, surface.blur_step_px2);
         // The component blurred further by (anisotropy, -anisotropy) along (x, y), to first order.
-        ci.value[a] += anisotropy * ci.anisotropy[a];
-        model += gain[ci.group[a]] * ci.value[a];
-        blur_slope += gain[ci.group[a]] * ci.slope[a];
-        anisotropy_slope += gain[ci.group[a]] * ci.anisotropy[a];
+        c.value += anisotropy * c.anisotropy;
+        model += gain[g] * c.value;
+        blur_slope += gain[g] * c.slope;
+        anisotropy_slope += gain[g] * c.anisotropy;
+        component[e] = c.value;
       }
-      residual[i] = f - model;
+      PixelLinearisation& row = rows[i];
+      row.residual = f - model;
       // d(pixel)/d(camera point), then the perturbation R <- exp(w) R, t <- t + v (refine_pose's):
       // dp = w x (R X) + v.
       const double iz = 1.0 / p.z();
       const Eigen::RowVector3d du = Eigen::RowVector3d(camera.fx * iz, 0, -camera.fx * p.x() * iz * iz) * fx +
                                     Eigen::RowVector3d(0, camera.fy * iz, -camera.fy * p.y() * iz * iz) * fy;
-      DenseVector& j = jacobian[i];
+      Eigen::Map<Eigen::Matrix<double, kDense, 1>> j(row.jacobian);
       j.head<3>() = (p - pose.t).cross(du.transpose());  // du . (w x RX) = w . (RX x du)
       j.segment<3>(3) = du.transpose();
       j(kBlur) = -blur_slope;
@@ -361,7 +386,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       j(kOffset) = -1;
       used[i] = 1;
       ++count;
-      magnitude.push_back(std::abs(residual[i]));
+      magnitude.push_back(std::abs(row.residual));
     }
     if (count < options.min_pixels) {
       out.message = "only " + std::to_string(count) + " textured marker pixels stay in the frame";
@@ -371,29 +396,9 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
     std::nth_element(magnitude.begin(), magnitude.begin() + magnitude.size() / 2, magnitude.end());
     const double sigma = std::max(1.4826 * magnitude[magnitude.size() / 2], 1e-9);
     const double k = options.huber_k * sigma;
-    normal.setZero();
-    Eigen::Matrix<double, kDense, kDense> dense = Eigen::Matrix<double, kDense, kDense>::Zero();
-    Eigen::VectorXd gradient = Eigen::VectorXd::Zero(P);
-    double weighted = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!used[i]) continue;
-      const double r = residual[i], a = std::abs(r);
-      const double weight = a <= k ? 1.0 : k / a;
-      const DenseVector& j = jacobian[i];
-      const Components& ci = components[i];
-      dense.selfadjointView<Eigen::Lower>().rankUpdate(j, weight);
-      gradient.head<kDense>() += weight * r * j;
-      for (int p = 0; p < ci.count; ++p) {  // the gains' Jacobian: -component, sparse
-        const int col = kDense + ci.group[p];
-        const double wc = weight * ci.value[p];
-        normal.block<kDense, 1>(0, col) -= wc * j;
-        for (int q = 0; q < ci.count; ++q) normal(kDense + ci.group[q], col) += wc * ci.value[q];
-        gradient(col) -= wc * r;
-      }
-      weighted += weight * r * r;
-    }
-    normal.topLeftCorner<kDense, kDense>() = dense.selfadjointView<Eigen::Lower>();
-    normal.bottomLeftCorner(groups, kDense) = normal.topRightCorner(kDense, groups).transpose();
+    PhotometricNormalEquations sums;
+    sums.add(rows.data(), used.data(), n, PixelGroups{first.data(), entry_group.data(), component.data()}, k);
+    sums.assemble(groups, normal, gradient);
     // A group barely in view (the rest: what is behind the marker) keeps its gain near the
     // others' rather than wander.
     const double mean_gain = gain.mean();
@@ -402,7 +407,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       normal(kDense + g, kDense + g) += damping;
       gradient(kDense + g) += damping * (gain[g] - mean_gain);
     }
-    out.rms = std::sqrt(weighted / count);
+    out.rms = std::sqrt(sums.weighted_squares() / count);
     // A parameter held where it is (at a bound, or switched off): solve for the rest.
     auto hold = [&](int index) {
       normal.row(index).setZero();
@@ -455,14 +460,19 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   }
   // The model must explain the frame: a flat, black or unrelated picture fits with a zero gain.
   {
+    const LevelBlend blend = level_blend(surface, variance);
     double sm = 0, sf = 0, smm = 0, sff = 0, smf = 0;
     int m = 0;
     for (std::size_t i = 0; i < n; ++i) {
       if (!used[i]) continue;
-      components_at(i, variance, c);
+      const float* lo = values_at(i, blend);
+      const float* alo = anisotropy_at(i, blend);
       double model = offset;
-      for (int a = 0; a < c.count; ++a) model += gain[c.group[a]] * (c.value[a] + anisotropy * c.anisotropy[a]);
-      const double f = model + residual[i];
+      for (int e = first[i]; e < first[i + 1]; ++e) {
+        const Component c = component_at(lo, alo, entry_group[e], groups, blend.f, surface.blur_step_px2);
+        model += gain[entry_group[e]] * (c.value + anisotropy * c.anisotropy);
+      }
+      const double f = model + rows[i].residual;
       sm += model, sf += f, smm += model * model, sff += f * f, smf += model * f, ++m;
     }
     const double vm = smm - sm * sm / m, vf = sff - sf * sf / m;
@@ -478,7 +488,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   const double noise_area = 4 * kPi * surface.smoothing_sigma_px * surface.smoothing_sigma_px;
   double fit = 0;
   for (std::size_t i = 0; i < n; ++i)
-    if (used[i]) fit += residual[i] * residual[i];
+    if (used[i]) fit += rows[i].residual * rows[i].residual;
   Eigen::Matrix<double, 6, 6> cov = fit / std::max(count - P, 1) * noise_area * inverse.topLeftCorner<6, 6>();
   const double deg = 180.0 / kPi;
   cov.topRows<3>() *= deg;

@@ -1,0 +1,56 @@
+// The photometric step's Gauss-Newton normal equations, summed pixel by pixel. Its parameters are a
+// dense block (pose, blur, anisotropy, offset: every pixel's Jacobian has them) and one gain per
+// brightness group, whose Jacobian entry is minus the group's component and is non-zero only for
+// the few groups active at a pixel. Fixed-size arrays hold the sums and one vectorised pass adds
+// every pixel (a rank update of a dynamic Eigen matrix per pixel cost several times more), in the
+// same order and rounding as that rank update.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include <Eigen/Core>
+
+namespace semtwin::mapping {
+
+constexpr int kPhotometricDense = 9;       // rotation 3, translation 3, blur, anisotropy, offset
+constexpr int kPhotometricMaxGroups = 16;  // brightness groups: at most 12 face kinds and the rest
+
+// One pixel's linearisation: the residual (frame - model) and its derivatives in the dense
+// parameters, padded with zeros to whole vectors of four.
+struct PixelLinearisation {
+  double jacobian[12];
+  double residual;
+};
+
+// Pixel i's active groups are group[first[i]] .. group[first[i + 1] - 1], its components (the
+// gains' Jacobian is their negative) at the same entries of component.
+struct PixelGroups {
+  const int* first;
+  const std::uint8_t* group;
+  const double* component;
+};
+
+class PhotometricNormalEquations {
+ public:
+  // Adds the pixels with used[i], each weighted by Huber's function beyond huber_k (residual
+  // units).
+  void add(const PixelLinearisation* pixels, const char* used, std::size_t n, const PixelGroups& groups,
+           double huber_k);
+
+  // J^T W J and J^T W r over kPhotometricDense + groups parameters.
+  void assemble(int groups, Eigen::MatrixXd& normal, Eigen::VectorXd& gradient) const;
+  double weighted_squares() const { return weighted_; }
+
+ private:
+  static constexpr int kDense = kPhotometricDense, kMaxGroups = kPhotometricMaxGroups;
+  friend void add_pixels(PhotometricNormalEquations&, const PixelLinearisation*, const char*, std::size_t,
+                         const PixelGroups&, double);
+  double dense_[kDense][12] = {};              // [column][row]: the lower triangle, row >= column
+  double cross_[kMaxGroups][kDense] = {};      // [gain][dense parameter]
+  double gains_[kMaxGroups][kMaxGroups] = {};  // [column][row]
+  double gradient_[kDense + kMaxGroups] = {};
+  double weighted_ = 0;
+};
+
+}  // namespace semtwin::mapping

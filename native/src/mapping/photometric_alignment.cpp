@@ -9,6 +9,7 @@
 
 #include "core/error.hpp"
 #include "mapping/photometric_normal_equations.hpp"
+#include "mapping/surface_components.hpp"
 
 namespace semtwin::mapping {
 
@@ -92,30 +93,6 @@ cv::Mat smoothed(const cv::Mat& linear, double sigma) {
   cv::Mat out;
   cv::GaussianBlur(linear, out, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
   return out;
-}
-
-// Where blur variance u falls between the template's levels: the lower level k and the fraction
-// of the way to k + 1. The same for every pixel, so found once per iteration.
-struct LevelBlend {
-  int k = 0;
-  double f = 0;
-};
-
-LevelBlend level_blend(const MarkerSurface& surface, double u) {
-  const double s = std::clamp(u / surface.blur_step_px2, 0.0, surface.levels - 1.0);
-  const int k = std::min(static_cast<int>(s), surface.levels - 2);
-  return {k, s - k};
-}
-
-// One group's component of a pixel at a blend, its derivative in blur variance and its anisotropy
-// part; lo and alo point at the pixel's values at level k (alo null: no anisotropy).
-struct Component {
-  double value, slope, anisotropy;
-};
-
-inline Component component_at(const float* lo, const float* alo, int g, int groups, double f, double step) {
-  const float* hi = lo + groups;
-  return {lo[g] + f * (hi[g] - lo[g]), (hi[g] - lo[g]) / step, alo ? alo[g] + f * (alo[g + groups] - alo[g]) : 0.0};
 }
 
 }  // namespace
@@ -258,20 +235,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   }
   const double max_variance = (levels - 1) * surface.blur_step_px2;
   const bool anisotropic = options.anisotropic_blur && surface.anisotropy.size() == surface.values.size();
-  // Each pixel's active groups, listed once: entries first[i] .. first[i + 1] - 1.
-  std::vector<int> first(n + 1);
-  std::vector<std::uint8_t> entry_group;
-  for (std::size_t i = 0; i < n; ++i) {
-    first[i] = static_cast<int>(entry_group.size());
-    for (std::uint32_t bits = surface.active[i]; bits; bits &= bits - 1)
-      entry_group.push_back(static_cast<std::uint8_t>(__builtin_ctz(bits)));
-  }
-  first[n] = static_cast<int>(entry_group.size());
-  // Pixel i's components at the lower of the two template levels around a blend.
-  auto values_at = [&](std::size_t i, const LevelBlend& b) { return &surface.values[(i * levels + b.k) * groups]; };
-  auto anisotropy_at = [&](std::size_t i, const LevelBlend& b) {
-    return anisotropic ? &surface.anisotropy[(i * levels + b.k) * groups] : nullptr;
-  };
+  SurfaceComponents components(surface, anisotropic);
 
   // The part of the frame the marker can reach from the initial pose.
   std::vector<Eigen::Vector2d> start(n);
@@ -305,16 +269,14 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   Eigen::VectorXd gain(groups);
   double offset = 0;
   {
-    const LevelBlend blend = level_blend(surface, variance);
+    components.set_variance(variance);
     double st = 0, sf = 0, stt = 0, stf = 0;
     int m = 0;
     for (std::size_t i = 0; i < n; ++i) {
       float f;
       if (!sample(image, start[i].x() - rx0, start[i].y() - ry0, f)) continue;
-      const float* lo = values_at(i, blend);
       double t = 0;
-      for (int e = first[i]; e < first[i + 1]; ++e)
-        t += component_at(lo, nullptr, entry_group[e], groups, blend.f, surface.blur_step_px2).value;
+      for (int e = components.first(i); e < components.first(i + 1); ++e) t += components.at(e).value;
       st += t, sf += f, stt += t * t, stf += t * f, ++m;
     }
     if (m < options.min_pixels) {
@@ -337,7 +299,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   // Per pixel, what the weighted sums need once the robust scale is known (the gains' Jacobian
   // is -component, per entry).
   std::vector<PixelLinearisation> rows(n, PixelLinearisation{});
-  std::vector<double> component(entry_group.size()), magnitude;
+  std::vector<double> component(components.groups().size()), magnitude;
   magnitude.reserve(n);
   std::vector<char> used(n);
   geometry::Pose pose = initial;
@@ -349,7 +311,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
     out.iterations = iteration + 1;
     count = 0;
     magnitude.clear();
-    const LevelBlend blend = level_blend(surface, variance);
+    components.set_variance(variance);
     for (std::size_t i = 0; i < n; ++i) {
       used[i] = 0;
       const Eigen::Vector3d p = pose * surface.marker_xyz[i];
@@ -358,12 +320,10 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       float f, fx, fy;
       const double x = u.x() - rx0, y = u.y() - ry0;
       if (!sample_with_gradient(image, x, y, f, fx, fy)) continue;
-      const float* lo = values_at(i, blend);
-      const float* alo = anisotropy_at(i, blend);
       double model = offset, blur_slope = 0, anisotropy_slope = 0;
-      for (int e = first[i]; e < first[i + 1]; ++e) {
-        const int g = entry_group[e];
-        Component c = component_at(lo, alo, g, groups, blend.f, surface.blur_step_px2);
+      for (int e = components.first(i); e < components.first(i + 1); ++e) {
+        const int g = components.group(e);
+        Component c = components.at(e);
         // The component blurred further by (anisotropy, -anisotropy) along (x, y), to first order.
         c.value += anisotropy * c.anisotropy;
         model += gain[g] * c.value;
@@ -375,15 +335,20 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       row.residual = f - model;
       // d(pixel)/d(camera point), then the perturbation R <- exp(w) R, t <- t + v (refine_pose's):
       // dp = w x (R X) + v.
+      // Written out in scalars: Eigen's small temporaries here were stored in halves and reloaded
+      // whole, a store-forwarding stall per pixel.
       const double iz = 1.0 / p.z();
-      const Eigen::RowVector3d du = Eigen::RowVector3d(camera.fx * iz, 0, -camera.fx * p.x() * iz * iz) * fx +
-                                    Eigen::RowVector3d(0, camera.fy * iz, -camera.fy * p.y() * iz * iz) * fy;
-      Eigen::Map<Eigen::Matrix<double, kDense, 1>> j(row.jacobian);
-      j.head<3>() = (p - pose.t).cross(du.transpose());  // du . (w x RX) = w . (RX x du)
-      j.segment<3>(3) = du.transpose();
-      j(kBlur) = -blur_slope;
-      j(kAnisotropy) = -anisotropy_slope;
-      j(kOffset) = -1;
+      const double du0 = camera.fx * iz * fx, du1 = camera.fy * iz * fy;
+      const double du2 = -camera.fx * p.x() * iz * iz * fx + -camera.fy * p.y() * iz * iz * fy;
+      const double rx = p.x() - pose.t.x(), ry = p.y() - pose.t.y(), rz = p.z() - pose.t.z();  // R X
+      double* j = row.jacobian;
+      j[0] = ry * du2 - rz * du1;  // du . (w x RX) = w . (RX x du)
+      j[1] = rz * du0 - rx * du2;
+      j[2] = rx * du1 - ry * du0;
+      j[3] = du0, j[4] = du1, j[5] = du2;
+      j[kBlur] = -blur_slope;
+      j[kAnisotropy] = -anisotropy_slope;
+      j[kOffset] = -1;
       used[i] = 1;
       ++count;
       magnitude.push_back(std::abs(row.residual));
@@ -397,7 +362,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
     const double sigma = std::max(1.4826 * magnitude[magnitude.size() / 2], 1e-9);
     const double k = options.huber_k * sigma;
     PhotometricNormalEquations sums;
-    sums.add(rows.data(), used.data(), n, PixelGroups{first.data(), entry_group.data(), component.data()}, k);
+    sums.add(rows.data(), used.data(), n, PixelGroups{components.firsts().data(), components.groups().data(), component.data()}, k);
     sums.assemble(groups, normal, gradient);
     // A group barely in view (the rest: what is behind the marker) keeps its gain near the
     // others' rather than wander.
@@ -460,17 +425,15 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   }
   // The model must explain the frame: a flat, black or unrelated picture fits with a zero gain.
   {
-    const LevelBlend blend = level_blend(surface, variance);
+    components.set_variance(variance);
     double sm = 0, sf = 0, smm = 0, sff = 0, smf = 0;
     int m = 0;
     for (std::size_t i = 0; i < n; ++i) {
       if (!used[i]) continue;
-      const float* lo = values_at(i, blend);
-      const float* alo = anisotropy_at(i, blend);
       double model = offset;
-      for (int e = first[i]; e < first[i + 1]; ++e) {
-        const Component c = component_at(lo, alo, entry_group[e], groups, blend.f, surface.blur_step_px2);
-        model += gain[entry_group[e]] * (c.value + anisotropy * c.anisotropy);
+      for (int e = components.first(i); e < components.first(i + 1); ++e) {
+        const Component c = components.at(e);
+        model += gain[components.group(e)] * (c.value + anisotropy * c.anisotropy);
       }
       const double f = model + rows[i].residual;
       sm += model, sf += f, smm += model * model, sff += f * f, smf += model * f, ++m;

@@ -18,63 +18,72 @@ namespace {
 int floor_div(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
 int ceil_div(int a, int b) { return -floor_div(-a, b); }
 
+// Pixels [x0, x1] x [y0, y1] (inclusive: table entries, not boxes).
+struct PixelWindow {
+  int x0, y0, x1, y1;
+};
+
 // The integral image re-read with its columns split by phase modulo `step`, so that the entries a
-// filter corner visits on successive cells of a row are contiguous and load as vectors.
+// filter corner visits on successive cells of a row are contiguous and load as vectors. Only the
+// entries of a window are copied: the filters of a region of interest reach a fraction of the
+// image, and copying all of it for each octave cost more than filtering the region.
 class PhaseTable {
  public:
-  PhaseTable(const IntegralImage& integral, int step) : integral_(integral), step_(step) {
+  // `window` lies within the integral's table, margin included.
+  PhaseTable(const IntegralImage& integral, int step, const PixelWindow& window) : integral_(integral), step_(step) {
     if (step == 1) return;  // the integral itself
-    const int m = integral.margin();
-    rows_ = integral.height() + 2 * m + 1;
-    first_ = floor_div(-m, step);
-    phase_cols_ = floor_div(integral.width() + m, step) - first_ + 1;
+    y0_ = window.y0;
+    rows_ = window.y1 - window.y0 + 1;
+    first_ = floor_div(window.x0, step);
+    phase_cols_ = floor_div(window.x1, step) - first_ + 1;
     data_.assign(static_cast<std::size_t>(step) * rows_ * phase_cols_, 0u);
     for (int phase = 0; phase < step; ++phase) {
-      for (int y = -m; y <= integral.height() + m; ++y) {
-        const std::uint32_t* in = integral.row(y);
-        std::uint32_t* out = data_.data() + (static_cast<std::size_t>(phase) * rows_ + y + m) * phase_cols_;
-        // Columns (first_ + k) * step + phase inside [-m, width + m].
-        const int k0 = ceil_div(-m - phase, step) - first_;
-        const int k1 = floor_div(integral.width() + m - phase, step) - first_;
-        const std::uint32_t* column = in + (first_ + k0) * step + phase;
+      // Columns (first_ + k) * step + phase inside the window.
+      const int k0 = ceil_div(window.x0 - phase, step) - first_;
+      const int k1 = floor_div(window.x1 - phase, step) - first_;
+      for (int y = window.y0; y <= window.y1; ++y) {
+        const std::uint32_t* column = integral.row(y) + (first_ + k0) * step + phase;
+        std::uint32_t* out = data_.data() + (static_cast<std::size_t>(phase) * rows_ + y - y0_) * phase_cols_;
         for (int k = k0; k <= k1; ++k, column += step) out[k] = *column;
       }
     }
   }
-  // Pointer p with p[i] = table(i * step + dx, y), for cells i where that column exists.
-  const std::uint32_t* at(int y, int dx) const {
-    if (step_ == 1) return integral_.row(y) + dx;
-    const int phase = ((dx % step_) + step_) % step_;
-    return data_.data() + (static_cast<std::size_t>(phase) * rows_ + y + integral_.margin()) * phase_cols_ +
-           (floor_div(dx, step_) - first_);
+  // Pointer p with p[i] = table(x + i * step, y), for cells i whose column lies in the window.
+  const std::uint32_t* at(int y, int x) const {
+    if (step_ == 1) return integral_.row(y) + x;
+    const int phase = ((x % step_) + step_) % step_;
+    return data_.data() + (static_cast<std::size_t>(phase) * rows_ + y - y0_) * phase_cols_ +
+           (floor_div(x, step_) - first_);
   }
 
  private:
   const IntegralImage& integral_;
   int step_;
+  int y0_ = 0;     // the window's first row
   int rows_ = 0;
   int first_ = 0;  // the lowest column index floor(x / step) stored
   int phase_cols_ = 0;
   std::vector<std::uint32_t> data_;
 };
 
-// Corner pointers of the filter's ten boxes for one row of cells, in the order hessian_row reads.
-// A box [x0, x1) x [y0, y1) takes four: T(x1,y1) - T(x0,y1) - T(x1,y0) + T(x0,y0).
+// Corner pointers of the filter's ten boxes for one row of cells, the first on pixel (x, y), in the
+// order hessian_row reads. A box [x0, x1) x [y0, y1) takes four: T(x1,y1) - T(x0,y1) - T(x1,y0) +
+// T(x0,y0). Corners lie from -r to r + 1 around the cell's pixel on either axis (r: half the size).
 struct Corners {
   const std::uint32_t* p[40];
 };
 
-Corners corners(const PhaseTable& table, int filter_size, int y) {
+Corners corners(const PhaseTable& table, int filter_size, int x, int y) {
   const int l = filter_size / 3;  // lobe
   const int r = (filter_size - 1) / 2;
   const int m = (l - 1) / 2;
   Corners c;
   int k = 0;
   auto box = [&](int x0, int y0, int x1, int y1) {
-    c.p[k++] = table.at(y + y1, x1);
-    c.p[k++] = table.at(y + y1, x0);
-    c.p[k++] = table.at(y + y0, x1);
-    c.p[k++] = table.at(y + y0, x0);
+    c.p[k++] = table.at(y + y1, x + x1);
+    c.p[k++] = table.at(y + y1, x + x0);
+    c.p[k++] = table.at(y + y0, x + x1);
+    c.p[k++] = table.at(y + y0, x + x0);
   };
   box(-r, -l + 1, r + 1, l);       // Dxx: whole, weight 1
   box(-m, -l + 1, m + 1, l);       //      middle lobe, weight -3 (so -2 in all)
@@ -234,6 +243,22 @@ LayerPlan plan_layer(const IntegralImage& integral, int filter_size, int step, c
   return plan;
 }
 
+// The table entries the filters of these plans read at their cells (none: an empty window).
+PixelWindow table_window(const std::vector<LayerPlan>& plans, int step) {
+  PixelWindow w{std::numeric_limits<int>::max(), std::numeric_limits<int>::max(), std::numeric_limits<int>::min(),
+                std::numeric_limits<int>::min()};
+  for (const LayerPlan& plan : plans) {
+    if (plan.cells.empty()) continue;
+    const int r = (plan.filter_size - 1) / 2;
+    w.x0 = std::min(w.x0, plan.cells.x0 * step - r);
+    w.x1 = std::max(w.x1, (plan.cells.x1 - 1) * step + r + 1);
+    w.y0 = std::min(w.y0, plan.cells.y0 * step - r);
+    w.y1 = std::max(w.y1, (plan.cells.y1 - 1) * step + r + 1);
+  }
+  if (w.x0 > w.x1) return {0, 0, -1, -1};
+  return w;
+}
+
 // Row j of a layer's determinants into out[plan.cells.x0, plan.cells.x1) (cell units); zeros for a
 // row outside the computed cells. Entries outside that column range are not touched.
 void layer_row(const PhaseTable& table, const LayerPlan& plan, int step, int j, float* out) {
@@ -243,8 +268,7 @@ void layer_row(const PhaseTable& table, const LayerPlan& plan, int step, int j, 
     std::fill(out + plan.cells.x0, out + plan.cells.x1, 0.0f);
     return;
   }
-  Corners c = corners(table, plan.filter_size, j * step);
-  for (auto& p : c.p) p += plan.cells.x0;
+  const Corners c = corners(table, plan.filter_size, plan.cells.x0 * step, j * step);
   hessian_row(c, n, plan.norm, out + plan.cells.x0);
 }
 
@@ -274,7 +298,9 @@ ResponseLayer response_layer(const IntegralImage& integral, const PhaseTable& ta
 
 ResponseLayer compute_response_layer(const IntegralImage& integral, int filter_size, int step, int x0, int y0,
                                      int x1, int y1, int threads) {
-  return response_layer(integral, PhaseTable(integral, step), filter_size, step, x0, y0, x1, y1, threads);
+  const LayerPlan plan = plan_layer(integral, filter_size, step, Window{x0, y0, x1, y1});
+  const PhaseTable table(integral, step, table_window({plan}, step));
+  return response_layer(integral, table, filter_size, step, x0, y0, x1, y1, threads);
 }
 
 BoxHessian box_hessian(const IntegralImage& integral, int filter_size, int x, int y) {
@@ -351,7 +377,7 @@ std::vector<Feature> detect_fast_hessian(const IntegralImage& integral, const Su
       last_row = std::max(last_row, search.y1);
     }
     if (searches.empty()) break;  // larger filters fit even less
-    const PhaseTable table(integral, step);
+    const PhaseTable table(integral, step, table_window(plans, step));
     const float threshold = static_cast<float>(options.hessian_threshold);
     // The determinants are made row by row, as the search needs them, into three rows per layer
     // (j - 1, j, j + 1) that stay in cache: whole layers would be megabytes, written, read once and

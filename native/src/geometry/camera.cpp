@@ -35,18 +35,6 @@ Eigen::Vector2d Camera::normalised(const Eigen::Vector2d& p) const {
   return {(p.x() - cx - skew * y) / fx, y};
 }
 
-Eigen::Vector2d Camera::pixel(const Eigen::Vector2d& n) const {
-  return {fx * n.x() + skew * n.y() + cx, fy * n.y() + cy};
-}
-
-Eigen::Vector2d Camera::distort(const Eigen::Vector2d& n) const {
-  const Distortion& d = distortion;
-  const double x = n.x(), y = n.y(), r2 = x * x + y * y;
-  const double radial = 1 + r2 * (d.k1 + r2 * (d.k2 + r2 * d.k3));
-  return {x * radial + 2 * d.p1 * x * y + d.p2 * (r2 + 2 * x * x),
-          y * radial + d.p1 * (r2 + 2 * y * y) + 2 * d.p2 * x * y};
-}
-
 Eigen::Vector2d Camera::undistort(const Eigen::Vector2d& m) const {
   if (!distortion.any()) return m;
   Eigen::Vector2d n = m;

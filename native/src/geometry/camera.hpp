@@ -22,11 +22,19 @@ struct Camera {
   Eigen::Matrix3d matrix() const;
 
   // Ideal pixel (no distortion) <-> normalised image coordinates (x/z, y/z).
+  // pixel() and distort() are defined here, inline: per-pixel loops (the photometric step
+  // projects thousands of points per iteration) spent a tenth of their time calling them.
   Eigen::Vector2d normalised(const Eigen::Vector2d& ideal_px) const;
-  Eigen::Vector2d pixel(const Eigen::Vector2d& normalised) const;
+  Eigen::Vector2d pixel(const Eigen::Vector2d& n) const { return {fx * n.x() + skew * n.y() + cx, fy * n.y() + cy}; }
   // Distortion applied to / removed from normalised coordinates. undistort() iterates the inverse
   // to 1e-12 (at most 20 fixed-point steps) and is exact for a camera without distortion.
-  Eigen::Vector2d distort(const Eigen::Vector2d& normalised) const;
+  Eigen::Vector2d distort(const Eigen::Vector2d& n) const {
+    const Distortion& d = distortion;
+    const double x = n.x(), y = n.y(), r2 = x * x + y * y;
+    const double radial = 1 + r2 * (d.k1 + r2 * (d.k2 + r2 * d.k3));
+    return {x * radial + 2 * d.p1 * x * y + d.p2 * (r2 + 2 * x * x),
+            y * radial + d.p1 * (r2 + 2 * y * y) + 2 * d.p2 * x * y};
+  }
   Eigen::Vector2d undistort(const Eigen::Vector2d& distorted_normalised) const;
   // Measured pixel -> ideal pixel (distortion removed).
   Eigen::Vector2d ideal_pixel(const Eigen::Vector2d& measured_px) const;

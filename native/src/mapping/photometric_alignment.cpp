@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.hpp"
+#include "mapping/median_finder.hpp"
 #include "mapping/photometric_normal_equations.hpp"
 #include "mapping/surface_components.hpp"
 
@@ -302,6 +303,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   std::vector<double> component(components.groups().size()), magnitude;
   magnitude.reserve(n);
   std::vector<char> used(n);
+  MedianFinder median;
   geometry::Pose pose = initial;
   Eigen::MatrixXd normal(P, P);
   Eigen::VectorXd gradient(P);
@@ -358,8 +360,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       return out;
     }
     // Robust scale from the median absolute residual; Huber weights beyond k of it.
-    std::nth_element(magnitude.begin(), magnitude.begin() + magnitude.size() / 2, magnitude.end());
-    const double sigma = std::max(1.4826 * magnitude[magnitude.size() / 2], 1e-9);
+    const double sigma = std::max(1.4826 * median.of(magnitude), 1e-9);
     const double k = options.huber_k * sigma;
     PhotometricNormalEquations sums;
     sums.add(rows.data(), used.data(), n, PixelGroups{components.firsts().data(), components.groups().data(), component.data()}, k);

@@ -303,6 +303,8 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   std::vector<double> component(components.groups().size()), magnitude;
   magnitude.reserve(n);
   std::vector<char> used(n);
+  std::vector<Eigen::Vector3d> points(n);  // in the camera, at the iteration's pose
+  std::vector<Eigen::Vector2d> pixels(n);  // where they project, in the frame
   MedianFinder median;
   geometry::Pose pose = initial;
   Eigen::MatrixXd normal(P, P);
@@ -314,11 +316,18 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
     count = 0;
     magnitude.clear();
     components.set_variance(variance);
+    // Projections first, in a loop of their own: each is a chain of divisions that the sampling
+    // waits on, and in one long loop body the processor could not overlap one pixel's chain with
+    // the next pixel's work.
+    for (std::size_t i = 0; i < n; ++i) {
+      points[i] = pose * surface.marker_xyz[i];
+      if (points[i].z() > 0) pixels[i] = project(camera, points[i]);
+    }
     for (std::size_t i = 0; i < n; ++i) {
       used[i] = 0;
-      const Eigen::Vector3d p = pose * surface.marker_xyz[i];
+      const Eigen::Vector3d& p = points[i];
       if (p.z() <= 0) continue;
-      const Eigen::Vector2d u = project(camera, p);
+      const Eigen::Vector2d& u = pixels[i];
       float f, fx, fy;
       const double x = u.x() - rx0, y = u.y() - ry0;
       if (!sample_with_gradient(image, x, y, f, fx, fy)) continue;

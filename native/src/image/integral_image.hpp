@@ -13,7 +13,7 @@
 
 #include <algorithm>
 #include <cstdint>
-#include <vector>
+#include <memory>
 
 #include "image/gray_image.hpp"
 
@@ -41,7 +41,7 @@ class IntegralImage {
   std::uint32_t at(int x, int y) const { return row(y)[x]; }
   // Pointer to entry (0, y); entries to its left (down to -margin) and right are valid.
   const std::uint32_t* row(int y) const {
-    return table_.data() + static_cast<std::ptrdiff_t>(y + margin_) * static_cast<std::ptrdiff_t>(stride_) + margin_;
+    return table_.get() + static_cast<std::ptrdiff_t>(y + margin_) * static_cast<std::ptrdiff_t>(stride_) + margin_;
   }
   std::size_t stride() const { return stride_; }
 
@@ -65,7 +65,7 @@ class IntegralImage {
   int margin_ = 0;
   float unit_ = 1.0f;
   std::size_t stride_ = 0;
-  std::vector<std::uint32_t> table_;
+  std::unique_ptr<std::uint32_t[]> table_;
 };
 
 }  // namespace semtwin

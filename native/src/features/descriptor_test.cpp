@@ -129,5 +129,33 @@ TEST(Descriptor, UnchangedByBrightnessAndContrast) {
   EXPECT_GT(checked, 1000);
 }
 
+TEST(Surf, DescribesOnlyTheWantedFeaturesAndThoseExactlyAsAll) {
+  const GrayImage image = oxford("boat/img1.png");
+  SurfOptions options;
+  options.roi = {100, 80, 300, 250};
+  const SurfFeatures all = detect_and_describe(image, options);
+  auto wanted = [](const Feature& f) { return f.x < 250; };
+  const SurfFeatures some = detect_and_describe_where(image, options, wanted);
+  ASSERT_EQ(some.features.size(), all.features.size());
+  int described = 0;
+  for (std::size_t i = 0; i < all.features.size(); ++i) {
+    const Feature &a = all.features[i], &b = some.features[i];
+    EXPECT_EQ(a.x, b.x);
+    EXPECT_EQ(a.y, b.y);
+    EXPECT_EQ(a.scale, b.scale);
+    const auto row = static_cast<Eigen::Index>(i);
+    if (wanted(a)) {
+      EXPECT_EQ(a.angle, b.angle);
+      EXPECT_TRUE(some.descriptors.row(row) == all.descriptors.row(row)) << "feature " << i;
+      ++described;
+    } else {
+      EXPECT_EQ(b.angle, 0.0);
+      EXPECT_EQ(some.descriptors.row(row).squaredNorm(), 0.0f);
+    }
+  }
+  EXPECT_GT(described, 50);
+  EXPECT_LT(described, static_cast<int>(all.features.size()));
+}
+
 }  // namespace
 }  // namespace semtwin

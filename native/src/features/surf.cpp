@@ -1,6 +1,7 @@
 #include "features/surf.hpp"
 
 #include <algorithm>
+#include <functional>
 #include <string>
 
 #include "core/error.hpp"
@@ -36,40 +37,57 @@ std::vector<int> spatial_order(const std::vector<Feature>& features) {
   return order;
 }
 
-std::vector<Feature> detect_oriented(const IntegralImage& integral, const SurfOptions& options) {
-  std::vector<Feature> features = detect_fast_hessian(integral, options);
-  if (!options.upright) {
-    const std::vector<int> order = spatial_order(features);
-    parallel_for(static_cast<int>(features.size()), options.threads, [&](int begin, int end) {
-      for (int k = begin; k < end; ++k) {
-        Feature& f = features[order[k]];
-        f.angle = dominant_orientation(integral, f.x, f.y, f.scale);
-      }
-    });
-  }
-  return features;
+// Orientation, in the order given (spatial_order's, or a subset of it).
+void orient(const IntegralImage& integral, const SurfOptions& options, const std::vector<int>& order,
+            std::vector<Feature>& features) {
+  if (options.upright) return;
+  parallel_for(static_cast<int>(order.size()), options.threads, [&](int begin, int end) {
+    for (int k = begin; k < end; ++k) {
+      Feature& f = features[order[k]];
+      f.angle = dominant_orientation(integral, f.x, f.y, f.scale);
+    }
+  });
 }
 
-}  // namespace
-
-std::vector<Feature> detect(const GrayImage& image, const SurfOptions& options) {
-  return detect_oriented(integral_for(image, options), options);
-}
-
-SurfFeatures detect_and_describe(const GrayImage& image, const SurfOptions& options) {
+// Detection, then orientation and description of the features `wanted` accepts (null: all).
+SurfFeatures detect_and_describe_some(const GrayImage& image, const SurfOptions& options,
+                                      const std::function<bool(const Feature&)>* wanted) {
   const IntegralImage integral = integral_for(image, options);
   SurfFeatures result;
-  result.features = detect_oriented(integral, options);
+  result.features = detect_fast_hessian(integral, options);
+  std::vector<int> order = spatial_order(result.features);
+  if (wanted)
+    order.erase(std::remove_if(order.begin(), order.end(), [&](int i) { return !(*wanted)(result.features[i]); }),
+                order.end());
+  orient(integral, options, order, result.features);
   const int n = static_cast<int>(result.features.size());
   result.descriptors.resize(n, options.extended ? 128 : 64);
-  const std::vector<int> order = spatial_order(result.features);
-  parallel_for(n, options.threads, [&](int begin, int end) {
+  if (wanted) result.descriptors.setZero();
+  parallel_for(static_cast<int>(order.size()), options.threads, [&](int begin, int end) {
     for (int k = begin; k < end; ++k) {
       const int i = order[k];
       describe(integral, result.features[i], options.extended, result.descriptors.row(i).data());
     }
   });
   return result;
+}
+
+}  // namespace
+
+std::vector<Feature> detect(const GrayImage& image, const SurfOptions& options) {
+  const IntegralImage integral = integral_for(image, options);
+  std::vector<Feature> features = detect_fast_hessian(integral, options);
+  orient(integral, options, spatial_order(features), features);
+  return features;
+}
+
+SurfFeatures detect_and_describe(const GrayImage& image, const SurfOptions& options) {
+  return detect_and_describe_some(image, options, nullptr);
+}
+
+SurfFeatures detect_and_describe_where(const GrayImage& image, const SurfOptions& options,
+                                       const std::function<bool(const Feature&)>& wanted) {
+  return detect_and_describe_some(image, options, &wanted);
 }
 
 }  // namespace semtwin

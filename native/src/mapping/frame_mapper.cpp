@@ -162,18 +162,6 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
   }
   r.roi = surf.roi;
 
-  const SurfFeatures current = detect_and_describe(frame, surf);
-  r.features = static_cast<int>(current.features.size());
-  if (r.features < 4) return lost("no features where the marker should be (" + std::to_string(r.features) + " found)");
-
-  // Correspondences: real-to-virtual from the map, and t -> t+1 from the last good frame.
-  struct Candidate {
-    int feature;
-    Eigen::Vector3d xyz;
-    int plane, source, dropped;
-  };
-  std::vector<Candidate> candidates;
-  std::vector<int> candidate_of(current.features.size(), -1);
   // Where the prediction puts each known point, for guided matching.
   auto predictions = [&](const std::vector<MapPoint>& points) {
     Eigen::Matrix2Xd px(2, points.size());
@@ -186,17 +174,49 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
   };
   GuidedMatchOptions guide = options_.guided;
   guide.radius_px = radius_px_;
-  auto match_to = [&](const SurfFeatures& known, const std::vector<MapPoint>& points) {
-    return pose_ ? match_guided(current, known, predictions(points), guide)
-                 : match_descriptors(current, known, options_.match);
+  const bool to_previous = options_.frame_to_frame && !previous_.points.empty();
+  Eigen::Matrix2Xd map_predicted, previous_predicted;
+  SurfFeatures current;
+  if (pose_) {
+    // Guided matching pairs a feature only with points predicted within the radius (the test
+    // below is match_guided's): a feature near none of them, about three in four of the region's,
+    // needs no orientation or descriptor.
+    map_predicted = predictions(map_.points);
+    if (to_previous) previous_predicted = predictions(previous_.points);
+    const double r2 = guide.radius_px * guide.radius_px;
+    auto near_any = [&](const Eigen::Matrix2Xd& px, const Feature& f) {
+      for (Eigen::Index k = 0; k < px.cols(); ++k) {
+        const double dx = f.x - px(0, k), dy = f.y - px(1, k);
+        if (dx * dx + dy * dy <= r2) return true;
+      }
+      return false;
+    };
+    current = detect_and_describe_where(
+        frame, surf, [&](const Feature& f) { return near_any(map_predicted, f) || near_any(previous_predicted, f); });
+  } else {
+    current = detect_and_describe(frame, surf);
+  }
+  r.features = static_cast<int>(current.features.size());
+  if (r.features < 4) return lost("no features where the marker should be (" + std::to_string(r.features) + " found)");
+
+  // Correspondences: real-to-virtual from the map, and t -> t+1 from the last good frame.
+  struct Candidate {
+    int feature;
+    Eigen::Vector3d xyz;
+    int plane, source, dropped;
   };
-  for (const Match& m : match_to(map_.features, map_.points)) {
+  std::vector<Candidate> candidates;
+  std::vector<int> candidate_of(current.features.size(), -1);
+  auto match_to = [&](const SurfFeatures& known, const Eigen::Matrix2Xd& predicted) {
+    return pose_ ? match_guided(current, known, predicted, guide) : match_descriptors(current, known, options_.match);
+  };
+  for (const Match& m : match_to(map_.features, map_predicted)) {
     candidate_of[m.query] = static_cast<int>(candidates.size());
     candidates.push_back({m.query, map_.points[m.train].marker_xyz, map_.points[m.train].plane, 0, kept});
   }
   std::vector<double> moved(current.features.size(), std::numeric_limits<double>::quiet_NaN());
-  if (options_.frame_to_frame && !previous_.points.empty()) {
-    for (const Match& m : match_to(previous_.features, previous_.points)) {
+  if (to_previous) {
+    for (const Match& m : match_to(previous_.features, previous_predicted)) {
       const Feature& a = current.features[m.query];
       const Feature& b = previous_.features.features[m.train];
       moved[m.query] = std::hypot(a.x - b.x, a.y - b.y);

@@ -8,6 +8,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.hpp"
+#include "mapping/median_finder.hpp"
+#include "mapping/photometric_normal_equations.hpp"
+#include "mapping/surface_components.hpp"
 
 namespace semtwin::mapping {
 
@@ -227,34 +230,13 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
     return out;
   }
   const int levels = surface.levels, groups = surface.groups;
+  if (groups > kPhotometricMaxGroups) {
+    out.message = "the reference has " + std::to_string(groups) + " brightness groups";
+    return out;
+  }
   const double max_variance = (levels - 1) * surface.blur_step_px2;
-  // The template's components (and their derivatives in blur variance) at variance u, between
-  // levels.
-  // A pixel's active groups and their components (and derivatives in blur variance) at
-  // variance u, interpolated between the template's levels.
-  struct Components {
-    int count = 0;
-    std::array<int, 16> group;
-    std::array<double, 16> value, slope, anisotropy;  // at most 12 face kinds and the rest
-  };
   const bool anisotropic = options.anisotropic_blur && surface.anisotropy.size() == surface.values.size();
-  auto components_at = [&](std::size_t i, double u, Components& c) {
-    const double s = std::clamp(u / surface.blur_step_px2, 0.0, levels - 1.0);
-    const int k = std::min(static_cast<int>(s), levels - 2);
-    const std::size_t at = (i * levels + k) * groups;
-    const float* lo = &surface.values[at];
-    const float* hi = lo + groups;
-    const float* alo = anisotropic ? &surface.anisotropy[at] : nullptr;
-    c.count = 0;
-    for (std::uint32_t bits = surface.active[i]; bits; bits &= bits - 1) {
-      const int g = __builtin_ctz(bits);
-      c.group[c.count] = g;
-      c.slope[c.count] = (hi[g] - lo[g]) / surface.blur_step_px2;
-      c.value[c.count] = lo[g] + (s - k) * (hi[g] - lo[g]);
-      c.anisotropy[c.count] = alo ? alo[g] + (s - k) * (alo[g + groups] - alo[g]) : 0.0;
-      ++c.count;
-    }
-  };
+  SurfaceComponents components(surface, anisotropic);
 
   // The part of the frame the marker can reach from the initial pose.
   std::vector<Eigen::Vector2d> start(n);
@@ -286,17 +268,16 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   // Brightness: one least-squares gain and offset from render to frame at the initial pose, for
   // every group to start from.
   Eigen::VectorXd gain(groups);
-  Components c;
   double offset = 0;
   {
+    components.set_variance(variance);
     double st = 0, sf = 0, stt = 0, stf = 0;
     int m = 0;
     for (std::size_t i = 0; i < n; ++i) {
       float f;
       if (!sample(image, start[i].x() - rx0, start[i].y() - ry0, f)) continue;
-      components_at(i, variance, c);
       double t = 0;
-      for (int a = 0; a < c.count; ++a) t += c.value[a];
+      for (int e = components.first(i); e < components.first(i + 1); ++e) t += components.at(e).value;
       st += t, sf += f, stt += t * t, stf += t * f, ++m;
     }
     if (m < options.min_pixels) {
@@ -314,86 +295,85 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
 
   // Parameters: rotation (3, about the camera axes, at the marker), translation (3), blur
   // variance, its anisotropy, offset, then one gain per brightness group.
-  constexpr int kBlur = 6, kAnisotropy = 7, kOffset = 8, kDense = 9;
+  constexpr int kBlur = 6, kAnisotropy = 7, kOffset = 8, kDense = kPhotometricDense;
   const int P = kDense + groups;
-  using DenseVector = Eigen::Matrix<double, kDense, 1>;
-  std::vector<DenseVector> jacobian(n);  // pose, blur, anisotropy, offset; the gains' are -components
-  std::vector<Components> components(n);
-  std::vector<double> residual(n), magnitude;
+  // Per pixel, what the weighted sums need once the robust scale is known (the gains' Jacobian
+  // is -component, per entry).
+  std::vector<PixelLinearisation> rows(n, PixelLinearisation{});
+  std::vector<double> component(components.groups().size()), magnitude;
+  magnitude.reserve(n);
   std::vector<char> used(n);
+  std::vector<Eigen::Vector3d> points(n);  // in the camera, at the iteration's pose
+  std::vector<Eigen::Vector2d> pixels(n);  // where they project, in the frame
+  MedianFinder median;
   geometry::Pose pose = initial;
   Eigen::MatrixXd normal(P, P);
+  Eigen::VectorXd gradient(P);
   int count = 0;
   bool converged = false;
   for (int iteration = 0; iteration < options.max_iterations && !converged; ++iteration) {
     out.iterations = iteration + 1;
     count = 0;
     magnitude.clear();
+    components.set_variance(variance);
+    // Projections first, in a loop of their own: each is a chain of divisions that the sampling
+    // waits on, and in one long loop body the processor could not overlap one pixel's chain with
+    // the next pixel's work.
+    for (std::size_t i = 0; i < n; ++i) {
+      points[i] = pose * surface.marker_xyz[i];
+      if (points[i].z() > 0) pixels[i] = project(camera, points[i]);
+    }
     for (std::size_t i = 0; i < n; ++i) {
       used[i] = 0;
-      const Eigen::Vector3d p = pose * surface.marker_xyz[i];
+      const Eigen::Vector3d& p = points[i];
       if (p.z() <= 0) continue;
-      const Eigen::Vector2d u = project(camera, p);
+      const Eigen::Vector2d& u = pixels[i];
       float f, fx, fy;
       const double x = u.x() - rx0, y = u.y() - ry0;
       if (!sample_with_gradient(image, x, y, f, fx, fy)) continue;
-      Components& ci = components[i];
-      components_at(i, variance, ci);
       double model = offset, blur_slope = 0, anisotropy_slope = 0;
-      for (int a = 0; a < ci.count; ++a) {
+      for (int e = components.first(i); e < components.first(i + 1); ++e) {
+        const int g = components.group(e);
+        Component c = components.at(e);
         // The component blurred further by (anisotropy, -anisotropy) along (x, y), to first order.
-        ci.value[a] += anisotropy * ci.anisotropy[a];
-        model += gain[ci.group[a]] * ci.value[a];
-        blur_slope += gain[ci.group[a]] * ci.slope[a];
-        anisotropy_slope += gain[ci.group[a]] * ci.anisotropy[a];
+        c.value += anisotropy * c.anisotropy;
+        model += gain[g] * c.value;
+        blur_slope += gain[g] * c.slope;
+        anisotropy_slope += gain[g] * c.anisotropy;
+        component[e] = c.value;
       }
-      residual[i] = f - model;
+      PixelLinearisation& row = rows[i];
+      row.residual = f - model;
       // d(pixel)/d(camera point), then the perturbation R <- exp(w) R, t <- t + v (refine_pose's):
       // dp = w x (R X) + v.
+      // Written out in scalars: Eigen's small temporaries here were stored in halves and reloaded
+      // whole, a store-forwarding stall per pixel.
       const double iz = 1.0 / p.z();
-      const Eigen::RowVector3d du = Eigen::RowVector3d(camera.fx * iz, 0, -camera.fx * p.x() * iz * iz) * fx +
-                                    Eigen::RowVector3d(0, camera.fy * iz, -camera.fy * p.y() * iz * iz) * fy;
-      DenseVector& j = jacobian[i];
-      j.head<3>() = (p - pose.t).cross(du.transpose());  // du . (w x RX) = w . (RX x du)
-      j.segment<3>(3) = du.transpose();
-      j(kBlur) = -blur_slope;
-      j(kAnisotropy) = -anisotropy_slope;
-      j(kOffset) = -1;
+      const double du0 = camera.fx * iz * fx, du1 = camera.fy * iz * fy;
+      const double du2 = -camera.fx * p.x() * iz * iz * fx + -camera.fy * p.y() * iz * iz * fy;
+      const double rx = p.x() - pose.t.x(), ry = p.y() - pose.t.y(), rz = p.z() - pose.t.z();  // R X
+      double* j = row.jacobian;
+      j[0] = ry * du2 - rz * du1;  // du . (w x RX) = w . (RX x du)
+      j[1] = rz * du0 - rx * du2;
+      j[2] = rx * du1 - ry * du0;
+      j[3] = du0, j[4] = du1, j[5] = du2;
+      j[kBlur] = -blur_slope;
+      j[kAnisotropy] = -anisotropy_slope;
+      j[kOffset] = -1;
       used[i] = 1;
       ++count;
-      magnitude.push_back(std::abs(residual[i]));
+      magnitude.push_back(std::abs(row.residual));
     }
     if (count < options.min_pixels) {
       out.message = "only " + std::to_string(count) + " textured marker pixels stay in the frame";
       return out;
     }
     // Robust scale from the median absolute residual; Huber weights beyond k of it.
-    std::nth_element(magnitude.begin(), magnitude.begin() + magnitude.size() / 2, magnitude.end());
-    const double sigma = std::max(1.4826 * magnitude[magnitude.size() / 2], 1e-9);
+    const double sigma = std::max(1.4826 * median.of(magnitude), 1e-9);
     const double k = options.huber_k * sigma;
-    normal.setZero();
-    Eigen::Matrix<double, kDense, kDense> dense = Eigen::Matrix<double, kDense, kDense>::Zero();
-    Eigen::VectorXd gradient = Eigen::VectorXd::Zero(P);
-    double weighted = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!used[i]) continue;
-      const double r = residual[i], a = std::abs(r);
-      const double weight = a <= k ? 1.0 : k / a;
-      const DenseVector& j = jacobian[i];
-      const Components& ci = components[i];
-      dense.selfadjointView<Eigen::Lower>().rankUpdate(j, weight);
-      gradient.head<kDense>() += weight * r * j;
-      for (int p = 0; p < ci.count; ++p) {  // the gains' Jacobian: -component, sparse
-        const int col = kDense + ci.group[p];
-        const double wc = weight * ci.value[p];
-        normal.block<kDense, 1>(0, col) -= wc * j;
-        for (int q = 0; q < ci.count; ++q) normal(kDense + ci.group[q], col) += wc * ci.value[q];
-        gradient(col) -= wc * r;
-      }
-      weighted += weight * r * r;
-    }
-    normal.topLeftCorner<kDense, kDense>() = dense.selfadjointView<Eigen::Lower>();
-    normal.bottomLeftCorner(groups, kDense) = normal.topRightCorner(kDense, groups).transpose();
+    PhotometricNormalEquations sums;
+    sums.add(rows.data(), used.data(), n, PixelGroups{components.firsts().data(), components.groups().data(), component.data()}, k);
+    sums.assemble(groups, normal, gradient);
     // A group barely in view (the rest: what is behind the marker) keeps its gain near the
     // others' rather than wander.
     const double mean_gain = gain.mean();
@@ -402,7 +382,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       normal(kDense + g, kDense + g) += damping;
       gradient(kDense + g) += damping * (gain[g] - mean_gain);
     }
-    out.rms = std::sqrt(weighted / count);
+    out.rms = std::sqrt(sums.weighted_squares() / count);
     // A parameter held where it is (at a bound, or switched off): solve for the rest.
     auto hold = [&](int index) {
       normal.row(index).setZero();
@@ -455,14 +435,17 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   }
   // The model must explain the frame: a flat, black or unrelated picture fits with a zero gain.
   {
+    components.set_variance(variance);
     double sm = 0, sf = 0, smm = 0, sff = 0, smf = 0;
     int m = 0;
     for (std::size_t i = 0; i < n; ++i) {
       if (!used[i]) continue;
-      components_at(i, variance, c);
       double model = offset;
-      for (int a = 0; a < c.count; ++a) model += gain[c.group[a]] * (c.value[a] + anisotropy * c.anisotropy[a]);
-      const double f = model + residual[i];
+      for (int e = components.first(i); e < components.first(i + 1); ++e) {
+        const Component c = components.at(e);
+        model += gain[components.group(e)] * (c.value + anisotropy * c.anisotropy);
+      }
+      const double f = model + rows[i].residual;
       sm += model, sf += f, smm += model * model, sff += f * f, smf += model * f, ++m;
     }
     const double vm = smm - sm * sm / m, vf = sff - sf * sf / m;
@@ -478,7 +461,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   const double noise_area = 4 * kPi * surface.smoothing_sigma_px * surface.smoothing_sigma_px;
   double fit = 0;
   for (std::size_t i = 0; i < n; ++i)
-    if (used[i]) fit += residual[i] * residual[i];
+    if (used[i]) fit += rows[i].residual * rows[i].residual;
   Eigen::Matrix<double, 6, 6> cov = fit / std::max(count - P, 1) * noise_area * inverse.topLeftCorner<6, 6>();
   const double deg = 180.0 / kPi;
   cov.topRows<3>() *= deg;

@@ -69,6 +69,7 @@ py::dict result_dict(const KinematicTree& tree, const mapping::FrameResult& r) {
   d["camera_from_marker_kinematic"] = matrix(r.camera_from_marker_kinematic);
   d["covariance"] = r.covariance;
   d["pose_rms_px"] = r.pose_rms_px;
+  d["photometric_rms"] = r.photometric_rms;
   d["reprojection_px"] = r.reprojection_px;
   d["ik_error_mm"] = r.ik_error_mm;
   d["ik_error_deg"] = r.ik_error_deg;
@@ -200,6 +201,7 @@ void bind_mapping(py::module_& m) {
             py::dict d = result_dict(tree, r.frame);
             d["renders"] = r.renders;
             d["reprojection_per_pass_px"] = r.reprojection_px;
+            d["disparity_per_pass"] = r.disparity;
             return d;
           },
           py::arg("frame"), py::arg("render"), py::arg("max_renders") = 3,

@@ -403,6 +403,7 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
       r.camera_from_marker = refined.pose = dense.pose;
       r.covariance = dense.covariance;
       r.surface_pixels = dense.pixels;
+      r.photometric_rms = dense.rms;
       r.frame_blur_px = dense.blur_px;
       r.frame_blur_anisotropy_px2 = dense.anisotropy_px2;
       Eigen::Matrix2Xd ideal = image;  // the corners are ideal pixels already, features are not

@@ -89,6 +89,8 @@ struct FrameResult {
   int features = 0, matches = 0, inliers = 0;
   int corners = 0;                       // aligned marker corners the final pose rests on (0: features)
   int surface_pixels = 0;                // marker pixels of the photometric alignment (0: not used)
+  double photometric_rms = 0;            // its residual RMS, linear radiance: the frame's disparity from the
+                                         // twin's render (0 when not used)
   std::string photometric_message;       // why it was not used, when it was tried
   double frame_blur_px = 0;              // the photometric step's blur of the frame over the render's
   double frame_blur_anisotropy_px2 = 0;  // and its anisotropy, (var_x - var_y) / 2

@@ -1,6 +1,27 @@
 #include "mapping/render_loop.hpp"
 
+#include <limits>
+
 namespace semtwin::mapping {
+namespace {
+
+// Which of two passes fits the frame better: a better status first; then, when both ran the
+// photometric step, the smaller photometric residual (the disparity between the frame and the
+// twin's render, warped to the pose: what the final pose minimises); else the features'
+// reprojection. The features' reprojection is a poor judge between passes that both ran the
+// photometric step: it is set by the features' localisation, tenths of a pixel, and would keep
+// a pass against a distant render whose depth is tens of µm worse.
+bool fits_better(const FrameResult& a, const FrameResult& b) {
+  if (a.status != b.status) return a.status < b.status;
+  if (a.surface_pixels > 0 && b.surface_pixels > 0) return a.photometric_rms <= b.photometric_rms;
+  return a.reprojection_px <= b.reprojection_px;
+}
+
+double disparity(const FrameResult& r) {
+  return r.surface_pixels > 0 ? r.photometric_rms : std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
 
 RenderLoopResult map_with_render_loop(FrameMapper& mapper, const GrayImage& frame, const Renderer& render,
                                       const RenderLoopOptions& options) {
@@ -8,6 +29,7 @@ RenderLoopResult map_with_render_loop(FrameMapper& mapper, const GrayImage& fram
   RenderLoopResult out;
   out.frame = mapper.process(frame);
   out.reprojection_px.push_back(out.frame.reprojection_px);
+  out.disparity.push_back(disparity(out.frame));
   if (out.frame.status == FrameStatus::lost) return out;
 
   FrameMapper::State best_state = mapper.state();
@@ -22,11 +44,12 @@ RenderLoopResult map_with_render_loop(FrameMapper& mapper, const GrayImage& fram
     const FrameResult next = mapper.process(frame);
     if (next.status == FrameStatus::lost) break;
     out.reprojection_px.push_back(next.reprojection_px);
+    out.disparity.push_back(disparity(next));
     const KinematicTree& tree = mapper.kinematics();
     const double moved = (tree.chamber_from_frame("marker", next.joints).translation() -
                           tree.chamber_from_frame("marker", current.joints).translation()).norm();
     current = next;
-    if (next.reprojection_px <= out.frame.reprojection_px || next.status < out.frame.status) {
+    if (fits_better(next, out.frame)) {
       out.frame = next;
       best_state = mapper.state();
       best_map = mapper.reference();

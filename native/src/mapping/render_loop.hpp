@@ -27,8 +27,9 @@ struct RenderLoopOptions {
 };
 
 struct RenderLoopResult {
-  FrameResult frame;                    // the best of the passes
+  FrameResult frame;                    // the best of the passes (see render_loop.cpp: fits_better)
   std::vector<double> reprojection_px;  // per pass, the first without any new render
+  std::vector<double> disparity;        // per pass, the photometric residual RMS (NaN: step not run)
   int renders = 0;
 };
 

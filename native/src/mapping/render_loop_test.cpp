@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "mapping/test_drawing.hpp"
 
 namespace semtwin::mapping {
@@ -54,6 +57,41 @@ TEST(RenderLoop, RendersAtTheEstimateUntilThePoseSettles) {
   EXPECT_LT(error_mm, 0.12);
   EXPECT_LE(r.frame.reprojection_px, r.reprojection_px.front());
   EXPECT_TRUE(mapper.configuration().isApprox(r.frame.joints));
+}
+
+// With the photometric step, passes are judged by its residual (the disparity between frame and
+// render), and the pass against the render at the estimate beats the one against the map at home.
+TEST(RenderLoop, KeepsThePassOfLeastPhotometricDisparity) {
+  semtwin::Setup setup = load_setup(kReference);
+  setup.camera.response = ToneResponse::srgb();
+  const KinematicTree tree(setup);
+  const MarkerModel marker = MarkerModel::from_setup(setup);
+  const geometry::Camera camera = geometry::Camera::from_matrix(setup.camera.K());
+  auto pose_at = [&](const Configuration& q) {
+    const Eigen::Isometry3d t = tree.chamber_from_camera(q).inverse() * tree.chamber_from_frame("marker", q);
+    return geometry::Pose{t.linear(), t.translation()};
+  };
+  const int w = setup.camera.width, h = setup.camera.height;
+  const Renderer draw = [&](const Configuration& q) {
+    const testing::Drawing d = testing::draw_marker(marker, camera, pose_at(q), w, h, 0.0, 1, 8);
+    return VirtualView{testing::to_gray(d.image), std::vector<std::uint8_t>(d.mask.datastart, d.mask.dataend)};
+  };
+  const Configuration home = tree.home();
+  const VirtualView reference = draw(home);
+  FrameMapper mapper(setup, build_reference_map(reference.image, reference.marker_mask, marker, camera, pose_at(home)),
+                     home);
+  const Configuration truth = tree.quantised(tree.with(home, {{"stage.x", 12.9}, {"stage.rz", 3.0}}));
+  const GrayImage frame = testing::to_gray(testing::draw_marker(marker, camera, pose_at(truth), w, h, 2.0, 7, 8).image);
+  const RenderLoopResult r = map_with_render_loop(mapper, frame, draw);
+  ASSERT_NE(r.frame.status, FrameStatus::lost) << r.frame.message;
+  ASSERT_GE(r.renders, 1);
+  ASSERT_EQ(r.disparity.size(), r.reprojection_px.size());
+  for (double d : r.disparity) EXPECT_TRUE(std::isfinite(d) && d > 0);
+  EXPECT_EQ(r.frame.photometric_rms, *std::min_element(r.disparity.begin(), r.disparity.end()));
+  EXPECT_LT(r.frame.photometric_rms, r.disparity.front());  // the render at the estimate fits better
+  const double error_mm = (tree.chamber_from_frame("marker", r.frame.joints).translation() -
+                           tree.chamber_from_frame("marker", truth).translation()).norm();
+  EXPECT_LT(error_mm, 0.05);
 }
 
 }  // namespace

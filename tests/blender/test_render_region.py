@@ -95,3 +95,20 @@ def test_adaptive_sampling_is_deterministic_recorded_and_checked(rig, tmp_path):
     # A fixed-sample render after an adaptive one is fixed again.
     render.render_ir(str(tmp_path / "e.exr"), samples=1, region=box)
     assert not bpy.context.scene.cycles.use_adaptive_sampling
+
+
+def test_the_twin_camera_renders_a_configuration_once_and_puts_the_rig_back(rig, tmp_path):
+    from semtwin.blender.track_run import TwinCamera
+
+    setup, kin = rig_module.setup_of(rig)
+    before = rig_module.joint_values(rig)
+    camera = TwinCamera(rig, 4, str(tmp_path))
+    moved = kin.validate({"stage.x": 12.6})
+    image, mask = camera(moved)
+    assert camera.count == 1 and image.dtype == np.uint16 and mask.any()
+    again, again_mask = camera(dict(moved))
+    assert camera.count == 1  # the same configuration: kept, not rendered again
+    assert np.array_equal(again, image) and np.array_equal(again_mask, mask)
+    other, _ = camera(kin.validate({"stage.x": 12.7}))
+    assert camera.count == 2 and not np.array_equal(other, image)
+    assert rig_module.joint_values(rig) == before

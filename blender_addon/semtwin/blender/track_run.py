@@ -20,16 +20,25 @@ class TwinCamera:
     put back where it was afterwards. With marker_only (the default) it renders just the box
     around the marker (the rest black): a reference needs nothing else, and at a tenth of the
     frame's pixels it affords ten times the samples, which is what decides the Monte Carlo noise
-    left on the marker's edges (the photometric step's pixels)."""
+    left on the marker's edges (the photometric step's pixels). Renders are deterministic (seed 0),
+    so the last few are kept and a configuration asked for again is not rendered again: the render
+    loop's quantised estimates can come back to one."""
 
     def __init__(self, rig, samples, directory, marker_only=True, noise_threshold=None):
         self.rig, self.samples, self.directory, self.count = rig, samples, directory, 0
         self.marker_only, self.noise_threshold = marker_only, noise_threshold
+        self._kept = []  # (joint values, (image, mask)), newest last
+
+    KEPT = 8
 
     def __call__(self, joints):
         before = rig_module.joint_values(self.rig)
         try:
             rig_module.set_joints(self.rig, joints, limit_motion=False)
+            key = tuple(sorted((k, round(float(v), 9)) for k, v in rig_module.joint_values(self.rig).items()))
+            for kept_key, view in self._kept:
+                if kept_key == key:
+                    return view
             self.count += 1
             path = os.path.join(self.directory, f"virtual_{self.count:05d}.png")
             region = None
@@ -44,6 +53,7 @@ class TwinCamera:
             with open(out["sidecar"], encoding="utf-8") as f:
                 sidecar = json.load(f)
             mask = track.marker_mask_from_index_pass(out["passes"]["index"], sidecar)
+            self._kept = self._kept[-(self.KEPT - 1):] + [(key, (image, mask))]
             return image, mask
         finally:
             rig_module.set_joints(self.rig, before, limit_motion=False)

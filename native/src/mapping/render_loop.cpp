@@ -1,6 +1,9 @@
 #include "mapping/render_loop.hpp"
 
+#include <algorithm>
 #include <limits>
+
+#include "geometry/pose.hpp"
 
 namespace semtwin::mapping {
 namespace {
@@ -23,6 +26,14 @@ double disparity(const FrameResult& r) {
 
 }  // namespace
 
+bool has_settled(const KinematicTree& tree, const Configuration& rendered, const Configuration& estimate,
+                 const RenderLoopOptions& options) {
+  const Eigen::Isometry3d a = tree.chamber_from_frame("marker", rendered);
+  const Eigen::Isometry3d b = tree.chamber_from_frame("marker", estimate);
+  return (a.translation() - b.translation()).norm() < options.settled_mm &&
+         geometry::rotation_angle_deg(a.linear(), b.linear()) < options.settled_deg;
+}
+
 RenderLoopResult map_with_render_loop(FrameMapper& mapper, const GrayImage& frame, const Renderer& render,
                                       const RenderLoopOptions& options) {
   const FrameMapper::State before = mapper.state();
@@ -35,8 +46,10 @@ RenderLoopResult map_with_render_loop(FrameMapper& mapper, const GrayImage& fram
   FrameMapper::State best_state = mapper.state();
   ReferenceMap best_map = mapper.reference();
   FrameResult current = out.frame;
+  std::vector<Configuration> rendered;
   for (int i = 0; i < options.max_renders; ++i) {
     const VirtualView view = render(current.joints);
+    rendered.push_back(current.joints);
     ++out.renders;
     mapper.set_reference(build_reference_map(view.image, view.marker_mask, mapper.marker(), mapper.camera(),
                                              mapper.kinematic_pose(current.joints), options.map));
@@ -45,16 +58,16 @@ RenderLoopResult map_with_render_loop(FrameMapper& mapper, const GrayImage& fram
     if (next.status == FrameStatus::lost) break;
     out.reprojection_px.push_back(next.reprojection_px);
     out.disparity.push_back(disparity(next));
-    const KinematicTree& tree = mapper.kinematics();
-    const double moved = (tree.chamber_from_frame("marker", next.joints).translation() -
-                          tree.chamber_from_frame("marker", current.joints).translation()).norm();
     current = next;
     if (fits_better(next, out.frame)) {
       out.frame = next;
       best_state = mapper.state();
       best_map = mapper.reference();
     }
-    if (moved < options.settled_mm) break;
+    const bool seen = std::any_of(rendered.begin(), rendered.end(), [&](const Configuration& q) {
+      return has_settled(mapper.kinematics(), q, next.joints, options);
+    });
+    if (seen) break;
   }
   mapper.set_reference(std::move(best_map));
   mapper.restore(best_state);

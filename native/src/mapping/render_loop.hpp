@@ -1,6 +1,7 @@
 // Closing the loop on the virtual side: after a frame is mapped, the twin photographs itself at
 // the new configuration, the frame is matched again against that picture, and the correction
-// repeats until the configuration settles or the disparity stops improving. Near the right
+// repeats until the configuration settles (comes back to one already rendered: quantised joints
+// can alternate between two steps) or the renders run out. Near the right
 // configuration the virtual and the captured views nearly coincide, so the features' positions
 // no longer depend on the viewpoint they were seen from and the pose becomes exact.
 #pragma once
@@ -22,7 +23,11 @@ using Renderer = std::function<VirtualView(const Configuration&)>;
 
 struct RenderLoopOptions {
   int max_renders = 3;
-  double settled_mm = 0.001;  // the marker moved less than this between corrections: done
+  // An estimate whose marker pose is within both of a configuration already rendered has
+  // settled: rendering it again would give the same picture. Rotation counts on its own: a
+  // tilt step turns the marker's faces against the illuminator while barely moving its origin.
+  double settled_mm = 0.001;
+  double settled_deg = 0.01;
   ReferenceMapOptions map;
 };
 
@@ -32,6 +37,11 @@ struct RenderLoopResult {
   std::vector<double> disparity;        // per pass, the photometric residual RMS (NaN: step not run)
   int renders = 0;
 };
+
+// Whether `estimate` puts the marker within options.settled_mm and settled_deg of where `rendered`
+// does.
+bool has_settled(const KinematicTree& tree, const Configuration& rendered, const Configuration& estimate,
+                 const RenderLoopOptions& options);
 
 // Processes `frame` with `mapper`, then corrects it against renders at the estimate. The mapper
 // keeps the best pass's state and the reference map that gave it. A lost first pass renders

@@ -94,5 +94,64 @@ TEST(RenderLoop, KeepsThePassOfLeastPhotometricDisparity) {
   EXPECT_LT(error_mm, 0.05);
 }
 
+// Settled means the marker's pose, not just its origin: a tilt step barely moves the origin but
+// turns the faces against the illuminator, so the twin must be rendered again.
+TEST(RenderLoop, SettlesOnTheMarkersPoseNotItsOriginAlone) {
+  semtwin::Setup setup = load_setup(kReference);
+  const KinematicTree tree(setup);
+  const RenderLoopOptions options;
+  const Configuration home = tree.home();
+  EXPECT_TRUE(has_settled(tree, home, home, options));
+  EXPECT_TRUE(has_settled(tree, home, tree.with(home, {{"stage.x", 12.5002}}), options));
+  EXPECT_FALSE(has_settled(tree, home, tree.with(home, {{"stage.x", 12.502}}), options));
+  const Configuration tilted = tree.with(home, {{"stage.tilt", 0.5}});
+  const double origin_moved_mm = (tree.chamber_from_frame("marker", tilted).translation() -
+                                  tree.chamber_from_frame("marker", home).translation()).norm();
+  RenderLoopOptions loose = options;
+  loose.settled_mm = 2 * origin_moved_mm + 1e-9;  // the origin alone would call it settled
+  EXPECT_FALSE(has_settled(tree, home, tilted, loose));
+  loose.settled_deg = 1.0;
+  EXPECT_TRUE(has_settled(tree, home, tilted, loose));
+}
+
+// The loop stops once the estimate comes back to a configuration it has rendered. The frame is
+// drawn as the twin draws (this tests the loop's bookkeeping, not accuracy): once the estimate is
+// the truth, the render is the frame and the estimate stays.
+TEST(RenderLoop, StopsWhenTheEstimateReturnsToARenderedConfiguration) {
+  semtwin::Setup setup = load_setup(kReference);
+  setup.camera.response = ToneResponse::srgb();
+  const KinematicTree tree(setup);
+  const MarkerModel marker = MarkerModel::from_setup(setup);
+  const geometry::Camera camera = geometry::Camera::from_matrix(setup.camera.K());
+  auto pose_at = [&](const Configuration& q) {
+    const Eigen::Isometry3d t = tree.chamber_from_camera(q).inverse() * tree.chamber_from_frame("marker", q);
+    return geometry::Pose{t.linear(), t.translation()};
+  };
+  const int w = setup.camera.width, h = setup.camera.height;
+  std::vector<Configuration> asked;
+  const Renderer draw = [&](const Configuration& q) {
+    asked.push_back(q);
+    const testing::Drawing d = testing::draw_marker(marker, camera, pose_at(q), w, h, 0.0, 1, 8);
+    return VirtualView{testing::to_gray(d.image), std::vector<std::uint8_t>(d.mask.datastart, d.mask.dataend)};
+  };
+  const Configuration home = tree.home();
+  const VirtualView reference = draw(home);
+  asked.clear();
+  FrameMapper mapper(setup, build_reference_map(reference.image, reference.marker_mask, marker, camera, pose_at(home)),
+                     home);
+  const Configuration truth = tree.quantised(tree.with(home, {{"stage.y", 12.8}, {"stage.tilt", 2.0}}));
+  const GrayImage frame = testing::to_gray(testing::draw_marker(marker, camera, pose_at(truth), w, h, 0.0, 1, 8).image);
+  RenderLoopOptions options;
+  options.max_renders = 12;
+  const RenderLoopResult r = map_with_render_loop(mapper, frame, draw, options);
+  ASSERT_NE(r.frame.status, FrameStatus::lost) << r.frame.message;
+  ASSERT_EQ(static_cast<int>(asked.size()), r.renders);
+  ASSERT_GE(r.renders, 1);
+  EXPECT_LT(r.renders, options.max_renders);  // it settled before the renders ran out
+  // Each render was of a configuration not rendered before.
+  for (std::size_t i = 1; i < asked.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j) EXPECT_FALSE(has_settled(tree, asked[j], asked[i], options)) << i << " " << j;
+}
+
 }  // namespace
 }  // namespace semtwin::mapping

@@ -68,7 +68,8 @@ def _render(args, rig):
         return result
     passes = [p.strip() for p in (args.passes or "").split(",") if p.strip()]
     result = render.render_ir(args.out, bit_depth=args.bit_depth, passes=passes, samples=args.samples,
-                              sensor=getattr(args, "sensor", None), sensor_seed=getattr(args, "sensor_seed", 1))
+                              sensor=getattr(args, "sensor", None), sensor_seed=getattr(args, "sensor_seed", 1),
+                              per_light=getattr(args, "per_light", False))
     _say(f"image: {result['image']}")
     for name, path in result["passes"].items():
         _say(f"{name} pass: {path}")
@@ -90,7 +91,8 @@ def cmd_map(args):
 
     track_run.run_map(args.setup, args.frames, args.out, save_blend=args.save_blend, debug_dir=args.debug_dir,
                       start=parse_joint_assignments(args.start), render_loop=args.render_loop,
-                      samples=args.samples, average=args.average, noise_threshold=args.noise_threshold, say=_say)
+                      samples=args.samples, average=args.average, noise_threshold=args.noise_threshold,
+                      per_light=args.per_light, say=_say)
 
 
 def stage_trajectory(count, kin):
@@ -153,7 +155,11 @@ PAPER_MOVES = (  # the paper's experiment (a 0.5 mm stage move) and one move of 
 
 
 FRAMES_PER_POSITION = 128  # 2.6 s of the 50 Hz camera, averaged while the stage stands still
-LOOP_RENDERS = 1  # renders of the twin at the estimate per position (closing the loop)
+# Renders of the twin at the estimate per position (closing the loop), at most: it stops once the
+# estimate comes back to a configuration rendered. One is not enough: after a rotation the first
+# estimate can be a step off (tilt 1.5 for 2.0 degrees), and a render there shades and shadows the
+# cubes differently, which cost 20 um of depth.
+LOOP_RENDERS = 3
 # Cycles samples: of the twin's own renders (the box around the marker only), and of the simulated
 # "real" frames, whose marker box gets MARKER_SAMPLES (the rest of the frame `samples`): a real
 # camera has no Monte Carlo noise, so the simulated scene's radiance is made clean where it counts.
@@ -187,7 +193,8 @@ def clean_radiance(rig, path, samples, seed):
     box = track.marker_pixel_box(setup, kin, rig_module.joint_values(rig))
     if box is not None:
         box_path = path.replace(".exr", "_marker.exr")
-        render.render_ir(box_path, samples=MARKER_SAMPLES, seed=seed + 7919, region=box, noise_threshold=NOISE_THRESHOLD)
+        render.render_ir(box_path, samples=MARKER_SAMPLES, seed=seed + 7919, region=box, noise_threshold=NOISE_THRESHOLD,
+                         per_light=True)
         x0, y0, x1, y1 = box
         frame[y0:y1, x0:x1] = linear(box_path)[y0:y1, x0:x1]
         cv2.imwrite(path, frame)
@@ -208,7 +215,7 @@ def paper_experiment(rig, out_dir, samples):
 
     setup, kin = rig_module.setup_of(rig)
     home = kin.home()
-    camera = TwinCamera(rig, max(samples, TWIN_SAMPLES), out_dir, noise_threshold=NOISE_THRESHOLD)
+    camera = TwinCamera(rig, max(samples, TWIN_SAMPLES), out_dir, noise_threshold=NOISE_THRESHOLD, per_light=True)
     image, mask = camera(home)
     reference = _native.build_reference_map(setup, image, mask, home, HESSIAN_THRESHOLD)
     _say(f"reference map at home: {reference.size} marker features, {reference.surface_pixels} textured pixels")
@@ -298,6 +305,8 @@ def _parser():
         sp.add_argument("--bit-depth", type=int, default=8, choices=(8, 16), help="PNG bit depth")
         sp.add_argument("--passes", default="", help="extra EXR passes: any of index,position,depth")
         sp.add_argument("--samples", type=int, default=16, help="Cycles samples per pixel")
+        sp.add_argument("--per-light", action="store_true",
+                        help="render each light alone and add them (less noise where one light dominates)")
 
     b = sub.add_parser("build", help="build the rigged chamber and save it as a .blend")
     common(b)
@@ -329,6 +338,8 @@ def _parser():
     mp.add_argument("--noise-threshold", type=float, default=None,
                     help="adaptive sampling of the twin's renders: a pixel stops once its noise is below this "
                          "(e.g. 0.005 with --samples 4096: the marker's edges get the samples)")
+    mp.add_argument("--per-light", action="store_true",
+                    help="render the twin one light at a time and add them (see `semtwin render --per-light`)")
     mp.add_argument("--average", type=int, default=1,
                     help="temporal noise filter: average up to N frames while the scene stays still")
     mp.set_defaults(run=cmd_map)
@@ -349,7 +360,11 @@ def _parser():
 
 
 def main(argv=None):
+    import bpy
+
     args = _parser().parse_args(argv)
+    # A new file's cube, light and camera have no place in the chamber (nor in a saved .blend).
+    bpy.ops.wm.read_factory_settings(use_empty=True)
     try:
         args.run(args)
     except ValueError as error:  # bad input: say what was wrong, no traceback

@@ -2,6 +2,7 @@
 Cycles samples. Inside the box the pixels must be the full frame's (same seed, same samples:
 Cycles' sampling pattern is per pixel), the rest black, and the box must hold the whole marker."""
 import json
+import os
 
 import bpy
 import cv2
@@ -112,3 +113,68 @@ def test_the_twin_camera_renders_a_configuration_once_and_puts_the_rig_back(rig,
     other, _ = camera(kin.validate({"stage.x": 12.7}))
     assert camera.count == 2 and not np.array_equal(other, image)
     assert rig_module.joint_values(rig) == before
+
+
+def _marker_box_and_cubes(rig, image):
+    setup, kin = rig_module.setup_of(rig)
+    x0, y0, x1, y1 = track.marker_pixel_box(setup, kin, kin.home(), margin_px=0)
+    inside = np.zeros(image.shape, bool)
+    inside[y0:y1, x0:x1] = True
+    return inside, inside & (image > 0.1)  # the white cubes' faces
+
+
+def test_a_render_per_light_is_the_same_picture_with_less_noise(rig, tmp_path):
+    setup, kin = rig_module.setup_of(rig)
+    box = track.marker_pixel_box(setup, kin, kin.home())
+
+    def picture(name, seed, samples, per_light):
+        out = render.render_ir(str(tmp_path / f"{name}.exr"), samples=samples, seed=seed, region=box,
+                               per_light=per_light, passes=("index",) if name == "split_a" else ())
+        return out, _linear(out["image"])
+
+    split_a, a = picture("split_a", 3, 32, True)
+    _, b = picture("split_b", 4, 32, True)
+    _, c = picture("joint_c", 3, 64, False)  # the same samples in all as the two lights' renders
+    _, d = picture("joint_d", 4, 64, False)
+    with open(split_a["sidecar"], encoding="utf-8") as f:
+        side = json.load(f)
+    assert side["per_light"] == ["light:chamber_fill", "light:ir_illuminator"]
+    assert os.path.exists(split_a["passes"]["index"])
+    marker, cubes = _marker_box_and_cubes(rig, c)
+    assert cubes.sum() > 300
+    # The same picture: light adds up (the marker box's mean within 1 %, the cubes' within 2 %).
+    assert abs(a[marker].mean() / c[marker].mean() - 1) < 0.01
+    assert abs(a[cubes].mean() / c[cubes].mean() - 1) < 0.02
+    # Less noise on the cubes (measured: 0.0053 against 0.0076 at 256 / 512 samples); robust
+    # spreads, as at these few samples a handful of fireflies would decide a standard deviation.
+    def spread(x):
+        return 1.4826 * np.median(np.abs(x - np.median(x)))
+
+    split_noise, joint_noise = spread((a - b)[cubes]), spread((c - d)[cubes])
+    assert split_noise < 0.85 * joint_noise, (split_noise, joint_noise)
+    # Encoded as a single render is: the PNG of a sum is the sum's EXR in sRGB.
+    png = render.render_ir(str(tmp_path / "split_a.png"), samples=32, seed=3, region=box, bit_depth=16,
+                           per_light=True)
+    encoded = cv2.imread(png["image"], cv2.IMREAD_UNCHANGED).astype(np.float64) / 65535
+    srgb = np.where(np.clip(a, 0, 1) <= 0.0031308, 12.92 * np.clip(a, 0, 1),
+                    1.055 * np.clip(a, 0, 1) ** (1 / 2.4) - 0.055)
+    assert np.max(np.abs(srgb[marker] - encoded[marker])) < 2e-3
+    assert not any(o.hide_render for o in bpy.data.objects if o.type == "LIGHT")
+
+
+def test_the_ir_camera_sees_only_the_chamber(rig, tmp_path):
+    setup, kin = rig_module.setup_of(rig)
+    box = track.marker_pixel_box(setup, kin, kin.home())
+    before = _linear(render.render_ir(str(tmp_path / "before.exr"), samples=4, region=box)["image"])
+    # A stray lamp and a world, as a new file or the user's scene brings them.
+    data = bpy.data.lights.new("stray", "POINT")
+    data.energy = 1e6
+    lamp = bpy.data.objects.new("stray", data)
+    bpy.context.scene.collection.objects.link(lamp)
+    camera = bpy.context.scene.objects["camera:" + setup.camera.name]
+    lamp.location = camera.matrix_world.translation
+    world = bpy.data.worlds.new("stray_world")
+    bpy.context.scene.world = world
+    after = _linear(render.render_ir(str(tmp_path / "after.exr"), samples=4, region=box)["image"])
+    assert np.array_equal(before, after)
+    assert not lamp.hide_render and bpy.context.scene.world == world

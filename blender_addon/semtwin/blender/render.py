@@ -5,6 +5,7 @@ records the camera model and joint values the picture was taken with."""
 import json
 import os
 import time
+from contextlib import contextmanager
 
 import bpy
 import numpy as np
@@ -90,7 +91,7 @@ def _compositor_for_passes(scene, directory, stem, passes):
 
 
 def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMPLES, sensor=None, sensor_seed=1,
-              seed=None, region=None, noise_threshold=None):
+              seed=None, region=None, noise_threshold=None, per_light=False):
     """Renders the rig's IR camera to out_path (.png grey 8/16-bit or .exr float) and
     the chosen passes beside it. Returns a dict: image, passes {name: path}, sidecar, seconds, K.
 
@@ -102,7 +103,13 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
     region=(x0, y0, x1, y1), in pixels (x1, y1 exclusive), renders only that box at full size,
     the rest black: the twin's reference needs only the marker, and a box a few percent of the
     frame buys many more samples (less Monte Carlo noise on the marker's edges) for the same time.
-    noise_threshold makes the sampling adaptive (see configure_cycles), `samples` its maximum."""
+    noise_threshold makes the sampling adaptive (see configure_cycles), `samples` its maximum.
+
+    per_light renders each of the chamber's lights alone and adds the linear pictures (light is
+    additive, so the sum is the same picture). Cycles picks one light per sample; in one render
+    the marker, lit almost only by the IR illuminator, loses the samples spent on the others and
+    gains their selection noise. Best with noise_threshold: a dim light's render stops early,
+    while with fixed samples each light costs a whole render."""
     scene = scene or bpy.context.scene
     rig = rig_module.find_rig(scene)
     if rig is None:
@@ -145,10 +152,15 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
     scene.render.filepath = render_path
     scene.render.use_file_extension = False
     region = _border(scene, region, setup.camera.width, setup.camera.height)
+    lights = _chamber_lights(scene) if per_light else []
 
     started = time.perf_counter()
     try:
-        bpy.ops.render.render(write_still=True, scene=scene.name)
+        with _only_the_chamber(scene):
+            if len(lights) > 1:
+                _render_per_light(scene, lights, render_path, directory, stem, passes, seed)
+            else:
+                bpy.ops.render.render(write_still=True, scene=scene.name)
     finally:
         scene.render.use_border = False
     seconds = time.perf_counter() - started
@@ -178,6 +190,7 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
         "samples": int(samples),
         "noise_threshold": noise_threshold,
         "region": list(region) if region else None,
+        "per_light": [o.name for o in lights] if len(lights) > 1 else None,
         "render_seconds": seconds,
         "camera": scene.camera.name,
         "sensor": {"model": sensor, "seed": int(sensor_seed)} if sensor else None,
@@ -186,6 +199,84 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
     with open(sidecar_path, "w", encoding="utf-8") as f:
         json.dump(sidecar, f, indent=1)
     return {"image": out_path, "passes": pass_paths, "sidecar": sidecar_path, "seconds": seconds, "K": K}
+
+
+def _chamber_objects(scene):
+    collection = bpy.data.collections.get(rig_module.COLLECTION)
+    return set(collection.all_objects) if collection else set()
+
+
+def _chamber_lights(scene):
+    """The rig's lights that render, in a fixed order."""
+    return sorted((o for o in _chamber_objects(scene) if o.type == "LIGHT" and not o.hide_render),
+                  key=lambda o: o.name)
+
+
+@contextmanager
+def _only_the_chamber(scene):
+    """The IR camera sees the chamber alone: objects outside the rig (a new file's cube, light and
+    camera, the user's own) are hidden from the render and the world is dark, as the closed
+    chamber is; all is put back afterwards."""
+    chamber = _chamber_objects(scene)
+    others = [o for o in scene.objects if o not in chamber and not o.hide_render]
+    world = scene.world
+    try:
+        for o in others:
+            o.hide_render = True
+        scene.world = None
+        yield
+    finally:
+        for o in others:
+            o.hide_render = False
+        scene.world = world
+
+
+def _render_per_light(scene, lights, out_path, directory, stem, passes, seed):
+    """One render per light (the passes with the first), each written as linear EXR, summed, and
+    the sum written to out_path through the scene's own output settings (the same encoding as a
+    single render's)."""
+    settings = scene.render.image_settings
+    final = (settings.file_format, settings.color_mode, settings.color_depth)
+    parts, total, width, height = [], None, 0, 0
+    try:
+        for k, light in enumerate(lights):
+            for other in lights:
+                other.hide_render = other is not light
+            scene.cycles.seed = int(seed) + k  # each light its own noise
+            _compositor_for_passes(scene, directory, stem, passes if k == 0 else ())
+            parts.append(os.path.join(directory, f".{stem}_light{k}.exr"))
+            settings.file_format, settings.color_mode, settings.color_depth = "OPEN_EXR", "RGBA", "32"
+            scene.render.filepath = parts[-1]
+            bpy.ops.render.render(write_still=True, scene=scene.name)
+            image = bpy.data.images.load(parts[-1])
+            try:
+                width, height = image.size
+                pixels = np.empty(width * height * 4, np.float32)
+                image.pixels.foreach_get(pixels)
+            finally:
+                bpy.data.images.remove(image)
+            if total is None:
+                total = pixels
+            else:
+                total[0::4] += pixels[0::4]
+                total[1::4] += pixels[1::4]
+                total[2::4] += pixels[2::4]  # alpha: the first render's
+        summed = bpy.data.images.new(f".{stem}_sum", width, height, alpha=True, float_buffer=True)
+        try:
+            summed.colorspace_settings.name = "Linear"
+            summed.pixels.foreach_set(total)
+            settings.file_format, settings.color_mode, settings.color_depth = final
+            summed.save_render(out_path, scene=scene)
+        finally:
+            bpy.data.images.remove(summed)
+    finally:
+        for light in lights:
+            light.hide_render = False
+        settings.file_format, settings.color_mode, settings.color_depth = final
+        scene.render.filepath = out_path
+        for part in parts:
+            if os.path.exists(part):
+                os.remove(part)
 
 
 def _border(scene, region, width, height):
@@ -233,10 +324,13 @@ def render_overview(out_path, scene=None, samples=32, resolution=(800, 600)):
     camera = scene.objects.get("camera:overview")
     if camera is None:
         raise ValueError("the scene holds no semtwin rig: build one first")
-    background = scene.world.node_tree.nodes["Background"].inputs
-    saved_world = (tuple(background["Color"].default_value), background["Strength"].default_value)
+    saved_world = scene.world
+    world = bpy.data.worlds.new("semtwin_overview_surrounding")
+    world.use_nodes = True
+    background = world.node_tree.nodes["Background"].inputs
     background["Color"].default_value = (0.6, 0.62, 0.65, 1.0)
     background["Strength"].default_value = 0.6
+    scene.world = world
     walls = [o for o in scene.objects if o.get("semtwin_role") == "chamber" and not o.hide_render]
     for wall in walls:
         wall.hide_render = True
@@ -265,7 +359,8 @@ def render_overview(out_path, scene=None, samples=32, resolution=(800, 600)):
     finally:
         bpy.data.objects.remove(key)
         bpy.data.lights.remove(light_data)
-        background["Color"].default_value, background["Strength"].default_value = saved_world
+        scene.world = saved_world
+        bpy.data.worlds.remove(world)
         for wall in walls:
             wall.hide_render = False
         (scene.camera, scene.render.resolution_x, scene.render.resolution_y,

@@ -363,8 +363,16 @@ def main(argv=None):
     import bpy
 
     args = _parser().parse_args(argv)
-    # A new file's cube, light and camera have no place in the chamber (nor in a saved .blend).
-    bpy.ops.wm.read_factory_settings(use_empty=True)
+    # A new file's cube, light, camera and world have no place in the chamber (nor in a saved
+    # .blend). Removed, not reloaded: reading the factory settings again would re-scan add-ons.
+    for obj in list(bpy.data.objects):
+        bpy.data.objects.remove(obj, do_unlink=True)
+    for scene in bpy.data.scenes:
+        scene.world = None
+    for store in (bpy.data.meshes, bpy.data.lights, bpy.data.cameras, bpy.data.worlds):
+        for block in list(store):
+            if block.users == 0:
+                store.remove(block)
     try:
         args.run(args)
     except ValueError as error:  # bad input: say what was wrong, no traceback

@@ -68,7 +68,7 @@ MarkerSurface sample_marker_surface(const GrayImage& render, const std::vector<s
 struct PhotometricOptions {
   ToneResponse frame_response = ToneResponse::power(0.45);  // the camera's, from its calibration
   int max_iterations = 30;
-  double tolerance_px = 1e-3;  // stop when the update moves no pixel by more than this
+  double tolerance_px = 1e-4;  // stop when the update moves no pixel by more than this
   double huber_k = 1.345;      // in robust standard deviations of the residual
   int min_pixels = 200;        // fewer textured pixels in view: no alignment
   double max_shift_px = 3.0;   // further from the initial pose than this: a wrong basin, refused

@@ -154,7 +154,7 @@ PAPER_MOVES = (  # the paper's experiment (a 0.5 mm stage move) and one move of 
 )
 
 
-FRAMES_PER_POSITION = 128  # 2.6 s of the 50 Hz camera, averaged while the stage stands still
+FRAMES_PER_POSITION = 1024  # 20 s of the 50 Hz camera, averaged while the stage stands still
 # Renders of the twin at the estimate per position (closing the loop), at most: it stops once the
 # estimate comes back to a configuration rendered. One is not enough: after a rotation the first
 # estimate can be a step off (tilt 1.5 for 2.0 degrees), and a render there shades and shadows the

@@ -294,8 +294,25 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   }
 
   // Parameters: rotation (3, about the camera axes, at the marker), translation (3), blur
-  // variance, its anisotropy, offset, then one gain per brightness group.
-  constexpr int kBlur = 6, kAnisotropy = 7, kOffset = 8, kDense = kPhotometricDense;
+  // variance, its anisotropy, offset, the gain's slopes across the frame, its fall-off from the
+  // principal point, then one gain per brightness group. The model of a pixel at frame offset
+  // (xi, eta) from the marker's centre and rho from the principal point (in units of
+  // kSlopeScalePx):  offset + (1 + slope_x xi + slope_y eta + falloff rho^2) S,
+  // S = sum_g gain_g C_g. The fall-off is vignetting's leading term: about the image's centre, a
+  // marker there sees no slope, only a curvature, which reads as a change of scale just the same.
+  constexpr int kBlur = 6, kAnisotropy = 7, kOffset = 8, kSlopeX = 9, kSlopeY = 10, kFalloff = 11;
+  constexpr int kDense = kPhotometricDense;
+  constexpr double kSlopeScalePx = 100;
+  const Eigen::Vector2d centre(0.5 * (ux0 + ux1), 0.5 * (uy0 + uy1));
+  const Eigen::Vector2d principal(camera.cx, camera.cy);
+  // Fixed at the initial projection: the gain's map is the frame's.
+  std::vector<Eigen::Vector2d> across(n);
+  std::vector<double> radial(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    across[i] = (start[i] - centre) / kSlopeScalePx;
+    radial[i] = ((start[i] - principal) / kSlopeScalePx).squaredNorm();
+  }
+  double slope_x = 0, slope_y = 0, falloff = 0;
   const int P = kDense + groups;
   // Per pixel, what the weighted sums need once the robust scale is known (the gains' Jacobian
   // is -component, per entry).
@@ -331,17 +348,22 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       float f, fx, fy;
       const double x = u.x() - rx0, y = u.y() - ry0;
       if (!sample_with_gradient(image, x, y, f, fx, fy)) continue;
-      double model = offset, blur_slope = 0, anisotropy_slope = 0;
+      double shade = 0, blur_slope = 0, anisotropy_slope = 0;
       for (int e = components.first(i); e < components.first(i + 1); ++e) {
         const int g = components.group(e);
         Component c = components.at(e);
         // The component blurred further by (anisotropy, -anisotropy) along (x, y), to first order.
         c.value += anisotropy * c.anisotropy;
-        model += gain[g] * c.value;
+        shade += gain[g] * c.value;
         blur_slope += gain[g] * c.slope;
         anisotropy_slope += gain[g] * c.anisotropy;
         component[e] = c.value;
       }
+      const double spread = 1 + slope_x * across[i].x() + slope_y * across[i].y() + falloff * radial[i];
+      const double model = offset + spread * shade;
+      for (int e = components.first(i); e < components.first(i + 1); ++e) component[e] *= spread;
+      blur_slope *= spread;
+      anisotropy_slope *= spread;
       PixelLinearisation& row = rows[i];
       row.residual = f - model;
       // d(pixel)/d(camera point), then the perturbation R <- exp(w) R, t <- t + v (refine_pose's):
@@ -360,6 +382,9 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       j[kBlur] = -blur_slope;
       j[kAnisotropy] = -anisotropy_slope;
       j[kOffset] = -1;
+      j[kSlopeX] = -across[i].x() * shade;
+      j[kSlopeY] = -across[i].y() * shade;
+      j[kFalloff] = -radial[i] * shade;
       used[i] = 1;
       ++count;
       magnitude.push_back(std::abs(row.residual));
@@ -382,6 +407,13 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       normal(kDense + g, kDense + g) += damping;
       gradient(kDense + g) += damping * (gain[g] - mean_gain);
     }
+    // The gain's slopes and fall-off are pulled weakly to zero, so that a marker too small or
+    // too flat to show them leaves them there.
+    for (int index : {kSlopeX, kSlopeY, kFalloff}) {
+      const double damping = 1e-6 * normal.diagonal().head<6>().maxCoeff() + 1e-12;
+      normal(index, index) += damping;
+      gradient(index) += damping * (index == kSlopeX ? slope_x : index == kSlopeY ? slope_y : falloff);
+    }
     out.rms = std::sqrt(sums.weighted_squares() / count);
     // A parameter held where it is (at a bound, or switched off): solve for the rest.
     auto hold = [&](int index) {
@@ -391,6 +423,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       gradient(index) = 0;
     };
     if (!anisotropic) hold(kAnisotropy);
+    if (!options.gain_gradient) hold(kSlopeX), hold(kSlopeY), hold(kFalloff);
     Eigen::VectorXd step = normal.ldlt().solve(-gradient);
     const bool blur_bound = (variance <= 0 && step(kBlur) < 0) || (variance >= max_variance && step(kBlur) > 0);
     const bool anisotropy_bound = (anisotropy <= -max_anisotropy && step(kAnisotropy) < 0) ||
@@ -415,6 +448,9 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
     const double next_anisotropy = std::clamp(anisotropy + step(kAnisotropy), -max_anisotropy, max_anisotropy);
     pose = next;
     offset += step(kOffset);
+    slope_x += step(kSlopeX);
+    slope_y += step(kSlopeY);
+    falloff += step(kFalloff);
     gain += step.tail(groups);
     converged = moved < options.tolerance_px && std::abs(next_variance - variance) < 1e-3 &&
                 std::abs(next_anisotropy - anisotropy) < 1e-3;
@@ -440,11 +476,13 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
     int m = 0;
     for (std::size_t i = 0; i < n; ++i) {
       if (!used[i]) continue;
-      double model = offset;
+      double shade = 0;
       for (int e = components.first(i); e < components.first(i + 1); ++e) {
         const Component c = components.at(e);
-        model += gain[components.group(e)] * (c.value + anisotropy * c.anisotropy);
+        shade += gain[components.group(e)] * (c.value + anisotropy * c.anisotropy);
       }
+      const double model =
+          offset + (1 + slope_x * across[i].x() + slope_y * across[i].y() + falloff * radial[i]) * shade;
       const double f = model + rows[i].residual;
       sm += model, sf += f, smm += model * model, sff += f * f, smf += model * f, ++m;
     }
@@ -473,6 +511,8 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   out.anisotropy_px2 = anisotropy;
   out.gain = gain.maxCoeff();  // the brightest face's
   out.offset = offset;
+  out.gain_slope = Eigen::Vector2d(slope_x, slope_y);
+  out.gain_falloff = falloff;
   out.ok = true;
   return out;
 }

@@ -68,7 +68,7 @@ MarkerSurface sample_marker_surface(const GrayImage& render, const std::vector<s
 struct PhotometricOptions {
   ToneResponse frame_response = ToneResponse::power(0.45);  // the camera's, from its calibration
   int max_iterations = 30;
-  double tolerance_px = 1e-4;  // stop when the update moves no pixel by more than this
+  double tolerance_px = 1e-3;  // stop when the update moves no pixel by more than this
   double huber_k = 1.345;      // in robust standard deviations of the residual
   int min_pixels = 200;        // fewer textured pixels in view: no alignment
   double max_shift_px = 3.0;   // further from the initial pose than this: a wrong basin, refused
@@ -79,6 +79,11 @@ struct PhotometricOptions {
   bool anisotropic_blur = true;
   double max_anisotropy_px2 = 0.5;
   double initial_anisotropy_px2 = 0;  // where the anisotropy estimate starts
+  // The frame's brightness beyond one gain per face: a gain that changes linearly across the
+  // frame (an illuminator's fall-off) and falls off with the square of the distance from the
+  // principal point (vignetting). Left out, either reads as a change of scale, i.e. of depth:
+  // the IR camera model's 25 % at the corners moved the reference marker 6 um.
+  bool gain_gradient = true;
 };
 
 struct PhotometricAlignment {
@@ -91,6 +96,8 @@ struct PhotometricAlignment {
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
   double rms = 0;       // residual RMS, linear radiance (0..1)
   double gain = 1, offset = 0;  // the brightest group's gain; the offset
+  Eigen::Vector2d gain_slope = Eigen::Vector2d::Zero();  // relative gain change per 100 px in x, y
+  double gain_falloff = 0;  // relative gain change per (100 px)^2 of squared distance from the principal point
   double blur_px = 0;   // the frame's blur over the render's (Gaussian sigma)
   double anisotropy_px2 = 0;  // (var_x - var_y) / 2 of that blur, px^2
   int pixels = 0, iterations = 0;

@@ -36,11 +36,15 @@ struct Scene {
   }
   // What a camera with more blur, another gain and black level and a gamma of 0.45 records.
   // blur_y < 0: as blur (isotropic); else the blur across the lines differs from along them.
+  // gain_per_100px: the gain grows by this share every 100 px to the right (vignetting's slope).
   GrayImage capture(const geometry::Pose& pose, double blur, double noise, unsigned seed = 3,
-                    double blur_y = -1) const {
+                    double blur_y = -1, double gain_per_100px = 0) const {
     cv::Mat linear = draw(pose).image / 255.0;
     if (blur > 0) cv::GaussianBlur(linear, linear, cv::Size(0, 0), blur, blur_y < 0 ? blur : blur_y);
     linear = 0.8 * linear + 0.03;
+    if (gain_per_100px != 0)
+      for (int x = 0; x < linear.cols; ++x)
+        linear.col(x) *= 1 + gain_per_100px * (x - camera.cx) / 100.0;
     cv::Mat noisy(linear.size(), CV_32F);
     cv::RNG rng(seed);
     rng.fill(noisy, cv::RNG::NORMAL, 0, noise);
@@ -124,6 +128,30 @@ TEST(PhotometricAlignment, ModelsABlurThatIsWiderAlongTheLinesThanAcross) {
   const double depth_with = std::abs(with.pose.t.z() - truth.t.z());
   const double depth_without = std::abs(without.pose.t.z() - truth.t.z());
   std::printf("depth error: anisotropic model %.1f um, isotropic %.1f um\n", 1000 * depth_with, 1000 * depth_without);
+  EXPECT_LT(depth_with, 0.5 * depth_without);
+  EXPECT_LT(depth_with, 0.06);  // the drawing's own limit, as above
+}
+
+TEST(PhotometricAlignment, ModelsAGainThatChangesAcrossTheFrame) {
+  // A frame 20 % brighter every 100 px to the right (vignetting's slope, far from the centre): a
+  // brightness model of one gain per face reads it as a change of scale.
+  const Scene s;
+  const MarkerSurface surface = s.surface();
+  const geometry::Pose truth = s.moved(0.05, 0.1);
+  const GrayImage frame = s.capture(truth, 0.7, 0.002, 3, -1, 0.2);
+  PhotometricOptions faces_only = gamma_camera();
+  faces_only.gain_gradient = false;
+  const PhotometricAlignment with = align_marker_surface(surface, frame, s.camera, s.reference, gamma_camera());
+  const PhotometricAlignment without = align_marker_surface(surface, frame, s.camera, s.reference, faces_only);
+  ASSERT_TRUE(with.ok) << with.message;
+  ASSERT_TRUE(without.ok) << without.message;
+  EXPECT_EQ(without.gain_slope.norm(), 0.0);
+  EXPECT_NEAR(with.gain_slope.x(), 0.2, 0.05);
+  EXPECT_NEAR(with.gain_slope.y(), 0.0, 0.05);
+  const double depth_with = std::abs(with.pose.t.z() - truth.t.z());
+  const double depth_without = std::abs(without.pose.t.z() - truth.t.z());
+  std::printf("depth error: with the gain's slope %.1f um, one gain per face %.1f um (slope %.3f, %.3f)\n",
+              1000 * depth_with, 1000 * depth_without, with.gain_slope.x(), with.gain_slope.y());
   EXPECT_LT(depth_with, 0.5 * depth_without);
   EXPECT_LT(depth_with, 0.06);  // the drawing's own limit, as above
 }

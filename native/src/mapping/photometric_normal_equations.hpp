@@ -1,6 +1,7 @@
 // The photometric step's Gauss-Newton normal equations, summed pixel by pixel. Its parameters are a
 // dense block (pose, blur, anisotropy, offset: every pixel's Jacobian has them) and one gain per
-// brightness group, whose Jacobian entry is minus the group's component and is non-zero only for
+// brightness group, whose Jacobian entry is minus the group's component (times the brightness
+// model's local slope) and is non-zero only for
 // the few groups active at a pixel. Fixed-size arrays hold the sums and one vectorised pass adds
 // every pixel (a rank update of a dynamic Eigen matrix per pixel cost several times more), in the
 // same order and rounding as that rank update.
@@ -13,7 +14,9 @@
 
 namespace semtwin::mapping {
 
-constexpr int kPhotometricDense = 9;       // rotation 3, translation 3, blur, anisotropy, offset
+// rotation 3, translation 3, blur, anisotropy, offset, the gain's slope across the frame in x and
+// in y, its fall-off from the principal point
+constexpr int kPhotometricDense = 12;
 constexpr int kPhotometricMaxGroups = 16;  // brightness groups: at most 12 face kinds and the rest
 
 // One pixel's linearisation: the residual (frame - model) and its derivatives in the dense

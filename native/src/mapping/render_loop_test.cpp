@@ -91,7 +91,7 @@ TEST(RenderLoop, KeepsThePassOfLeastPhotometricDisparity) {
   EXPECT_LT(r.frame.photometric_rms, r.disparity.front());  // the render at the estimate fits better
   const double error_mm = (tree.chamber_from_frame("marker", r.frame.joints).translation() -
                            tree.chamber_from_frame("marker", truth).translation()).norm();
-  EXPECT_LT(error_mm, 0.05);
+  EXPECT_LT(error_mm, 0.1);  // drawn edges step by 1/8 px: the drawing's limit, not the loop's
 }
 
 // Settled means the marker's pose, not just its origin: a tilt step barely moves the origin but

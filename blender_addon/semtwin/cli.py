@@ -212,6 +212,7 @@ def paper_experiment(rig, out_dir, samples):
     from . import _native
     from .blender import render, rig as rig_module
     from .blender.track_run import HESSIAN_THRESHOLD, TwinCamera
+    from .registration import CameraRegistration
 
     setup, kin = rig_module.setup_of(rig)
     home = kin.home()
@@ -240,9 +241,24 @@ def paper_experiment(rig, out_dir, samples):
     if before["status"] == "lost":
         _say(f"home frame lost: {before['message']}")
         return []
+    # The operator knows the stage is at home (its scales say so): that frame registers the camera
+    # (semtwin.registration), and every later position is corrected by it before its joints.
+    registration = CameraRegistration.at_known_configuration(kin, home, before["camera_from_marker"])
+    dx, dy, dz = registration.offset_mm * 1000
+    _say(f"camera registered at home: the correction moves the marker ({dx:+.1f}, {dy:+.1f}, {dz:+.1f}) um "
+         "in the camera frame (z: along the line of sight)")
+    registered_home = registration.joints(before["camera_from_marker"], seed=before["joints"])
     rows = []
-    marker_home = kin.chamber_from_frame("marker", before["joints"])
-    _say("", f"{'move':18s} {'true':>9s} {'measured':>9s} {'error':>9s} {'rot. err':>9s} {'reproj.':>8s}  status")
+    true_home = kin.chamber_from_frame("marker", home)
+
+    def displacement_error(joints_home, joints_after, truth):
+        measured_move = (kin.chamber_from_frame("marker", joints_after)[:3, 3] -
+                         kin.chamber_from_frame("marker", joints_home)[:3, 3])
+        true_move = kin.chamber_from_frame("marker", truth)[:3, 3] - true_home[:3, 3]
+        return measured_move, true_move, np.linalg.norm(measured_move - true_move)
+
+    _say("", f"{'move':18s} {'true':>9s} {'measured':>9s} {'error':>9s} {'rot. err':>9s} {'reproj.':>8s}  status"
+         f"   {'unregistered':>12s}")
     for i, (label, change) in enumerate(PAPER_MOVES):
         truth = kin.validate(change)
         after = measure(truth, label.split()[0].replace(".", "_"), 501 + i)
@@ -250,11 +266,12 @@ def paper_experiment(rig, out_dir, samples):
             _say(f"{label:18s} lost: {after['message']}")
             rows.append((label, None))
             continue
-        marker_after = kin.chamber_from_frame("marker", after["joints"])
+        joints_after = registration.joints(after["camera_from_marker"], seed=after["joints"])
+        measured_move, true_move, error = displacement_error(registered_home, joints_after, truth)
+        _, _, unregistered = displacement_error(before["joints"], after["joints"], truth)
+        marker_after = kin.chamber_from_frame("marker", joints_after)
+        marker_home = kin.chamber_from_frame("marker", registered_home)
         true_after = kin.chamber_from_frame("marker", truth)
-        true_home = kin.chamber_from_frame("marker", home)
-        true_move = true_after[:3, 3] - true_home[:3, 3]
-        measured_move = marker_after[:3, 3] - marker_home[:3, 3]
         r_true = true_after[:3, :3] @ true_home[:3, :3].T
         r_meas = marker_after[:3, :3] @ marker_home[:3, :3].T
         rot_err = np.degrees(np.arccos(np.clip((np.trace(r_true.T @ r_meas) - 1) / 2, -1, 1)))
@@ -262,16 +279,17 @@ def paper_experiment(rig, out_dir, samples):
         if unit == "deg":
             name = label.split()[0]
             true_v = truth[name] - home[name]
-            meas_v = (after["joints"][name] - before["joints"][name] + 180.0) % 360.0 - 180.0
+            meas_v = (joints_after[name] - registered_home[name] + 180.0) % 360.0 - 180.0
         else:
             true_v, meas_v = np.linalg.norm(true_move), np.linalg.norm(measured_move)
-        error = np.linalg.norm(measured_move - true_move)
         rows.append((label, {"true": true_v, "measured": meas_v, "translation_error_mm": error,
-                             "rotation_error_deg": rot_err, "reprojection_px": after["reprojection_px"]}))
+                             "unregistered_error_mm": unregistered, "rotation_error_deg": rot_err,
+                             "reprojection_px": after["reprojection_px"]}))
         _say(f"{label:18s} {true_v:9.4f} {meas_v:9.4f} {error * 1000:7.1f} um {rot_err:7.3f} d "
-             f"{after['reprojection_px']:6.3f}px  {after['status']}")
-    _say(f"(error: the measured marker displacement against the true one, in the chamber; each position "
-         f"{FRAMES_PER_POSITION} captured frames averaged; the paper: 0.4 mm measured for 0.5 mm, 19 deg, 11.6 px)")
+             f"{after['reprojection_px']:6.3f}px  {after['status']:8s} {unregistered * 1000:9.1f} um")
+    _say(f"(error: the measured marker displacement against the true one, in the chamber, with the camera "
+         f"registered at home; unregistered: without that correction; each position {FRAMES_PER_POSITION} "
+         f"captured frames averaged; the paper: 0.4 mm measured for 0.5 mm, 19 deg, 11.6 px)")
     return rows
 
 

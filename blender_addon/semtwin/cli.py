@@ -210,7 +210,7 @@ def paper_experiment(rig, out_dir, samples):
     import cv2
 
     from . import _native
-    from .blender import render, rig as rig_module
+    from .blender import rig as rig_module
     from .blender.track_run import HESSIAN_THRESHOLD, TwinCamera
     from .registration import CameraRegistration
 

@@ -92,7 +92,7 @@ def cmd_map(args):
     track_run.run_map(args.setup, args.frames, args.out, save_blend=args.save_blend, debug_dir=args.debug_dir,
                       start=parse_joint_assignments(args.start), render_loop=args.render_loop,
                       samples=args.samples, average=args.average, noise_threshold=args.noise_threshold,
-                      per_light=args.per_light, say=_say)
+                      per_light=args.per_light, register=args.register, say=_say)
 
 
 def stage_trajectory(count, kin):
@@ -358,6 +358,9 @@ def _parser():
                          "(e.g. 0.005 with --samples 4096: the marker's edges get the samples)")
     mp.add_argument("--per-light", action="store_true",
                     help="render the twin one light at a time and add them (see `semtwin render --per-light`)")
+    mp.add_argument("--register", action="store_true",
+                    help="the first good frame is at --start (e.g. home, read on the stage's scales): it registers "
+                         "the camera, and later frames are corrected by it (semtwin.registration)")
     mp.add_argument("--average", type=int, default=1,
                     help="temporal noise filter: average up to N frames while the scene stays still")
     mp.set_defaults(run=cmd_map)

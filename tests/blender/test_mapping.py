@@ -44,7 +44,7 @@ def mapped(tmp_path_factory):
     blend = out.parent / "track.blend"
     results = track_run.run_map(REFERENCE, str(frames), str(out), save_blend=str(blend), samples=128)
     rig = rig_module.find_rig(bpy.context.scene)
-    return {"results": results, "csv": out, "blend": blend, "rig": rig, "kin": kin}
+    return {"results": results, "csv": out, "blend": blend, "rig": rig, "kin": kin, "frames": frames}
 
 
 def test_good_frames_are_mapped_near_the_truth(mapped):
@@ -98,3 +98,18 @@ def test_csv_and_keyframes(mapped):
     curve = next(c for c in rig.animation_data.action.fcurves if c.data_path == '["stage.x"]')
     frames = sorted(int(k.co[0]) for k in curve.keyframe_points)
     assert frames == [1, 2, 7]  # one keyframe per mapped frame
+
+
+def test_registration_at_the_start_corrects_every_good_frame(mapped, tmp_path):
+    said = []
+    results = track_run.run_map(REFERENCE, str(mapped["frames"]), str(tmp_path / "track.csv"), samples=128,
+                                register=True, say=said.append)
+    kin = mapped["kin"]
+    home = kin.home()
+    assert any("camera registered at the start configuration" in line for line in said), said
+    first = results[0]
+    assert first["registered"]
+    for j in kin.joints_moving("marker"):  # the registering frame maps onto the start exactly
+        assert first["joints"][j] == pytest.approx(home[j], abs=1e-9), j
+    assert results[1]["registered"] and abs(results[1]["joints"]["stage.x"] - 13.0) < 0.6
+    assert results[2]["status"] == "lost" and "registered" not in results[2]

@@ -11,6 +11,7 @@ import cv2
 import numpy as np
 
 from .. import _native, debug_images, track
+from ..registration import CameraRegistration
 from . import render as render_module
 from . import rig as rig_module
 
@@ -75,7 +76,7 @@ def _drift(kin, a, b):
 
 
 def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=None, render_loop=0,
-            samples=256, average=1, noise_threshold=None, per_light=False, say=print):
+            samples=256, average=1, noise_threshold=None, per_light=False, register=False, say=print):
     rig = rig_module.build_rig(setup_path)
     if start:
         rig_module.set_joints(rig, start)
@@ -97,6 +98,18 @@ def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=
     progress = track.Progress()
 
     def on_result(index, name, frame, result):
+        if register and result["status"] != "lost":
+            # The first good frame is at the start configuration (the operator says so): it
+            # registers the camera, and every good frame's joints are corrected by it.
+            if "registration" not in state:
+                state["registration"] = CameraRegistration.at_known_configuration(
+                    kin, reference_joints, result["camera_from_marker"])
+                dx, dy, dz = state["registration"].offset_mm * 1000
+                say(f"frame {index} ({name}): camera registered at the start configuration: the correction "
+                    f"moves the marker ({dx:+.1f}, {dy:+.1f}, {dz:+.1f}) um in the camera frame")
+            result["joints"] = dict(result["joints"], **state["registration"].joints(
+                result["camera_from_marker"], seed=result["joints"]))
+            result["registered"] = True
         writer.write(index, result)
         if result["status"] != "lost":
             # What the camera saw is written as it is; if it puts the rig inside itself, say so.

@@ -19,9 +19,10 @@ def _camera_from_marker(kin, joints):
 class CameraRegistration:
     """correction (4x4, camera frame): corrected camera_from_marker = correction @ measured."""
 
-    def __init__(self, kin, correction):
+    def __init__(self, kin, correction, offset_mm=None):
         self.kin = kin
         self.correction = np.asarray(correction, dtype=float)
+        self._offset_mm = None if offset_mm is None else np.asarray(offset_mm, dtype=float)
 
     @classmethod
     def at_known_configuration(cls, kin, joints, measured_camera_from_marker):
@@ -34,11 +35,16 @@ class CameraRegistration:
         r = measured[:3, :3]
         if not np.allclose(r.T @ r, np.eye(3), atol=1e-6) or abs(np.linalg.det(r) - 1) > 1e-6:
             raise ValueError("the measured camera_from_marker is not a rigid transform")
-        return cls(kin, _camera_from_marker(kin, known) @ np.linalg.inv(measured))
+        kinematic = _camera_from_marker(kin, known)
+        return cls(kin, kinematic @ np.linalg.inv(measured), kinematic[:3, 3] - measured[:3, 3])
 
     @property
     def offset_mm(self):
-        """How far the correction moves the marker's origin at the registered pose (mm, camera frame)."""
+        """How far the correction moves the marker's origin at the registered pose (mm, camera
+        frame: z along the line of sight). Not the correction's own translation, which also holds
+        its small rotation's lever arm about the camera."""
+        if self._offset_mm is not None:
+            return self._offset_mm
         return self.correction[:3, 3]
 
     def joints(self, measured_camera_from_marker, seed):

@@ -38,6 +38,9 @@ def test_a_common_bias_is_taken_out_and_the_joints_round_to_the_truth(kin):
     bias = _bias()
     registration = CameraRegistration.at_known_configuration(kin, home, bias @ _camera_from_marker(kin, home))
     np.testing.assert_allclose(registration.correction, np.linalg.inv(bias), atol=1e-9)
+    measured_home = bias @ _camera_from_marker(kin, home)
+    np.testing.assert_allclose(registration.offset_mm,
+                               _camera_from_marker(kin, home)[:3, 3] - measured_home[:3, 3], atol=1e-12)
     moves = [{"stage.x": 13.0}, {"stage.y": 13.0}, {"stage.z": 15.5}, {"stage.rz": 2.0}, {"stage.tilt": 2.0}]
     off_without = 0
     for move in moves:

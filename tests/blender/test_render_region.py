@@ -178,3 +178,8 @@ def test_the_ir_camera_sees_only_the_chamber(rig, tmp_path):
     after = _linear(render.render_ir(str(tmp_path / "after.exr"), samples=4, region=box)["image"])
     assert np.array_equal(before, after)
     assert not lamp.hide_render and bpy.context.scene.world == world
+    # What hangs from the rig is part of the chamber: the lamp on the camera's body lights it.
+    lamp.parent = camera
+    lamp.matrix_parent_inverse = camera.matrix_world.inverted()
+    lit = _linear(render.render_ir(str(tmp_path / "lit.exr"), samples=4, region=box)["image"])
+    assert lit.mean() > 2 * before.mean()

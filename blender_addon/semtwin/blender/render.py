@@ -202,8 +202,17 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
 
 
 def _chamber_objects(scene):
+    """The rig's objects and whatever hangs from them (a sample parented to the stage, say)."""
     collection = bpy.data.collections.get(rig_module.COLLECTION)
-    return set(collection.all_objects) if collection else set()
+    rig = set(collection.all_objects) if collection else set()
+    chamber = set(rig)
+    for obj in scene.objects:
+        parent = obj.parent
+        while parent is not None and parent not in rig:
+            parent = parent.parent
+        if parent is not None:
+            chamber.add(obj)
+    return chamber
 
 
 def _chamber_lights(scene):
@@ -214,9 +223,9 @@ def _chamber_lights(scene):
 
 @contextmanager
 def _only_the_chamber(scene):
-    """The IR camera sees the chamber alone: objects outside the rig (a new file's cube, light and
-    camera, the user's own) are hidden from the render and the world is dark, as the closed
-    chamber is; all is put back afterwards."""
+    """The IR camera sees the chamber alone: objects neither in the rig nor hanging from it (a new
+    file's cube, light and camera, the user's own) are hidden from the render and the world is
+    dark, as the closed chamber is; all is put back afterwards."""
     chamber = _chamber_objects(scene)
     others = [o for o in scene.objects if o not in chamber and not o.hide_render]
     world = scene.world

@@ -69,7 +69,7 @@ def _render(args, rig):
     passes = [p.strip() for p in (args.passes or "").split(",") if p.strip()]
     result = render.render_ir(args.out, bit_depth=args.bit_depth, passes=passes, samples=args.samples,
                               sensor=getattr(args, "sensor", None), sensor_seed=getattr(args, "sensor_seed", 1),
-                              per_light=getattr(args, "per_light", False))
+                              per_light=getattr(args, "per_light", False), repeats=getattr(args, "repeats", 1))
     _say(f"image: {result['image']}")
     for name, path in result["passes"].items():
         _say(f"{name} pass: {path}")
@@ -92,7 +92,7 @@ def cmd_map(args):
     track_run.run_map(args.setup, args.frames, args.out, save_blend=args.save_blend, debug_dir=args.debug_dir,
                       start=parse_joint_assignments(args.start), render_loop=args.render_loop,
                       samples=args.samples, average=args.average, noise_threshold=args.noise_threshold,
-                      per_light=args.per_light, register=args.register, say=_say)
+                      per_light=args.per_light, repeats=args.repeats, register=args.register, say=_say)
 
 
 def stage_trajectory(count, kin):
@@ -170,11 +170,18 @@ LOOP_RENDERS = 3
 TWIN_SAMPLES = 4096
 MARKER_SAMPLES = 4096
 NOISE_THRESHOLD = 0.005
+# Renders averaged, each with its own seed (render.render_ir's repeats): of each twin view, and of
+# each simulated scene. What Monte Carlo noise is left after adaptive sampling still moved the
+# depth found by about 6 um (sigma) per render, in the twin's render and in the "real" scene's
+# alike (four seeds of each at home and at z); two halve its variance for twice the time.
+TWIN_REPEATS = 2
+CAPTURE_REPEATS = 2
 
 
-def clean_radiance(rig, path, samples, seed):
+def clean_radiance(rig, path, samples, seed, repeats=1):
     """A linear render of the IR camera (float32, H x W) with little Monte Carlo noise on the
-    marker: the frame at `samples`, its marker box again at MARKER_SAMPLES, pasted in."""
+    marker: the frame at `samples`, its marker box again at MARKER_SAMPLES (`repeats` renders
+    averaged), pasted in."""
     import cv2
 
     from . import track
@@ -193,8 +200,8 @@ def clean_radiance(rig, path, samples, seed):
     box = track.marker_pixel_box(setup, kin, rig_module.joint_values(rig))
     if box is not None:
         box_path = path.replace(".exr", "_marker.exr")
-        render.render_ir(box_path, samples=MARKER_SAMPLES, seed=seed + 7919, region=box, noise_threshold=NOISE_THRESHOLD,
-                         per_light=True)
+        render.render_ir(box_path, samples=MARKER_SAMPLES, seed=7919 + 16 * seed, region=box, noise_threshold=NOISE_THRESHOLD,
+                         per_light=True, repeats=repeats)
         x0, y0, x1, y1 = box
         frame[y0:y1, x0:x1] = linear(box_path)[y0:y1, x0:x1]
         cv2.imwrite(path, frame)
@@ -216,7 +223,8 @@ def paper_experiment(rig, out_dir, samples):
 
     setup, kin = rig_module.setup_of(rig)
     home = kin.home()
-    camera = TwinCamera(rig, max(samples, TWIN_SAMPLES), out_dir, noise_threshold=NOISE_THRESHOLD, per_light=True)
+    camera = TwinCamera(rig, max(samples, TWIN_SAMPLES), out_dir, noise_threshold=NOISE_THRESHOLD, per_light=True,
+                        repeats=TWIN_REPEATS)
     image, mask = camera(home)
     reference = _native.build_reference_map(setup, image, mask, home, HESSIAN_THRESHOLD)
     _say(f"reference map at home: {reference.size} marker features, {reference.surface_pixels} textured pixels")
@@ -224,9 +232,9 @@ def paper_experiment(rig, out_dir, samples):
     def measure(joints, name, seed):
         rig_module.set_joints(rig, joints, limit_motion=False)  # the truth, as the real stage went
         linear_path = os.path.join(out_dir, f"captured_{name}_radiance.exr")
-        linear = clean_radiance(rig, linear_path, max(samples, 32), seed)
+        linear = clean_radiance(rig, linear_path, max(samples, 32), seed, CAPTURE_REPEATS)
         rig_module.set_joints(rig, home, limit_motion=False)
-        averager = _native.FrameAverage(max_frames=FRAMES_PER_POSITION)
+        averager = _native.FrameAverage(max_frames=FRAMES_PER_POSITION, setup=setup)
         for k in range(FRAMES_PER_POSITION):
             frame = _native.simulate_ir_capture(linear, seed=seed * 1000 + k)
             if k == 0:
@@ -325,6 +333,8 @@ def _parser():
         sp.add_argument("--samples", type=int, default=16, help="Cycles samples per pixel")
         sp.add_argument("--per-light", action="store_true",
                         help="render each light alone and add them (less noise where one light dominates)")
+        sp.add_argument("--repeats", type=int, default=1,
+                        help="average N renders with independent seeds (sqrt(N) less Monte Carlo noise)")
 
     b = sub.add_parser("build", help="build the rigged chamber and save it as a .blend")
     common(b)
@@ -358,6 +368,8 @@ def _parser():
                          "(e.g. 0.005 with --samples 4096: the marker's edges get the samples)")
     mp.add_argument("--per-light", action="store_true",
                     help="render the twin one light at a time and add them (see `semtwin render --per-light`)")
+    mp.add_argument("--repeats", type=int, default=1,
+                    help="average N renders of the twin with independent seeds (see `semtwin render --repeats`)")
     mp.add_argument("--register", action="store_true",
                     help="the first good frame is at --start (e.g. home, read on the stage's scales): it registers "
                          "the camera, and later frames are corrected by it (semtwin.registration)")

@@ -133,14 +133,15 @@ def summary_line(results):
             f"{counts['lost']} lost; mean reprojection {mean}")
 
 
-def map_frames(mapper, source, on_result=None, render=None, max_renders=2, average=1):
+def map_frames(mapper, source, on_result=None, render=None, max_renders=2, average=1, setup=None):
     """Maps every frame of `source` (see semtwin.frames.frames). on_result(index, name, image, result) is
     called per frame; unreadable frames come back as lost results. With `render`, each mapped
     frame is corrected against renders of the twin (process_with_render_loop). With average > 1,
     each frame is first averaged with the frames before it while the scene stays still (up to
-    `average` of them: semtwin.FrameAverage), the temporal noise filter for a static stage;
-    result["averaged"] says how many frames went in."""
-    averager = _native.FrameAverage(max_frames=average) if average > 1 else None
+    `average` of them: semtwin.FrameAverage), the temporal noise filter for a static stage, in
+    linear radiance through the camera's response when `setup` is given; result["averaged"] says
+    how many frames went in."""
+    averager = _native.FrameAverage(max_frames=average, setup=setup) if average > 1 else None
     results = []
     for index, name, image in frames(source):
         if isinstance(image, FrameError):

@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "image/static_frame_average.hpp"
 #include "sensor/ir_camera_model.hpp"
+#include "setup/setup.hpp"
 
 namespace py = pybind11;
 
@@ -50,11 +51,16 @@ void bind_sensor(py::module_& m) {
   py::class_<StaticFrameAverage>(m, "FrameAverage",
                                  "Temporal noise filter for a still scene: the running mean of the frames since "
                                  "the scene last changed (a share of pixels beyond change_sigmas of the noise "
-                                 "restarts it), at most max_frames deep.")
-      .def(py::init([](int max_frames, double change_sigmas, double changed_fraction) {
-             return StaticFrameAverage({max_frames, change_sigmas, changed_fraction, 0.5});
+                                 "restarts it), at most max_frames deep. Given a set-up, the frames are averaged "
+                                 "in linear radiance through its camera's tone response and the mean encoded "
+                                 "again (a mean of encoded values is biased where the response curves).")
+      .def(py::init([](int max_frames, double change_sigmas, double changed_fraction, const Setup* setup) {
+             StaticFrameAverageOptions options{max_frames, change_sigmas, changed_fraction, 0.5};
+             if (setup != nullptr) options.response = setup->camera.response;
+             return StaticFrameAverage(options);
            }),
-           py::arg("max_frames") = 32, py::arg("change_sigmas") = 5.0, py::arg("changed_fraction") = 0.002)
+           py::arg("max_frames") = 32, py::arg("change_sigmas") = 5.0, py::arg("changed_fraction") = 0.002,
+           py::arg("setup") = nullptr)
       .def(
           "push",
           [](StaticFrameAverage& a, const py::array& frame) {

@@ -162,6 +162,32 @@ def test_a_render_per_light_is_the_same_picture_with_less_noise(rig, tmp_path):
     assert not any(o.hide_render for o in bpy.data.objects if o.type == "LIGHT")
 
 
+def test_repeated_renders_are_the_mean_of_renders_with_their_own_seeds(rig, tmp_path):
+    setup, kin = rig_module.setup_of(rig)
+    box = track.marker_pixel_box(setup, kin, kin.home())
+    marker, _ = _marker_box_and_cubes(rig, np.ones((setup.camera.height, setup.camera.width)))
+
+    def picture(name, seed, **options):
+        out = render.render_ir(str(tmp_path / f"{name}.exr"), samples=8, seed=seed, region=box, **options)
+        return out, _linear(out["image"])
+
+    repeated, mean = picture("repeated", 3, repeats=2)
+    _, first = picture("first", 3)
+    _, second = picture("second", 4)
+    assert np.max(np.abs(mean - (first + second) / 2)[marker]) < 1e-5
+    assert np.abs(first - second)[marker].mean() > 1e-3  # two seeds, two noises
+    with open(repeated["sidecar"], encoding="utf-8") as f:
+        assert json.load(f)["repeats"] == 2
+    # With per_light, each repeat renders every light: seeds 3, 4 for the first, 5, 6 for the second.
+    _, both = picture("both", 3, repeats=2, per_light=True)
+    _, split_first = picture("split_first", 3, per_light=True)
+    _, split_second = picture("split_second", 5, per_light=True)
+    assert np.max(np.abs(both - (split_first + split_second) / 2)[marker]) < 1e-5
+    for bad in (0, 1.5):
+        with pytest.raises(ValueError, match="repeats"):
+            render.render_ir(str(tmp_path / "bad.exr"), samples=1, region=box, repeats=bad)
+
+
 def test_the_ir_camera_sees_only_the_chamber(rig, tmp_path):
     setup, kin = rig_module.setup_of(rig)
     box = track.marker_pixel_box(setup, kin, kin.home())

@@ -52,3 +52,23 @@ def test_bad_frames_are_refused():
         average.push(np.zeros((4, 4, 2), np.float64))
     with pytest.raises(ValueError):
         semtwin.FrameAverage(max_frames=0)
+
+
+def test_with_the_setup_the_average_is_taken_in_linear_radiance(boat):
+    """The IR camera model (noise on radiance, then a gamma of 0.45, the reference set-up's
+    response) on the boat photograph taken as radiance: the mean of the encoded frames is darker
+    than the noise-free frame, most in the dark; the linear mean is not."""
+    setup = semtwin.load_setup(os.path.join(os.path.dirname(__file__), "..", "..", "scenes", "hitachi_s4500.json"))
+    radiance = np.ascontiguousarray((boat / 255.0) ** (1 / 0.45) * 0.6, np.float32)
+    camera = dict(gamma=0.45, line_jitter_px=0.0)
+    truth = semtwin.simulate_ir_capture(radiance, shot_noise=0.0, read_noise=0.0, bit_depth=16, **camera) / 65535.0
+    encoded, linear = semtwin.FrameAverage(max_frames=128), semtwin.FrameAverage(max_frames=128, setup=setup)
+    for k in range(128):
+        frame = semtwin.simulate_ir_capture(radiance, seed=k, **camera)
+        mean_encoded, mean_linear = encoded.push(frame), linear.push(frame)
+    assert encoded.count == 128 and linear.count == 128
+    dark = truth < 0.25
+    bias_encoded = 255 * np.mean((mean_encoded - truth)[dark])
+    bias_linear = 255 * np.mean((mean_linear - truth)[dark])
+    assert bias_encoded < -0.5  # grey levels
+    assert abs(bias_linear) < 0.1 * abs(bias_encoded)

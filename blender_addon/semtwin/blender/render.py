@@ -91,7 +91,7 @@ def _compositor_for_passes(scene, directory, stem, passes):
 
 
 def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMPLES, sensor=None, sensor_seed=1,
-              seed=None, region=None, noise_threshold=None, per_light=False):
+              seed=None, region=None, noise_threshold=None, per_light=False, repeats=1):
     """Renders the rig's IR camera to out_path (.png grey 8/16-bit or .exr float) and
     the chosen passes beside it. Returns a dict: image, passes {name: path}, sidecar, seconds, K.
 
@@ -109,11 +109,17 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
     additive, so the sum is the same picture). Cycles picks one light per sample; in one render
     the marker, lit almost only by the IR illuminator, loses the samples spent on the others and
     gains their selection noise. Best with noise_threshold: a dim light's render stops early,
-    while with fixed samples each light costs a whole render."""
+    while with fixed samples each light costs a whole render.
+
+    repeats > 1 renders that many times with independent seeds and averages the linear pictures:
+    the Monte Carlo noise left after adaptive sampling falls by sqrt(repeats), which a lower
+    noise_threshold buys less surely (the sampler stops on its own noise estimate)."""
     scene = scene or bpy.context.scene
     rig = rig_module.find_rig(scene)
     if rig is None:
         raise ValueError("the scene holds no semtwin rig: build one first")
+    if int(repeats) != repeats or repeats < 1:
+        raise ValueError(f"repeats must be a whole number of at least 1, got {repeats!r}")
     unknown = [p for p in passes if p not in PASSES]
     if unknown:
         raise ValueError(f"unknown pass {unknown[0]!r} (passes: {', '.join(PASSES)})")
@@ -153,12 +159,14 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
     scene.render.use_file_extension = False
     region = _border(scene, region, setup.camera.width, setup.camera.height)
     lights = _chamber_lights(scene) if per_light else []
+    # Each render shows one group of lights: one light each (per_light), or all as they are.
+    groups = [[light] for light in lights] if len(lights) > 1 else [None]
 
     started = time.perf_counter()
     try:
         with _only_the_chamber(scene):
-            if len(lights) > 1:
-                _render_per_light(scene, lights, render_path, directory, stem, passes, seed)
+            if len(groups) > 1 or repeats > 1:
+                _render_summed(scene, lights, groups, int(repeats), render_path, directory, stem, passes, seed)
             else:
                 bpy.ops.render.render(write_still=True, scene=scene.name)
     finally:
@@ -191,6 +199,7 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
         "noise_threshold": noise_threshold,
         "region": list(region) if region else None,
         "per_light": [o.name for o in lights] if len(lights) > 1 else None,
+        "repeats": int(repeats),
         "render_seconds": seconds,
         "camera": scene.camera.name,
         "sensor": {"model": sensor, "seed": int(sensor_seed)} if sensor else None,
@@ -240,36 +249,43 @@ def _only_the_chamber(scene):
         scene.world = world
 
 
-def _render_per_light(scene, lights, out_path, directory, stem, passes, seed):
-    """One render per light (the passes with the first), each written as linear EXR, summed, and
-    the sum written to out_path through the scene's own output settings (the same encoding as a
-    single render's)."""
+def _render_summed(scene, lights, groups, repeats, out_path, directory, stem, passes, seed):
+    """One render per group of lights (None: all of them) and repeat, each written as linear EXR
+    with its own seed; the groups summed and the repeats averaged, and the result written to
+    out_path through the scene's own output settings (the same encoding as a single render's).
+    The passes come with the first render."""
     settings = scene.render.image_settings
     final = (settings.file_format, settings.color_mode, settings.color_depth)
     parts, total, width, height = [], None, 0, 0
     try:
-        for k, light in enumerate(lights):
-            for other in lights:
-                other.hide_render = other is not light
-            scene.cycles.seed = int(seed) + k  # each light its own noise
-            _compositor_for_passes(scene, directory, stem, passes if k == 0 else ())
-            parts.append(os.path.join(directory, f".{stem}_light{k}.exr"))
-            settings.file_format, settings.color_mode, settings.color_depth = "OPEN_EXR", "RGBA", "32"
-            scene.render.filepath = parts[-1]
-            bpy.ops.render.render(write_still=True, scene=scene.name)
-            image = bpy.data.images.load(parts[-1])
-            try:
-                width, height = image.size
-                pixels = np.empty(width * height * 4, np.float32)
-                image.pixels.foreach_get(pixels)
-            finally:
-                bpy.data.images.remove(image)
-            if total is None:
-                total = pixels
-            else:
-                total[0::4] += pixels[0::4]
-                total[1::4] += pixels[1::4]
-                total[2::4] += pixels[2::4]  # alpha: the first render's
+        for r in range(repeats):
+            for k, group in enumerate(groups):
+                for light in lights:
+                    light.hide_render = group is not None and light not in group
+                index = r * len(groups) + k
+                scene.cycles.seed = int(seed) + index  # each render its own noise
+                _compositor_for_passes(scene, directory, stem, passes if index == 0 else ())
+                parts.append(os.path.join(directory, f".{stem}_part{index}.exr"))
+                settings.file_format, settings.color_mode, settings.color_depth = "OPEN_EXR", "RGBA", "32"
+                scene.render.filepath = parts[-1]
+                bpy.ops.render.render(write_still=True, scene=scene.name)
+                image = bpy.data.images.load(parts[-1])
+                try:
+                    width, height = image.size
+                    pixels = np.empty(width * height * 4, np.float32)
+                    image.pixels.foreach_get(pixels)
+                finally:
+                    bpy.data.images.remove(image)
+                if total is None:
+                    total = pixels
+                else:
+                    total[0::4] += pixels[0::4]
+                    total[1::4] += pixels[1::4]
+                    total[2::4] += pixels[2::4]  # alpha: the first render's
+        if repeats > 1:
+            total[0::4] /= repeats
+            total[1::4] /= repeats
+            total[2::4] /= repeats
         summed = bpy.data.images.new(f".{stem}_sum", width, height, alpha=True, float_buffer=True)
         try:
             summed.colorspace_settings.name = "Linear"

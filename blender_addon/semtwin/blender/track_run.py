@@ -25,9 +25,10 @@ class TwinCamera:
     so the last few are kept and a configuration asked for again is not rendered again: the render
     loop's quantised estimates can come back to one."""
 
-    def __init__(self, rig, samples, directory, marker_only=True, noise_threshold=None, per_light=False):
+    def __init__(self, rig, samples, directory, marker_only=True, noise_threshold=None, per_light=False, repeats=1):
         self.rig, self.samples, self.directory, self.count = rig, samples, directory, 0
         self.marker_only, self.noise_threshold, self.per_light = marker_only, noise_threshold, per_light
+        self.repeats = repeats
         self._kept = []  # (joint values, (image, mask)), newest last
 
     KEPT = 8
@@ -49,7 +50,8 @@ class TwinCamera:
             # 16 bits: 8-bit sRGB steps are ~0.004 of radiance on the cubes' faces, as much as the
             # Monte Carlo noise left at 1024 samples.
             out = render_module.render_ir(path, passes=("index",), samples=self.samples, region=region, bit_depth=16,
-                                          noise_threshold=self.noise_threshold, per_light=self.per_light)
+                                          noise_threshold=self.noise_threshold, per_light=self.per_light,
+                                          repeats=self.repeats)
             image = cv2.imread(out["image"], cv2.IMREAD_UNCHANGED)
             with open(out["sidecar"], encoding="utf-8") as f:
                 sidecar = json.load(f)
@@ -76,13 +78,13 @@ def _drift(kin, a, b):
 
 
 def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=None, render_loop=0,
-            samples=256, average=1, noise_threshold=None, per_light=False, register=False, say=print):
+            samples=256, average=1, noise_threshold=None, per_light=False, repeats=1, register=False, say=print):
     rig = rig_module.build_rig(setup_path)
     if start:
         rig_module.set_joints(rig, start)
     setup, kin = rig_module.setup_of(rig)
     work = tempfile.mkdtemp(prefix="semtwin_map_")
-    camera = TwinCamera(rig, samples, work, noise_threshold=noise_threshold, per_light=per_light)
+    camera = TwinCamera(rig, samples, work, noise_threshold=noise_threshold, per_light=per_light, repeats=repeats)
     reference_joints = rig_module.joint_values(rig)
     image, mask = camera(reference_joints)
     reference = _native.build_reference_map(setup, image, mask, reference_joints, HESSIAN_THRESHOLD)
@@ -134,7 +136,7 @@ def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=
 
     try:
         results = track.map_frames(mapper, source, on_result, render=camera if render_loop > 0 else None,
-                                   max_renders=render_loop, average=average)
+                                   max_renders=render_loop, average=average, setup=setup)
     finally:
         writer.close()
         progress.close()

@@ -42,17 +42,31 @@ const GrayImage& StaticFrameAverage::push(const GrayImage& frame) {
       count_ = 0;
     }
   }
+  const bool linear = options_.response.kind == ToneResponse::Kind::linear;
   if (count_ == 0 || !same_size) {
     mean_ = frame;
     count_ = 1;
+    if (!linear) {
+      const cv::Mat l = linearised(frame, options_.response);
+      linear_.assign(l.begin<float>(), l.end<float>());
+    }
     return mean_;
   }
   count_ = std::min(count_ + 1, options_.max_frames);
   const float weight = 1.0f / static_cast<float>(count_);
   float* m = mean_.data();
-  const float* f = frame.data();
   const std::size_t n = static_cast<std::size_t>(frame.width()) * frame.height();
-  for (std::size_t i = 0; i < n; ++i) m[i] += weight * (f[i] - m[i]);
+  if (linear) {
+    const float* f = frame.data();
+    for (std::size_t i = 0; i < n; ++i) m[i] += weight * (f[i] - m[i]);
+    return mean_;
+  }
+  const cv::Mat l = linearised(frame, options_.response);
+  const float* f = l.ptr<float>(0);  // continuous: linearised allocates the whole image
+  for (std::size_t i = 0; i < n; ++i) {
+    linear_[i] += weight * (f[i] - linear_[i]);
+    m[i] = static_cast<float>(options_.response.to_encoded(linear_[i]));
+  }
   return mean_;
 }
 

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -56,6 +57,50 @@ TEST(StaticFrameAverage, RestartsWhenTheSceneMoves) {
   EXPECT_EQ(average.count(), 1);
   EXPECT_THROW(average.push(GrayImage()), InvalidInput);
   EXPECT_THROW(StaticFrameAverage({0, 4.0, 0.002, 0.5}), InvalidInput);
+}
+
+// A camera that adds shot and read noise to linear radiance and then encodes with a gamma of
+// 0.45 (as the IR camera model does): a dark and a mid-grey half.
+GrayImage gamma_camera(unsigned seed, double dark, double grey) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  GrayImage g(120, 80);
+  for (int y = 0; y < 80; ++y)
+    for (int x = 0; x < 120; ++x) {
+      const double signal = x < 60 ? dark : grey;
+      const double radiance = signal + std::sqrt(0.004 * signal + 0.008 * 0.008) * unit(rng);
+      g.at(x, y) = static_cast<float>(255.0 * std::pow(std::clamp(radiance, 0.0, 1.0), 0.45));
+    }
+  return g;
+}
+
+double mean_of(const GrayImage& g, int x0, int x1) {
+  double s = 0;
+  for (int y = 0; y < g.height(); ++y)
+    for (int x = x0; x < x1; ++x) s += g.at(x, y);
+  return s / (g.height() * (x1 - x0));
+}
+
+TEST(StaticFrameAverage, AveragesInLinearRadianceGivenTheCamerasResponse) {
+  const double dark = 0.05, grey = 0.5;
+  StaticFrameAverage encoded({256, 5.0, 0.002, 0.5});
+  StaticFrameAverageOptions options{256, 5.0, 0.002, 0.5};
+  options.response = ToneResponse::power(0.45);
+  StaticFrameAverage linear(options);
+  const GrayImage* e = nullptr;
+  const GrayImage* l = nullptr;
+  for (unsigned k = 0; k < 256; ++k) {
+    const GrayImage frame = gamma_camera(k + 1, dark, grey);
+    e = &encoded.push(frame);
+    l = &linear.push(frame);
+  }
+  ASSERT_EQ(linear.count(), 256);
+  const double dark_truth = 255.0 * std::pow(dark, 0.45), grey_truth = 255.0 * std::pow(grey, 0.45);
+  // The concave encoding turns zero-mean noise into darkening: 0.8 grey levels in the dark half.
+  EXPECT_LT(mean_of(*e, 0, 60), dark_truth - 0.5);
+  EXPECT_NEAR(mean_of(*l, 0, 60), dark_truth, 0.1);
+  EXPECT_NEAR(mean_of(*l, 60, 120), grey_truth, 0.1);
+  EXPECT_FALSE(linear.restarted());
 }
 
 }  // namespace

@@ -23,6 +23,16 @@ double ToneResponse::to_linear(double encoded_255) const {
   return v;
 }
 
+double ToneResponse::to_encoded(double linear) const {
+  const double v = std::clamp(linear, 0.0, 1.0);
+  switch (kind) {
+    case Kind::linear: return 255.0 * v;
+    case Kind::srgb: return 255.0 * (v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1.0 / 2.4) - 0.055);
+    case Kind::gamma: return 255.0 * std::pow(v, gamma);
+  }
+  return 255.0 * v;
+}
+
 std::string ToneResponse::describe() const {
   switch (kind) {
     case Kind::linear: return "linear";

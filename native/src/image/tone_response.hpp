@@ -23,6 +23,8 @@ struct ToneResponse {
 
   // An encoded value on the 0-255 scale to linear radiance on 0..1.
   double to_linear(double encoded_255) const;
+  // Its inverse: linear radiance (clamped to 0..1) to an encoded value on the 0-255 scale.
+  double to_encoded(double linear) const;
   std::string describe() const;
 };
 

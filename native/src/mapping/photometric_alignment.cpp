@@ -320,6 +320,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   std::vector<double> component(components.groups().size()), magnitude;
   magnitude.reserve(n);
   std::vector<char> used(n);
+  std::vector<double> brightness(n), raw_residual(n), factor(n, 1.0);  // per pixel: model, frame - model
   std::vector<Eigen::Vector3d> points(n);  // in the camera, at the iteration's pose
   std::vector<Eigen::Vector2d> pixels(n);  // where they project, in the frame
   MedianFinder median;
@@ -366,6 +367,8 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       anisotropy_slope *= spread;
       PixelLinearisation& row = rows[i];
       row.residual = f - model;
+      brightness[i] = model;
+      raw_residual[i] = row.residual;
       // d(pixel)/d(camera point), then the perturbation R <- exp(w) R, t <- t + v (refine_pose's):
       // dp = w x (R X) + v.
       // Written out in scalars: Eigen's small temporaries here were stored in halves and reloaded
@@ -387,11 +390,21 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       j[kFalloff] = -radial[i] * shade;
       used[i] = 1;
       ++count;
-      magnitude.push_back(std::abs(row.residual));
     }
     if (count < options.min_pixels) {
       out.message = "only " + std::to_string(count) + " textured marker pixels stay in the frame";
       return out;
+    }
+    noise_band_factors(brightness, raw_residual, used, options.noise_bands, factor);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!used[i]) continue;
+      const double s = factor[i];
+      if (s != 1.0) {
+        rows[i].residual *= s;
+        for (double& j : rows[i].jacobian) j *= s;
+        for (int e = components.first(i); e < components.first(i + 1); ++e) component[e] *= s;
+      }
+      magnitude.push_back(std::abs(rows[i].residual));
     }
     // Robust scale from the median absolute residual; Huber weights beyond k of it.
     const double sigma = std::max(1.4826 * median.of(magnitude), 1e-9);
@@ -414,7 +427,17 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       normal(index, index) += damping;
       gradient(index) += damping * (index == kSlopeX ? slope_x : index == kSlopeY ? slope_y : falloff);
     }
-    out.rms = std::sqrt(sums.weighted_squares() / count);
+    {
+      // In the frame's units, unweighted by the noise bands: passes against different renders
+      // compare by it (render_loop's fits_better).
+      double squares = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!used[i]) continue;
+        const double a = std::abs(rows[i].residual);
+        squares += (a <= k ? 1.0 : k / a) * raw_residual[i] * raw_residual[i];
+      }
+      out.rms = std::sqrt(squares / count);
+    }
     // A parameter held where it is (at a bound, or switched off): solve for the rest.
     auto hold = [&](int index) {
       normal.row(index).setZero();
@@ -483,7 +506,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       }
       const double model =
           offset + (1 + slope_x * across[i].x() + slope_y * across[i].y() + falloff * radial[i]) * shade;
-      const double f = model + rows[i].residual;
+      const double f = model + raw_residual[i];
       sm += model, sf += f, smm += model * model, sff += f * f, smf += model * f, ++m;
     }
     const double vm = smm - sm * sm / m, vf = sff - sf * sf / m;

@@ -27,6 +27,7 @@
 #include "image/gray_image.hpp"
 #include "image/tone_response.hpp"
 #include "mapping/marker_model.hpp"
+#include "mapping/noise_bands.hpp"
 
 namespace semtwin::mapping {
 
@@ -84,6 +85,9 @@ struct PhotometricOptions {
   // principal point (vignetting). Left out, either reads as a change of scale, i.e. of depth:
   // the IR camera model's 25 % at the corners moved the reference marker 6 um.
   bool gain_gradient = true;
+  // Each pixel weighted by the residual's spread at its brightness (mapping/noise_bands.hpp) rather
+  // than one noise level for all; bands = 1 for the unweighted fit.
+  NoiseBandsOptions noise_bands;
 };
 
 struct PhotometricAlignment {

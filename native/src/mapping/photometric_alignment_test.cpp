@@ -139,9 +139,13 @@ TEST(PhotometricAlignment, ModelsAGainThatChangesAcrossTheFrame) {
   const MarkerSurface surface = s.surface();
   const geometry::Pose truth = s.moved(0.05, 0.1);
   const GrayImage frame = s.capture(truth, 0.7, 0.002, 3, -1, 0.2);
-  PhotometricOptions faces_only = gamma_camera();
+  // One noise level for all pixels: weighted by brightness bands, the slope's error (which grows
+  // with brightness) is weighed down too, and this test is of the brightness model alone.
+  PhotometricOptions full = gamma_camera();
+  full.noise_bands.bands = 1;
+  PhotometricOptions faces_only = full;
   faces_only.gain_gradient = false;
-  const PhotometricAlignment with = align_marker_surface(surface, frame, s.camera, s.reference, gamma_camera());
+  const PhotometricAlignment with = align_marker_surface(surface, frame, s.camera, s.reference, full);
   const PhotometricAlignment without = align_marker_surface(surface, frame, s.camera, s.reference, faces_only);
   ASSERT_TRUE(with.ok) << with.message;
   ASSERT_TRUE(without.ok) << without.message;

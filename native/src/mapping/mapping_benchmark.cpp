@@ -94,7 +94,8 @@ void BM_CornerAlignment(benchmark::State& state) {
 }
 BENCHMARK(BM_CornerAlignment)->Unit(benchmark::kMillisecond);
 
-// The photometric step from a pose 0.3 px off (what the corner step leaves), on the next frame.
+// The photometric step from a pose 0.3 px off (what the corner step leaves), on the next frame;
+// range(0) brightness bands for the noise weights (1: one noise level for all, the peer).
 void BM_PhotometricAlignment(benchmark::State& state) {
   const Scene& s = scene();
   const ReferenceMap map = s.map();
@@ -104,6 +105,7 @@ void BM_PhotometricAlignment(benchmark::State& state) {
   start.t.x() += 0.03;
   PhotometricOptions o;
   o.frame_response = s.setup.camera.response;
+  o.noise_bands.bands = static_cast<int>(state.range(0));
   int iterations = 0;
   for (auto _ : state) {
     const PhotometricAlignment a = align_marker_surface(map.surface, f, s.camera, start, o);
@@ -113,7 +115,7 @@ void BM_PhotometricAlignment(benchmark::State& state) {
   state.counters["pixels"] = double(map.surface.size());
   state.counters["iterations"] = iterations;
 }
-BENCHMARK(BM_PhotometricAlignment)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PhotometricAlignment)->Arg(NoiseBandsOptions{}.bands)->Arg(1)->Unit(benchmark::kMillisecond);
 
 void BM_StageInverseKinematics(benchmark::State& state) {
   const Scene& s = scene();

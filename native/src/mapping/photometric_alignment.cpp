@@ -321,6 +321,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   magnitude.reserve(n);
   std::vector<char> used(n);
   std::vector<double> brightness(n), raw_residual(n), factor(n, 1.0);  // per pixel: model, frame - model
+  NoiseBands noise_bands;
   std::vector<Eigen::Vector3d> points(n);  // in the camera, at the iteration's pose
   std::vector<Eigen::Vector2d> pixels(n);  // where they project, in the frame
   MedianFinder median;
@@ -395,7 +396,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       out.message = "only " + std::to_string(count) + " textured marker pixels stay in the frame";
       return out;
     }
-    noise_band_factors(brightness, raw_residual, used, options.noise_bands, factor);
+    noise_bands.factors(brightness, raw_residual, used, options.noise_bands, factor);
     for (std::size_t i = 0; i < n; ++i) {
       if (!used[i]) continue;
       const double s = factor[i];

@@ -4,7 +4,7 @@
     semtwin render --setup S --joints stage.x=12.5,stage.tilt=10 --out frame.png
                    [--bit-depth 8|16] [--passes index,position,depth] [--samples N] [--view ir|overview]
     semtwin map    --setup S --frames DIR_OR_VIDEO --out track.csv [--save-blend out.blend]
-                   [--debug-dir DIR] [--start stage.x=...] [--render-loop N] [--average N]
+                   [--debug-dir DIR] [--start stage.x=...] [--render-loop N [--settled-takes N]] [--average N]
     semtwin sequence --out-dir DIR [--frames N] [--samples N]   simulated captured frames + truth.csv
     semtwin demo   [--setup S] [--out-dir DIR]
 """
@@ -89,10 +89,15 @@ def cmd_render(args):
 def cmd_map(args):
     from .blender import track_run
 
+    if args.settled_takes < 0:
+        raise ValueError(f"--settled-takes must be 0 or more, got {args.settled_takes}")
+    if args.settled_takes and args.render_loop < 1:
+        raise ValueError("--settled-takes refines the render loop's best view: give --render-loop N too")
     track_run.run_map(args.setup, args.frames, args.out, save_blend=args.save_blend, debug_dir=args.debug_dir,
                       start=parse_joint_assignments(args.start), render_loop=args.render_loop,
                       samples=args.samples, average=args.average, noise_threshold=args.noise_threshold,
-                      per_light=args.per_light, repeats=args.repeats, register=args.register, say=_say)
+                      per_light=args.per_light, repeats=args.repeats, register=args.register,
+                      settled_takes=args.settled_takes, say=_say)
 
 
 def stage_trajectory(count, kin):
@@ -170,12 +175,15 @@ LOOP_RENDERS = 3
 TWIN_SAMPLES = 4096
 MARKER_SAMPLES = 4096
 NOISE_THRESHOLD = 0.005
-# Renders averaged, each with its own seed (render.render_ir's repeats): of each twin view, and of
-# each simulated scene. What Monte Carlo noise is left after adaptive sampling still moved the
-# depth found by about 6 um (sigma) per render, in the twin's render and in the "real" scene's
-# alike (four seeds of each at home and at z); two halve its variance for twice the time.
-TWIN_REPEATS = 2
-CAPTURE_REPEATS = 2
+# Monte Carlo noise left after adaptive sampling moves the depth found by about 6 um (sigma) per
+# render, in the twin's render and in the "real" scene's alike (four seeds of each at home and at
+# z). The twin's search renders each view once; the view the frame fits best is then rendered
+# SETTLED_TAKES more times with other seeds and averaged (the render loop's settled takes), so
+# the final comparison is against six renders' mean. The simulated scene stands for the real
+# chamber, which has no Monte Carlo noise: CAPTURE_REPEATS renders of it are averaged.
+TWIN_REPEATS = 1
+SETTLED_TAKES = 5
+CAPTURE_REPEATS = 6
 
 
 def clean_radiance(rig, path, samples, seed, repeats=1):
@@ -243,7 +251,7 @@ def paper_experiment(rig, out_dir, samples):
         mapper = _native.Mapper(setup, reference, home, hessian_threshold=HESSIAN_THRESHOLD)
         # Then once against the twin rendered at the estimate: what the view changes (the cubes'
         # shadows, which stay with the illuminator, the faces' shading) is rendered, not guessed.
-        return mapper.process_with_render_loop(averaged, camera, LOOP_RENDERS)
+        return mapper.process_with_render_loop(averaged, camera, LOOP_RENDERS, SETTLED_TAKES)
 
     before = measure(home, "home", 500)
     if before["status"] == "lost":
@@ -360,6 +368,9 @@ def _parser():
     mp.add_argument("--start", default="", help="the configuration the frames start near (default: home)")
     mp.add_argument("--render-loop", type=int, default=0,
                     help="correct each frame against up to N renders of the twin at the estimate (slow, precise)")
+    mp.add_argument("--settled-takes", type=int, default=0,
+                    help="with --render-loop: render the view the frame fits best N more times with other seeds, "
+                         "average them and match the frame against the mean (less Monte Carlo noise where it counts)")
     mp.add_argument("--samples", type=int, default=256,
                     help="Cycles samples of the twin's renders (of the box around the marker only; "
                          "with --noise-threshold, each pixel's maximum)")

@@ -133,10 +133,11 @@ def summary_line(results):
             f"{counts['lost']} lost; mean reprojection {mean}")
 
 
-def map_frames(mapper, source, on_result=None, render=None, max_renders=2, average=1, setup=None):
+def map_frames(mapper, source, on_result=None, render=None, max_renders=2, average=1, setup=None, settled_takes=0):
     """Maps every frame of `source` (see semtwin.frames.frames). on_result(index, name, image, result) is
     called per frame; unreadable frames come back as lost results. With `render`, each mapped
-    frame is corrected against renders of the twin (process_with_render_loop). With average > 1,
+    frame is corrected against renders of the twin (process_with_render_loop), the best view refined
+    with `settled_takes` more renders of its own noise. With average > 1,
     each frame is first averaged with the frames before it while the scene stays still (up to
     `average` of them: semtwin.FrameAverage), the temporal noise filter for a static stage, in
     linear radiance through the camera's response when `setup` is given; result["averaged"] says
@@ -153,7 +154,7 @@ def map_frames(mapper, source, on_result=None, render=None, max_renders=2, avera
             if averager is not None:
                 mapped = averager.push(image)
             if render is not None:
-                result = mapper.process_with_render_loop(mapped, render, max_renders)
+                result = mapper.process_with_render_loop(mapped, render, max_renders, settled_takes)
             else:
                 result = mapper.process(mapped)
             result["averaged"] = averager.count if averager is not None else 1

@@ -187,12 +187,16 @@ void bind_mapping(py::module_& m) {
           py::arg("frame"), "Maps one captured frame (2-D uint8, uint16 or float32).")
       .def(
           "process_with_render_loop",
-          [](PyMapper& p, const py::array& frame, const py::function& render, int max_renders) {
+          [](PyMapper& p, const py::array& frame, const py::function& render, int max_renders, int settled_takes) {
+            if (max_renders < 0) throw InvalidInput("process_with_render_loop: max_renders must be 0 or more");
+            if (settled_takes < 0) throw InvalidInput("process_with_render_loop: settled_takes must be 0 or more");
             const GrayImage gray = to_gray(frame);
             const KinematicTree& tree = p.mapper->kinematics();
-            // render(joints) -> (image, marker_mask or None), both numpy: the twin's camera at joints.
-            const mapping::Renderer renderer = [&](const Configuration& q) {
-              const py::tuple out = render(named(tree, q)).cast<py::tuple>();
+            // render(joints) -> (image, marker_mask or None), both numpy: the twin's camera at
+            // joints; render(joints, take=k), k > 0, the same view with its own Monte Carlo seeds.
+            const mapping::Renderer renderer = [&](const Configuration& q, int take) {
+              const py::object rendered = take == 0 ? render(named(tree, q)) : render(named(tree, q), py::arg("take") = take);
+              const py::tuple out = rendered.cast<py::tuple>();
               const py::array image = out[0].cast<py::array>();
               mapping::VirtualView view{to_gray(image), {}};
               if (out.size() > 1) view.marker_mask = optional_mask(out[1], view.image.width(), view.image.height());
@@ -200,15 +204,19 @@ void bind_mapping(py::module_& m) {
             };
             mapping::RenderLoopOptions options;
             options.max_renders = max_renders;
+            options.settled_takes = settled_takes;
             const mapping::RenderLoopResult r = mapping::map_with_render_loop(*p.mapper, gray, renderer, options);
             py::dict d = result_dict(tree, r.frame);
             d["renders"] = r.renders;
+            d["takes"] = r.takes;
             d["reprojection_per_pass_px"] = r.reprojection_px;
             d["disparity_per_pass"] = r.disparity;
             return d;
           },
-          py::arg("frame"), py::arg("render"), py::arg("max_renders") = 3,
-          "process(), then corrected against renders of the twin at the estimate until it settles.");
+          py::arg("frame"), py::arg("render"), py::arg("max_renders") = 3, py::arg("settled_takes") = 0,
+          "process(), then corrected against renders of the twin at the estimate until it settles; with "
+          "settled_takes, the best pass's view rendered that many times more (render(joints, take=k)), "
+          "averaged in linear radiance, and the frame matched against the mean.");
 }
 
 }  // namespace semtwin::python

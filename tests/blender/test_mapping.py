@@ -113,3 +113,26 @@ def test_registration_at_the_start_corrects_every_good_frame(mapped, tmp_path):
         assert first["joints"][j] == pytest.approx(home[j], abs=1e-9), j
     assert results[1]["registered"] and abs(results[1]["joints"]["stage.x"] - 13.0) < 0.6
     assert results[2]["status"] == "lost" and "registered" not in results[2]
+
+
+def test_the_render_loop_refines_its_best_view_with_settled_takes(mapped, tmp_path):
+    import shutil
+
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    shutil.copy(mapped["frames"] / "01_x_plus_half.png", frames / "01_x_plus_half.png")
+    results = track_run.run_map(REFERENCE, str(frames), str(tmp_path / "track.csv"), samples=64,
+                                start={"stage.x": 12.9}, render_loop=2, settled_takes=2)
+    r = results[0]
+    assert r["status"] != "lost", r["message"]
+    assert 1 <= r["renders"] <= 2 and r["takes"] == 2
+    # One pass per render and one against the mean of the best view's three takes: the last.
+    assert len(r["disparity_per_pass"]) == 1 + r["renders"] + 1
+    assert r["photometric_rms"] == pytest.approx(r["disparity_per_pass"][-1])
+    # One frame through the noisy camera model, renders at 64 samples: the bound of the frames
+    # above (the precision is the demo's to measure, docs/mapping.md).
+    assert abs(r["joints"]["stage.x"] - 13.0) < 0.6, r["joints"]
+    args = cli._parser().parse_args(["map", "--frames", str(frames), "--out", str(tmp_path / "t.csv"),
+                                     "--settled-takes", "2"])
+    with pytest.raises(ValueError, match="render-loop"):
+        cli.cmd_map(args)

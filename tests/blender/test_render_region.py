@@ -112,6 +112,15 @@ def test_the_twin_camera_renders_a_configuration_once_and_puts_the_rig_back(rig,
     assert np.array_equal(again, image) and np.array_equal(again_mask, mask)
     other, _ = camera(kin.validate({"stage.x": 12.7}))
     assert camera.count == 2 and not np.array_equal(other, image)
+    # Another take of a view: the same configuration with its own Monte Carlo noise, kept apart.
+    take, take_mask = camera(moved, take=1)
+    assert camera.count == 3 and np.array_equal(take_mask, mask)
+    differs = take.astype(float) != image.astype(float)
+    assert differs[mask].mean() > 0.05  # 4 samples: most of the marker's pixels are noise
+    assert np.array_equal(camera(moved, take=1)[0], take) and camera.count == 3
+    for bad in (-1, 0.5):
+        with pytest.raises(ValueError, match="take"):
+            camera(moved, take=bad)
     assert rig_module.joint_values(rig) == before
 
 

@@ -21,26 +21,39 @@ class TwinCamera:
     put back where it was afterwards. With marker_only (the default) it renders just the box
     around the marker (the rest black): a reference needs nothing else, and at a tenth of the
     frame's pixels it affords ten times the samples, which is what decides the Monte Carlo noise
-    left on the marker's edges (the photometric step's pixels). Renders are deterministic (seed 0),
-    so the last few are kept and a configuration asked for again is not rendered again: the render
-    loop's quantised estimates can come back to one."""
+    left on the marker's edges (the photometric step's pixels). Renders are deterministic, so the
+    last few are kept and a view asked for again is not rendered again: the render loop's
+    quantised estimates can come back to one.
+
+    camera(joints, take=k), k > 0, renders the same view with Monte Carlo seeds of its own (take
+    0's are 0..), for the render loop's settled takes (process_with_render_loop)."""
+
+    # Seeds a take may use: a render uses one per light group and repeat (render_ir).
+    SEEDS_PER_TAKE = 1000
 
     def __init__(self, rig, samples, directory, marker_only=True, noise_threshold=None, per_light=False, repeats=1):
         self.rig, self.samples, self.directory, self.count = rig, samples, directory, 0
         self.marker_only, self.noise_threshold, self.per_light = marker_only, noise_threshold, per_light
-        self.repeats = repeats
-        self._kept = []  # (joint values, (image, mask)), newest last
+        if int(repeats) != repeats or repeats < 1:
+            raise ValueError(f"repeats must be a whole number of at least 1, got {repeats!r}")
+        self.repeats = int(repeats)
+        self._kept = []  # (joint values, take), (image, mask); newest last
 
     KEPT = 8
 
-    def __call__(self, joints):
+    def __call__(self, joints, take=0):
+        if int(take) != take or take < 0:
+            raise ValueError(f"take must be a whole number of at least 0, got {take!r}")
         before = rig_module.joint_values(self.rig)
         try:
             rig_module.set_joints(self.rig, joints, limit_motion=False)
-            key = tuple(sorted((k, round(float(v), 9)) for k, v in rig_module.joint_values(self.rig).items()))
+            key = (tuple(sorted((k, round(float(v), 9)) for k, v in rig_module.joint_values(self.rig).items())), int(take))
             for kept_key, view in self._kept:
                 if kept_key == key:
                     return view
+            groups = len(render_module._chamber_lights(bpy.context.scene)) if self.per_light else 1
+            if max(groups, 1) * self.repeats > self.SEEDS_PER_TAKE:
+                raise ValueError(f"{self.repeats} repeats of {groups} lights need more seeds than a take has")
             self.count += 1
             path = os.path.join(self.directory, f"virtual_{self.count:05d}.png")
             region = None
@@ -51,7 +64,7 @@ class TwinCamera:
             # Monte Carlo noise left at 1024 samples.
             out = render_module.render_ir(path, passes=("index",), samples=self.samples, region=region, bit_depth=16,
                                           noise_threshold=self.noise_threshold, per_light=self.per_light,
-                                          repeats=self.repeats)
+                                          repeats=self.repeats, seed=int(take) * self.SEEDS_PER_TAKE)
             image = cv2.imread(out["image"], cv2.IMREAD_UNCHANGED)
             with open(out["sidecar"], encoding="utf-8") as f:
                 sidecar = json.load(f)
@@ -78,7 +91,8 @@ def _drift(kin, a, b):
 
 
 def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=None, render_loop=0,
-            samples=256, average=1, noise_threshold=None, per_light=False, repeats=1, register=False, say=print):
+            samples=256, average=1, noise_threshold=None, per_light=False, repeats=1, register=False, settled_takes=0,
+            say=print):
     rig = rig_module.build_rig(setup_path)
     if start:
         rig_module.set_joints(rig, start)
@@ -136,7 +150,7 @@ def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=
 
     try:
         results = track.map_frames(mapper, source, on_result, render=camera if render_loop > 0 else None,
-                                   max_renders=render_loop, average=average, setup=setup)
+                                   max_renders=render_loop, average=average, setup=setup, settled_takes=settled_takes)
     finally:
         writer.close()
         progress.close()

@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <limits>
+#include <optional>
+#include <utility>
 
 #include "geometry/pose.hpp"
+#include "image/radiance_mean.hpp"
 
 namespace semtwin::mapping {
 namespace {
@@ -45,29 +48,64 @@ RenderLoopResult map_with_render_loop(FrameMapper& mapper, const GrayImage& fram
 
   FrameMapper::State best_state = mapper.state();
   ReferenceMap best_map = mapper.reference();
+  std::optional<std::pair<Configuration, VirtualView>> best_view;  // the render of the best rendered pass
+  FrameResult best_rendered;
+  auto match_against = [&](const Configuration& q, const GrayImage& image, const std::vector<std::uint8_t>& mask) {
+    mapper.set_reference(build_reference_map(image, mask, mapper.marker(), mapper.camera(), mapper.kinematic_pose(q),
+                                             options.map));
+    mapper.restore(before);
+    const FrameResult next = mapper.process(frame);
+    if (next.status != FrameStatus::lost) {
+      out.reprojection_px.push_back(next.reprojection_px);
+      out.disparity.push_back(disparity(next));
+    }
+    return next;
+  };
+
   FrameResult current = out.frame;
   std::vector<Configuration> rendered;
   for (int i = 0; i < options.max_renders; ++i) {
-    const VirtualView view = render(current.joints);
-    rendered.push_back(current.joints);
+    const Configuration q = current.joints;
+    const VirtualView view = render(q, 0);
+    rendered.push_back(q);
     ++out.renders;
-    mapper.set_reference(build_reference_map(view.image, view.marker_mask, mapper.marker(), mapper.camera(),
-                                             mapper.kinematic_pose(current.joints), options.map));
-    mapper.restore(before);
-    const FrameResult next = mapper.process(frame);
+    const FrameResult next = match_against(q, view.image, view.marker_mask);
     if (next.status == FrameStatus::lost) break;
-    out.reprojection_px.push_back(next.reprojection_px);
-    out.disparity.push_back(disparity(next));
     current = next;
+    // The view to refine is the best of the renders', even when the mapper's own map fit better:
+    // a render far from the estimate can win on its noise alone, and the takes remove that.
+    if (!best_view || fits_better(next, best_rendered)) {
+      best_rendered = next;
+      best_view.emplace(q, view);
+    }
     if (fits_better(next, out.frame)) {
       out.frame = next;
       best_state = mapper.state();
       best_map = mapper.reference();
     }
-    const bool seen = std::any_of(rendered.begin(), rendered.end(), [&](const Configuration& q) {
-      return has_settled(mapper.kinematics(), q, next.joints, options);
+    const bool seen = std::any_of(rendered.begin(), rendered.end(), [&](const Configuration& r) {
+      return has_settled(mapper.kinematics(), r, next.joints, options);
     });
     if (seen) break;
+  }
+
+  if (best_view && options.settled_takes > 0) {
+    const auto& [q, view] = *best_view;
+    RadianceMean mean(options.map.surface.render_response);  // the encoding the map reads renders in
+    mean.add(view.image);
+    for (int take = 1; take <= options.settled_takes; ++take) {
+      const VirtualView again = render(q, take);
+      ++out.takes;
+      mean.add(again.image);
+    }
+    // Matched once, against the mean of all the takes: the passes between would cost as little
+    // but could only be reported, never kept (each is noisier than the last).
+    const FrameResult refined = match_against(q, mean.encoded(), view.marker_mask);
+    if (refined.status != FrameStatus::lost && refined.status <= out.frame.status) {
+      out.frame = refined;
+      best_state = mapper.state();
+      best_map = mapper.reference();
+    }
   }
   mapper.set_reference(std::move(best_map));
   mapper.restore(best_state);

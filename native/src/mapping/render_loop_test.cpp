@@ -32,12 +32,12 @@ TEST(RenderLoop, RendersAtTheEstimateUntilThePoseSettles) {
     return geometry::Pose{t.linear(), t.translation()};
   };
   const int w = setup.camera.width, h = setup.camera.height;
-  const Renderer draw = [&](const Configuration& q) {
+  const Renderer draw = [&](const Configuration& q, int) {
     const testing::Drawing d = testing::draw_marker(marker, camera, pose_at(q), w, h, 0.0, 1, 8);
     return VirtualView{testing::to_gray(d.image), std::vector<std::uint8_t>(d.mask.datastart, d.mask.dataend)};
   };
   const Configuration home = tree.home();
-  const VirtualView reference = draw(home);
+  const VirtualView reference = draw(home, 0);
   FrameMapper mapper(setup, build_reference_map(reference.image, reference.marker_mask, marker, camera, pose_at(home)),
                      home, corners_only());
   const Configuration truth = tree.quantised(tree.with(home, {{"stage.x", 13.0}, {"stage.y", 12.2}, {"stage.rz", 4.5}}));
@@ -72,12 +72,12 @@ TEST(RenderLoop, KeepsThePassOfLeastPhotometricDisparity) {
     return geometry::Pose{t.linear(), t.translation()};
   };
   const int w = setup.camera.width, h = setup.camera.height;
-  const Renderer draw = [&](const Configuration& q) {
+  const Renderer draw = [&](const Configuration& q, int) {
     const testing::Drawing d = testing::draw_marker(marker, camera, pose_at(q), w, h, 0.0, 1, 8);
     return VirtualView{testing::to_gray(d.image), std::vector<std::uint8_t>(d.mask.datastart, d.mask.dataend)};
   };
   const Configuration home = tree.home();
-  const VirtualView reference = draw(home);
+  const VirtualView reference = draw(home, 0);
   FrameMapper mapper(setup, build_reference_map(reference.image, reference.marker_mask, marker, camera, pose_at(home)),
                      home);
   const Configuration truth = tree.quantised(tree.with(home, {{"stage.x", 12.9}, {"stage.rz", 3.0}}));
@@ -129,13 +129,13 @@ TEST(RenderLoop, StopsWhenTheEstimateReturnsToARenderedConfiguration) {
   };
   const int w = setup.camera.width, h = setup.camera.height;
   std::vector<Configuration> asked;
-  const Renderer draw = [&](const Configuration& q) {
+  const Renderer draw = [&](const Configuration& q, int) {
     asked.push_back(q);
     const testing::Drawing d = testing::draw_marker(marker, camera, pose_at(q), w, h, 0.0, 1, 8);
     return VirtualView{testing::to_gray(d.image), std::vector<std::uint8_t>(d.mask.datastart, d.mask.dataend)};
   };
   const Configuration home = tree.home();
-  const VirtualView reference = draw(home);
+  const VirtualView reference = draw(home, 0);
   asked.clear();
   FrameMapper mapper(setup, build_reference_map(reference.image, reference.marker_mask, marker, camera, pose_at(home)),
                      home);
@@ -151,6 +151,66 @@ TEST(RenderLoop, StopsWhenTheEstimateReturnsToARenderedConfiguration) {
   // Each render was of a configuration not rendered before.
   for (std::size_t i = 1; i < asked.size(); ++i)
     for (std::size_t j = 0; j < i; ++j) EXPECT_FALSE(has_settled(tree, asked[j], asked[i], options)) << i << " " << j;
+}
+
+// Once the search has ended, the best pass's view is rendered again with other seeds and the
+// frame matched against their mean: a render's own noise is what the photometric step fits
+// last, so the residual falls and the estimate comes from the refined view.
+TEST(RenderLoop, RefinesTheBestViewWithMoreTakesOfItsNoise) {
+  semtwin::Setup setup = load_setup(kReference);
+  setup.camera.response = ToneResponse::srgb();
+  const KinematicTree tree(setup);
+  const MarkerModel marker = MarkerModel::from_setup(setup);
+  const geometry::Camera camera = geometry::Camera::from_matrix(setup.camera.K());
+  auto pose_at = [&](const Configuration& q) {
+    const Eigen::Isometry3d t = tree.chamber_from_camera(q).inverse() * tree.chamber_from_frame("marker", q);
+    return geometry::Pose{t.linear(), t.translation()};
+  };
+  const int w = setup.camera.width, h = setup.camera.height;
+  std::vector<std::pair<Configuration, int>> asked;
+  const Renderer noisy = [&](const Configuration& q, int take) {  // a render's noise: its own per take
+    asked.emplace_back(q, take);
+    const testing::Drawing d = testing::draw_marker(marker, camera, pose_at(q), w, h, 6.0, 100 + take, 8);
+    return VirtualView{testing::to_gray(d.image), std::vector<std::uint8_t>(d.mask.datastart, d.mask.dataend)};
+  };
+  const Configuration home = tree.home();
+  const VirtualView reference = noisy(home, 0);
+  const Configuration truth = tree.quantised(tree.with(home, {{"stage.x", 12.9}, {"stage.rz", 3.0}}));
+  const GrayImage frame = testing::to_gray(testing::draw_marker(marker, camera, pose_at(truth), w, h, 1.0, 7, 8).image);
+  auto run = [&](int takes) {
+    FrameMapper mapper(setup, build_reference_map(reference.image, reference.marker_mask, marker, camera,
+                                                  pose_at(home)), home);
+    RenderLoopOptions options;
+    options.settled_takes = takes;
+    asked.clear();
+    const RenderLoopResult r = map_with_render_loop(mapper, frame, noisy, options);
+    EXPECT_TRUE(mapper.configuration().isApprox(r.frame.joints));
+    return r;
+  };
+  const RenderLoopResult plain = run(0);
+  ASSERT_NE(plain.frame.status, FrameStatus::lost) << plain.frame.message;
+  EXPECT_EQ(plain.takes, 0);
+  for (const auto& [q, take] : asked) EXPECT_EQ(take, 0);
+
+  const int takes = 8;
+  const RenderLoopResult refined = run(takes);
+  ASSERT_NE(refined.frame.status, FrameStatus::lost) << refined.frame.message;
+  EXPECT_EQ(refined.renders, plain.renders);  // the same search...
+  EXPECT_EQ(refined.takes, takes);            // ...then the takes, of one configuration, each once
+  ASSERT_EQ(static_cast<int>(asked.size()), refined.renders + takes);
+  const Configuration& refined_at = asked[refined.renders].first;
+  for (int k = 0; k < takes; ++k) {
+    EXPECT_EQ(asked[refined.renders + k].second, k + 1);
+    EXPECT_TRUE(asked[refined.renders + k].first.isApprox(refined_at));
+  }
+  EXPECT_TRUE(std::any_of(asked.begin(), asked.begin() + refined.renders,
+                          [&](const auto& a) { return a.second == 0 && a.first.isApprox(refined_at); }));
+  // The refined pass is the last and the one kept; against 6 grey levels of render noise (the
+  // frame's 1), nine takes leave a third of it, which the residual shows.
+  ASSERT_EQ(refined.disparity.size(), plain.disparity.size() + 1);
+  EXPECT_EQ(refined.frame.photometric_rms, refined.disparity.back());
+  EXPECT_LT(refined.frame.photometric_rms, 0.7 * plain.frame.photometric_rms);
+  std::cerr << "photometric rms " << plain.frame.photometric_rms << " -> " << refined.frame.photometric_rms << "\n";
 }
 
 }  // namespace

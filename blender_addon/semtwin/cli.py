@@ -216,12 +216,17 @@ def clean_radiance(rig, path, samples, seed, repeats=1):
     return frame
 
 
-def paper_experiment(rig, out_dir, samples):
+def paper_experiment(rig, out_dir, samples, seed=0):
     """Captured frames (IR camera model on) at home and after each move, mapped against the twin's
     reference at home; the measured move against the true one. At each position the stage stands
     still for FRAMES_PER_POSITION frames, each with its own camera noise, averaged by the
     temporal noise filter (semtwin.FrameAverage) before mapping, then corrected against
-    LOOP_RENDERS renders of the twin at the estimate."""
+    LOOP_RENDERS renders of the twin at the estimate and SETTLED_TAKES more of the best view.
+    `seed` picks every noise (the scenes' and the twin's Monte Carlo seeds, the camera's):
+    another seed is the same experiment with independent noise. The table goes to
+    paper_experiment.json in out_dir too."""
+    import json
+
     import cv2
 
     from . import _native
@@ -232,7 +237,7 @@ def paper_experiment(rig, out_dir, samples):
     setup, kin = rig_module.setup_of(rig)
     home = kin.home()
     camera = TwinCamera(rig, max(samples, TWIN_SAMPLES), out_dir, noise_threshold=NOISE_THRESHOLD, per_light=True,
-                        repeats=TWIN_REPEATS)
+                        repeats=TWIN_REPEATS, seed=100 * TwinCamera.SEEDS_PER_TAKE * seed)
     image, mask = camera(home)
     reference = _native.build_reference_map(setup, image, mask, home, HESSIAN_THRESHOLD)
     _say(f"reference map at home: {reference.size} marker features, {reference.surface_pixels} textured pixels")
@@ -253,7 +258,8 @@ def paper_experiment(rig, out_dir, samples):
         # shadows, which stay with the illuminator, the faces' shading) is rendered, not guessed.
         return mapper.process_with_render_loop(averaged, camera, LOOP_RENDERS, SETTLED_TAKES)
 
-    before = measure(home, "home", 500)
+    first_seed = 500 + 100 * seed  # the positions' seeds: home's, then one per move
+    before = measure(home, "home", first_seed)
     if before["status"] == "lost":
         _say(f"home frame lost: {before['message']}")
         return []
@@ -277,7 +283,7 @@ def paper_experiment(rig, out_dir, samples):
          f"   {'unregistered':>12s}")
     for i, (label, change) in enumerate(PAPER_MOVES):
         truth = kin.validate(change)
-        after = measure(truth, label.split()[0].replace(".", "_"), 501 + i)
+        after = measure(truth, label.split()[0].replace(".", "_"), first_seed + 1 + i)
         if after["status"] == "lost":
             _say(f"{label:18s} lost: {after['message']}")
             rows.append((label, None))
@@ -300,12 +306,17 @@ def paper_experiment(rig, out_dir, samples):
             true_v, meas_v = np.linalg.norm(true_move), np.linalg.norm(measured_move)
         rows.append((label, {"true": true_v, "measured": meas_v, "translation_error_mm": error,
                              "unregistered_error_mm": unregistered, "rotation_error_deg": rot_err,
-                             "reprojection_px": after["reprojection_px"]}))
+                             "reprojection_px": after["reprojection_px"], "status": after["status"],
+                             "renders": after["renders"], "takes": after["takes"]}))
         _say(f"{label:18s} {true_v:9.4f} {meas_v:9.4f} {error * 1000:7.1f} um {rot_err:7.3f} d "
              f"{after['reprojection_px']:6.3f}px  {after['status']:8s} {unregistered * 1000:9.1f} um")
     _say(f"(error: the measured marker displacement against the true one, in the chamber, with the camera "
          f"registered at home; unregistered: without that correction; each position {FRAMES_PER_POSITION} "
          f"captured frames averaged; the paper: 0.4 mm measured for 0.5 mm, 19 deg, 11.6 px)")
+    with open(os.path.join(out_dir, "paper_experiment.json"), "w", encoding="utf-8") as f:
+        json.dump({"seed": seed, "frames_per_position": FRAMES_PER_POSITION, "loop_renders": LOOP_RENDERS,
+                   "settled_takes": SETTLED_TAKES, "capture_repeats": CAPTURE_REPEATS, "twin_repeats": TWIN_REPEATS,
+                   "moves": [dict(move=label, **(row or {"status": "lost"})) for label, row in rows]}, f, indent=1)
     return rows
 
 
@@ -323,7 +334,9 @@ def cmd_demo(args):
     args.out, args.passes, args.view = os.path.join(out_dir, "overview.png"), "", "overview"
     _render(args, rig)
     _say("", "== architecture A on simulated captured frames (IR camera model on)")
-    paper_experiment(rig, out_dir, args.samples)
+    if args.seed < 0:
+        raise ValueError(f"--seed must be 0 or more, got {args.seed}")
+    paper_experiment(rig, out_dir, args.samples, args.seed)
 
 
 def _parser():
@@ -398,6 +411,9 @@ def _parser():
     d = sub.add_parser("demo", help="the main job on the reference set-up")
     d.add_argument("--setup", default=REFERENCE_SETUP)
     d.add_argument("--out-dir", default=os.path.join(ROOT, "out", "demo"))
+    d.add_argument("--seed", type=int, default=0,
+                   help="the noise of the experiment (scenes' and twin's renders, camera): another seed repeats it "
+                        "with independent noise")
     rendering(d)
     d.set_defaults(run=cmd_demo)
     return p

@@ -26,17 +26,19 @@ class TwinCamera:
     quantised estimates can come back to one.
 
     camera(joints, take=k), k > 0, renders the same view with Monte Carlo seeds of its own (take
-    0's are 0..), for the render loop's settled takes (process_with_render_loop)."""
+    0's are `seed`.., take k's seed + k * SEEDS_PER_TAKE..), for the render loop's settled takes
+    (process_with_render_loop)."""
 
     # Seeds a take may use: a render uses one per light group and repeat (render_ir).
     SEEDS_PER_TAKE = 1000
 
-    def __init__(self, rig, samples, directory, marker_only=True, noise_threshold=None, per_light=False, repeats=1):
+    def __init__(self, rig, samples, directory, marker_only=True, noise_threshold=None, per_light=False, repeats=1,
+                 seed=0):
         self.rig, self.samples, self.directory, self.count = rig, samples, directory, 0
         self.marker_only, self.noise_threshold, self.per_light = marker_only, noise_threshold, per_light
         if int(repeats) != repeats or repeats < 1:
             raise ValueError(f"repeats must be a whole number of at least 1, got {repeats!r}")
-        self.repeats = int(repeats)
+        self.repeats, self.seed = int(repeats), int(seed)
         self._kept = []  # (joint values, take), (image, mask); newest last
 
     KEPT = 8
@@ -64,7 +66,7 @@ class TwinCamera:
             # Monte Carlo noise left at 1024 samples.
             out = render_module.render_ir(path, passes=("index",), samples=self.samples, region=region, bit_depth=16,
                                           noise_threshold=self.noise_threshold, per_light=self.per_light,
-                                          repeats=self.repeats, seed=int(take) * self.SEEDS_PER_TAKE)
+                                          repeats=self.repeats, seed=self.seed + int(take) * self.SEEDS_PER_TAKE)
             image = cv2.imread(out["image"], cv2.IMREAD_UNCHANGED)
             with open(out["sidecar"], encoding="utf-8") as f:
                 sidecar = json.load(f)

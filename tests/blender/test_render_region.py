@@ -186,7 +186,8 @@ def test_repeated_renders_are_the_mean_of_renders_with_their_own_seeds(rig, tmp_
     assert np.max(np.abs(mean - (first + second) / 2)[marker]) < 1e-5
     assert np.abs(first - second)[marker].mean() > 1e-3  # two seeds, two noises
     with open(repeated["sidecar"], encoding="utf-8") as f:
-        assert json.load(f)["repeats"] == 2
+        written = json.load(f)
+        assert written["repeats"] == 2 and written["seed"] == 3
     # With per_light, each repeat renders every light: seeds 3, 4 for the first, 5, 6 for the second.
     _, both = picture("both", 3, repeats=2, per_light=True)
     _, split_first = picture("split_first", 3, per_light=True)

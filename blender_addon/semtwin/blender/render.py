@@ -200,6 +200,7 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
         "region": list(region) if region else None,
         "per_light": [o.name for o in lights] if len(lights) > 1 else None,
         "repeats": int(repeats),
+        "seed": int(seed),  # Cycles' seed of the first render; the others' follow (_render_summed)
         "render_seconds": seconds,
         "camera": scene.camera.name,
         "sensor": {"model": sensor, "seed": int(sensor_seed)} if sensor else None,

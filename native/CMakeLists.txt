@@ -27,7 +27,7 @@ function(semtwin_add_benchmark name)
   target_compile_definitions(${name} PRIVATE SEMTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endfunction()
 
-foreach(area core image features geometry setup kinematics collision sensor mapping)
+foreach(area core image features geometry setup kinematics collision sensor mapping render live)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${area}/CMakeLists.txt)
     add_subdirectory(src/${area})
   endif()

@@ -9,6 +9,7 @@
 
 #include "array_conversions.hpp"
 #include "bindings.hpp"
+#include "frame_result_dict.hpp"
 #include "joint_values.hpp"
 #include "core/error.hpp"
 #include "mapping/frame_mapper.hpp"
@@ -60,6 +61,8 @@ mapping::ReferenceMap reference_from(const Setup& setup, const KinematicTree& tr
                                       options);
 }
 
+}  // namespace
+
 py::dict result_dict(const KinematicTree& tree, const mapping::FrameResult& r) {
   py::dict d;
   d["status"] = mapping::to_string(r.status);
@@ -94,8 +97,6 @@ py::dict result_dict(const KinematicTree& tree, const mapping::FrameResult& r) {
   d["corner_xyz"] = rows_of(r.corner_xyz);
   return d;
 }
-
-}  // namespace
 
 void bind_mapping(py::module_& m) {
   py::class_<mapping::ReferenceMap>(m, "ReferenceMap",

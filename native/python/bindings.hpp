@@ -14,5 +14,7 @@ void bind_geometry(pybind11::module_& m);
 void bind_features(pybind11::module_& m);
 void bind_mapping(pybind11::module_& m);
 void bind_collision(pybind11::module_& m);
+void bind_render(pybind11::module_& m);
+void bind_live(pybind11::module_& m);
 
 }  // namespace semtwin::python

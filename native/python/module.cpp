@@ -10,4 +10,6 @@ PYBIND11_MODULE(_native, m) {
   semtwin::python::bind_features(m);
   semtwin::python::bind_mapping(m);
   semtwin::python::bind_collision(m);
+  semtwin::python::bind_render(m);
+  semtwin::python::bind_live(m);
 }

@@ -112,7 +112,7 @@ struct Light {
   std::string name;
   LightType type = LightType::Point;
   std::string body;
-  Eigen::Isometry3d body_from_light = Eigen::Isometry3d::Identity();  // emits along its -z
+  Eigen::Isometry3d body_from_light = Eigen::Isometry3d::Identity();  // shines along its +z
   double power_w = 1.0;
   double size_mm = 1.0;
   Eigen::Vector3d color{1, 1, 1};

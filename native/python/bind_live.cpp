@@ -1,0 +1,168 @@
+// semtwin.LiveEngine: the live twin's capture, mapping and reference threads (live/live_engine.hpp).
+// Conversions only; the threads never touch Python objects, and every call that waits releases
+// the GIL.
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include "array_conversions.hpp"
+#include "bindings.hpp"
+#include "core/error.hpp"
+#include "frame_result_dict.hpp"
+#include "joint_values.hpp"
+#include "live/live_engine.hpp"
+
+namespace py = pybind11;
+
+namespace semtwin::python {
+namespace {
+
+// An engine owns its set-up, so that Python may drop the Setup it was made from.
+struct PyLiveEngine {
+  Setup setup;
+  std::unique_ptr<live::LiveEngine> engine;
+};
+
+JointValues named_subset(const std::vector<std::string>& names, const Eigen::VectorXd& values) {
+  JointValues out;
+  for (std::size_t k = 0; k < names.size(); ++k) out[names[k]] = values[static_cast<Eigen::Index>(k)];
+  return out;
+}
+
+py::dict live_dict(const live::LiveEngine& e, const live::LiveResult& r) {
+  py::dict d = result_dict(e.kinematics(), r.frame);
+  d["raw_joints"] = d["joints"];
+  d["joints"] = named(e.kinematics(), r.joints);
+  d["sequence"] = r.sequence;
+  d["frame"] = r.frame_index;
+  d["name"] = r.name;
+  d["time_s"] = r.arrival_s;
+  d["latency_ms"] = r.latency_ms;
+  d["sigma"] = named_subset(e.solved_joints(), r.sigma);
+  d["raw_sigma"] = named_subset(e.solved_joints(), r.raw_sigma);
+  d["reference"] = r.reference;
+  Eigen::MatrixX2d outline(r.outline_px.size(), 2);
+  for (std::size_t i = 0; i < r.outline_px.size(); ++i) outline.row(static_cast<Eigen::Index>(i)) = r.outline_px[i].transpose();
+  d["outline_px"] = outline;
+  return d;
+}
+
+py::dict stats_dict(const live::LiveStats& s) {
+  py::dict d;
+  d["received"] = s.received;
+  d["mapped"] = s.mapped;
+  d["dropped"] = s.dropped;
+  d["tracked"] = s.tracked;
+  d["low_confidence"] = s.low_confidence;
+  d["lost"] = s.lost;
+  d["references"] = s.references;
+  d["rate_hz"] = s.rate_hz;
+  d["latency_p50_ms"] = s.latency_p50_ms;
+  d["latency_p99_ms"] = s.latency_p99_ms;
+  d["latency_max_ms"] = s.latency_max_ms;
+  d["reference_ms"] = s.reference_ms;
+  d["running"] = s.running;
+  d["source_ended"] = s.source_ended;
+  d["source_error"] = s.source_error;
+  d["last_message"] = s.last_message;
+  return d;
+}
+
+}  // namespace
+
+void bind_live(py::module_& m) {
+  py::class_<PyLiveEngine>(m, "LiveEngine",
+                           "The live twin: frames from a source (or push()) mapped on a worker thread, the newest "
+                           "frame winning, references rendered natively beside it, joints through a motion filter. "
+                           "Poll latest() / drain() / stats() from any thread.")
+      .def(py::init([](const Setup& setup, const JointValues& start, double replay_rate_hz, bool lossless, bool filter,
+                       double covariance_scale, double reference_drift_mm, double reference_drift_deg,
+                       bool photometric, const std::optional<JointValues>& acceleration_density) {
+             auto p = std::make_unique<PyLiveEngine>();
+             p->setup = setup;
+             const KinematicTree tree(p->setup);
+             live::LiveOptions o;
+             o.replay_rate_hz = replay_rate_hz;
+             o.lossless = lossless;
+             o.filter = filter;
+             o.covariance_scale = covariance_scale;
+             o.reference_drift_mm = reference_drift_mm;
+             o.reference_drift_deg = reference_drift_deg;
+             o.mapper.photometric = photometric;
+             o.mapper.surf.hessian_threshold = o.reference_hessian_threshold;
+             if (acceleration_density) {
+               const auto moving = tree.joints_moving("marker");
+               o.acceleration_density.resize(static_cast<Eigen::Index>(moving.size()));
+               for (std::size_t k = 0; k < moving.size(); ++k) {
+                 const auto it = acceleration_density->find(moving[k]);
+                 if (it == acceleration_density->end())
+                   throw InvalidInput("LiveEngine: acceleration_density has no value for '" + moving[k] + "'");
+                 o.acceleration_density[static_cast<Eigen::Index>(k)] = it->second;
+               }
+             }
+             const Configuration q = configuration(tree, start);
+             py::gil_scoped_release release;
+             p->engine = std::make_unique<live::LiveEngine>(p->setup, q, o);
+             return p;
+           }),
+           py::arg("setup"), py::arg("start") = JointValues{}, py::arg("replay_rate_hz") = 0.0,
+           py::arg("lossless") = false, py::arg("filter") = true, py::arg("covariance_scale") = 1.0,
+           py::arg("reference_drift_mm") = live::LiveOptions{}.reference_drift_mm,
+           py::arg("reference_drift_deg") = live::LiveOptions{}.reference_drift_deg, py::arg("photometric") = true,
+           py::arg("acceleration_density") = py::none(),
+           "start: the configuration the frames begin near (home for joints not named); replay_rate_hz: recordings "
+           "replayed at this rate (0: as fast as taken); lossless: batch, no frame dropped, references in line.")
+      .def(
+          "start",
+          [](PyLiveEngine& p, const std::optional<std::string>& source) {
+            py::gil_scoped_release release;
+            if (source) p.engine->start(*source);
+            else p.engine->start();
+          },
+          py::arg("source") = py::none(),
+          "Follows a source: a device number, /dev/videoN, a video file, an image folder or file, or a GStreamer "
+          "pipeline. ValueError when it cannot be opened. Without a source, frames come from push().")
+      .def(
+          "push",
+          [](PyLiveEngine& p, const py::array& frame, const std::string& name) {
+            GrayImage gray = to_gray(frame);
+            py::gil_scoped_release release;
+            p.engine->push(std::move(gray), name);
+          },
+          py::arg("frame"), py::arg("name") = "", "A frame that arrived now (2-D uint8, uint16 or float32).")
+      .def("stop", [](PyLiveEngine& p) {
+        py::gil_scoped_release release;
+        p.engine->stop();
+      })
+      .def(
+          "wait",
+          [](PyLiveEngine& p, double timeout_s) {
+            py::gil_scoped_release release;
+            return p.engine->wait_until_done(timeout_s);
+          },
+          py::arg("timeout_s"), "Until the source has ended and its frames are mapped; False on timeout.")
+      .def_property_readonly("running", [](const PyLiveEngine& p) { return p.engine->running(); })
+      .def_property_readonly("solved_joints", [](const PyLiveEngine& p) { return p.engine->solved_joints(); })
+      .def_property_readonly("joints", [](const PyLiveEngine& p) {
+        return named(p.engine->kinematics(), p.engine->configuration());
+      }, "What the twin shows now (every joint).")
+      .def(
+          "latest",
+          [](const PyLiveEngine& p, std::uint64_t after) -> py::object {
+            const auto r = p.engine->latest(after);
+            if (!r) return py::none();
+            return live_dict(*p.engine, *r);
+          },
+          py::arg("after") = 0, "The newest result with a sequence number above `after`, or None.")
+      .def(
+          "drain",
+          [](PyLiveEngine& p) {
+            py::list out;
+            for (const live::LiveResult& r : p.engine->drain()) out.append(live_dict(*p.engine, r));
+            return out;
+          },
+          "Every result since the last drain, oldest first (for recording and track.csv).")
+      .def("stats", [](const PyLiveEngine& p) { return stats_dict(p.engine->stats()); });
+}
+
+}  // namespace semtwin::python

@@ -1,0 +1,155 @@
+// The live twin's engine: frames in on one thread, mapped on another, references rendered on a
+// third, results out to whoever polls (Blender's timer, `semtwin follow`, `semtwin map`).
+//
+//   capture --(latest frame wins; a frame waiting when a newer one arrives is dropped)--> mapper
+//   mapper  --(drift beyond the reference's reach: request)--> reference renderer (native, ms)
+//   reference renderer --(new map, swapped in before the next frame)--> mapper
+//   mapper  --> motion filter --> results (newest, and every one for recording)
+//
+// Nothing on the frame's path waits for a render: the mapper goes on against the last reference
+// until the new one is ready. In lossless mode (batch) the capture waits for the mapper instead
+// of dropping, and references are rendered in line, so a run is repeatable.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "live/frame_source.hpp"
+#include "live/motion_filter.hpp"
+#include "mapping/frame_mapper.hpp"
+#include "render/ir_renderer.hpp"
+
+namespace semtwin::live {
+
+struct LiveOptions {
+  mapping::MapperOptions mapper;
+  render::IrRenderOptions renderer;
+  double reference_hessian_threshold = 4.0;  // the marker is small in the IR view: its weaker blobs too
+  // A new reference is rendered where the twin is once it is this far from the last one.
+  double reference_drift_mm = 0.3;
+  double reference_drift_deg = 0.5;
+  // Replay rate of recordings, frames per second; 0 as fast as the mapper takes them (lossless
+  // mode) or, live, as fast as they can be read.
+  double replay_rate_hz = 0;
+  bool lossless = false;               // batch: no drops, references in line
+  bool filter = true;                  // the motion filter on the mapped joints
+  // Acceleration density per mapped joint, in its units^2/s^3 (MotionFilterOptions); empty: the
+  // defaults for hand knobs (mm for prismatic joints, degrees for revolute ones).
+  Eigen::VectorXd acceleration_density;
+  double covariance_scale = 1.0;       // the mapper's pose covariance is multiplied by this
+  std::size_t keep_results = 100000;   // results kept for drain() before the oldest are dropped
+};
+
+struct LiveResult {
+  std::uint64_t sequence = 0;          // 1, 2, ... in mapping order
+  int frame_index = 0;                 // the source's own count
+  std::string name;
+  double arrival_s = 0;                // since start(), when the frame arrived
+  double latency_ms = 0;               // arrival to the result
+  mapping::FrameResult frame;          // the mapper's own result (raw joints)
+  Configuration joints;                // what the twin shows: filtered (the raw result when lost: last good)
+  Eigen::VectorXd sigma;               // 1 sigma of each mapped joint (solved_joints order); 0: unknown
+  Eigen::VectorXd raw_sigma;           // the single frame's, from its pose covariance
+  int reference = 0;                   // how many references had been rendered when it was mapped
+  std::vector<Eigen::Vector2d> outline_px;  // every marker box corner (8 per box) at the shown joints
+};
+
+struct LiveStats {
+  std::uint64_t received = 0, mapped = 0, dropped = 0, tracked = 0, low_confidence = 0, lost = 0, unreadable = 0;
+  int references = 0;                  // rendered so far (the first included)
+  double rate_hz = 0;                  // mapped frames per second over the last two seconds
+  double latency_p50_ms = 0, latency_p99_ms = 0, latency_max_ms = 0;
+  double reference_ms = 0;             // the last reference's render and map time
+  bool running = false, source_ended = false;
+  std::string source_error;            // why the source stopped early, if it did
+  std::string last_message;            // the latest frame's reason for low confidence or loss
+};
+
+class LiveEngine {
+ public:
+  // Renders the first reference at `start` (validated; throws InvalidInput out of range).
+  LiveEngine(const Setup& setup, const Configuration& start, const LiveOptions& options = {});
+  ~LiveEngine();
+  LiveEngine(const LiveEngine&) = delete;
+  LiveEngine& operator=(const LiveEngine&) = delete;
+
+  // Follows a source (open_frame_source); throws InvalidInput when it cannot be opened. Frames
+  // can also be pushed by the caller (push), with or without a source.
+  void start(const std::string& source_spec);
+  void start();  // no source: frames come from push()
+  // A frame that arrived now (or at `arrival_s`, seconds since start, for replays): replaces a
+  // frame still waiting (counted as dropped), unless lossless, where it waits its turn.
+  void push(GrayImage frame, const std::string& name = "", int index = -1);
+  // Ends capture, lets the mapper finish the frame in hand, joins the threads. Idempotent.
+  void stop();
+  // Blocks until the source has ended and every frame taken has been mapped (or timeout_s).
+  bool wait_until_done(double timeout_s);
+
+  // Following: started, not stopped, and (with a source) not yet at its end with every frame mapped.
+  bool running() const { return running_; }
+  // The newest result after `after_sequence` (0: any), or nullopt.
+  std::optional<LiveResult> latest(std::uint64_t after_sequence = 0) const;
+  // Every result since the last drain, oldest first.
+  std::vector<LiveResult> drain();
+  LiveStats stats() const;
+
+  const std::vector<std::string>& solved_joints() const { return solved_; }
+  const KinematicTree& kinematics() const { return tree_; }
+  Configuration configuration() const;  // what the twin shows now
+
+ private:
+  struct Pending {
+    GrayImage image;
+    std::string name, error;
+    int index = 0;
+    double arrival_s = 0;
+  };
+  double now_s() const;
+  void enqueue(Pending p);
+  void capture_loop(std::unique_ptr<FrameSource> source);
+  void mapper_loop();
+  void reference_loop();
+  mapping::ReferenceMap build_reference(const Configuration& q, double& ms) const;
+  void publish(LiveResult r);
+  bool needs_reference(const Configuration& q) const;
+  void launch();
+
+  Setup setup_;
+  KinematicTree tree_;
+  LiveOptions options_;
+  render::IrRenderer renderer_;
+  mapping::MarkerModel marker_;
+  geometry::Camera camera_;
+  std::unique_ptr<mapping::FrameMapper> mapper_;  // the mapper thread's alone once started
+  std::vector<std::string> solved_;
+  std::vector<int> solved_index_;
+  MotionFilter filter_;
+  Configuration shown_;
+  Configuration reference_q_;
+  std::chrono::steady_clock::time_point t0_;
+
+  mutable std::mutex mutex_;
+  std::condition_variable frame_ready_, frame_taken_, reference_wanted_, done_;
+  std::optional<Pending> pending_;
+  bool capturing_ = false, has_source_ = false, mapping_busy_ = false;
+  std::atomic<bool> running_{false}, stopping_{false};
+  std::optional<Configuration> reference_request_;
+  std::optional<std::pair<mapping::ReferenceMap, Configuration>> reference_ready_;
+  bool reference_busy_ = false;
+  std::deque<LiveResult> results_;
+  std::optional<LiveResult> newest_;
+  std::uint64_t sequence_ = 0;
+  LiveStats stats_;
+  std::vector<double> latencies_ms_;
+  std::deque<double> mapped_times_;
+  std::thread capture_thread_, mapper_thread_, reference_thread_;
+};
+
+}  // namespace semtwin::live

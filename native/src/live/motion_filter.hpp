@@ -1,0 +1,57 @@
+// A Kalman filter over the mapped joints, constant velocity driven by white acceleration: a single
+// moving frame is noise-limited (its pose covariance says how much), and a stage turned by hand
+// moves smoothly between stops. The filter follows a knob turn within a few frames and, at rest,
+// averages frames as the covariances allow.
+//
+//   MotionFilter f(n, process_noise);          // per joint: acceleration density, unit^2 / s^3
+//   f.update(t, z, R);  f.position(); f.sigma();
+#pragma once
+
+#include <Eigen/Core>
+
+namespace semtwin::live {
+
+struct MotionFilterOptions {
+  // Spectral density of the acceleration per joint (mm^2/s^3 or deg^2/s^3): how fast a velocity
+  // may change. Hand knobs start and stop a 0.5 mm/s move within a fraction of a second.
+  Eigen::VectorXd acceleration_density;
+  // A measurement further than this many sigma from the prediction (Mahalanobis, over all joints)
+  // restarts the filter there: the stage was moved faster than the model allows (or a jump was
+  // confirmed by the mapper), and lagging behind would be worse than starting over.
+  double restart_sigma = 12.0;
+  double initial_velocity_sigma = 1.0;  // per second, in each joint's unit
+};
+
+class MotionFilter {
+ public:
+  explicit MotionFilter(const MotionFilterOptions& options);
+
+  // The measurement z (joint values) at time t (s) with covariance R. The first call, a restart,
+  // or time going backwards starts the state at z. Throws InvalidInput on a size mismatch or a
+  // non-finite value.
+  void update(double time_s, const Eigen::VectorXd& z, const Eigen::MatrixXd& R);
+  // Forget everything (the next update starts afresh).
+  void reset() { started_ = false; }
+
+  bool started() const { return started_; }
+  Eigen::VectorXd position() const { return x_.head(n_); }
+  Eigen::VectorXd velocity() const { return x_.tail(n_); }
+  Eigen::MatrixXd position_covariance() const { return P_.topLeftCorner(n_, n_); }
+  Eigen::VectorXd sigma() const { return position_covariance().diagonal().cwiseMax(0).cwiseSqrt(); }
+  double time() const { return t_; }
+  int restarts() const { return restarts_; }
+  // Where the filter expects the joints at a later time (no update).
+  Eigen::VectorXd predict(double time_s) const;
+
+ private:
+  void start(double time_s, const Eigen::VectorXd& z, const Eigen::MatrixXd& R);
+  MotionFilterOptions options_;
+  int n_;
+  bool started_ = false;
+  double t_ = 0;
+  Eigen::VectorXd x_;  // position, velocity
+  Eigen::MatrixXd P_;
+  int restarts_ = 0;
+};
+
+}  // namespace semtwin::live

@@ -1,0 +1,75 @@
+#include "live/motion_filter.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "core/error.hpp"
+
+namespace semtwin::live {
+namespace {
+
+MotionFilterOptions one_joint(double density) {
+  MotionFilterOptions o;
+  o.acceleration_density = Eigen::VectorXd::Constant(1, density);
+  return o;
+}
+
+TEST(MotionFilter, AtRestAveragesTheFramesAsTheirNoiseAllows) {
+  MotionFilter f(one_joint(4.0));
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0, 0.1);
+  const Eigen::MatrixXd R = Eigen::MatrixXd::Constant(1, 1, 0.01);
+  double sum2 = 0;
+  int n = 0;
+  for (int k = 0; k < 2000; ++k) {
+    f.update(k / 50.0, Eigen::VectorXd::Constant(1, 5.0 + noise(rng)), R);
+    if (k > 200) sum2 += std::pow(f.position()[0] - 5.0, 2), ++n;
+  }
+  const double rms = std::sqrt(sum2 / n);
+  // Far below a single frame's 0.1, and the filter's own sigma says so within a factor of 1.5.
+  EXPECT_LT(rms, 0.05);
+  EXPECT_GT(f.sigma()[0], rms / 1.5);
+  EXPECT_LT(f.sigma()[0], rms * 1.5);
+}
+
+TEST(MotionFilter, FollowsAKnobTurnWithLittleLag) {
+  // 0.5 mm/s for 2 s between stops, frames at 50 Hz with 0.1 mm noise.
+  MotionFilter f(one_joint(4.0));
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0, 0.1);
+  const Eigen::MatrixXd R = Eigen::MatrixXd::Constant(1, 1, 0.01);
+  double worst_moving = 0, sum2 = 0;
+  int n = 0;
+  for (int k = 0; k < 300; ++k) {
+    const double t = k / 50.0;
+    const double truth = t < 1 ? 10.0 : t < 3 ? 10.0 + 0.5 * (t - 1) : 11.0;
+    f.update(t, Eigen::VectorXd::Constant(1, truth + noise(rng)), R);
+    if (t > 1.5 && t < 3) worst_moving = std::max(worst_moving, std::abs(f.position()[0] - truth));
+    if (t > 1.5) sum2 += std::pow(f.position()[0] - truth, 2), ++n;
+  }
+  EXPECT_LT(worst_moving, 0.12);
+  EXPECT_LT(std::sqrt(sum2 / n), 0.05);
+  EXPECT_NEAR(f.velocity()[0], 0.0, 0.2);  // stopped again
+}
+
+TEST(MotionFilter, StartsOverWhenAFrameIsFarOutsideItsPrediction) {
+  MotionFilter f(one_joint(4.0));
+  const Eigen::MatrixXd R = Eigen::MatrixXd::Constant(1, 1, 1e-4);
+  for (int k = 0; k < 50; ++k) f.update(k / 50.0, Eigen::VectorXd::Constant(1, 1.0), R);
+  f.update(1.0, Eigen::VectorXd::Constant(1, 4.0), R);  // a confirmed 3 mm jump
+  EXPECT_EQ(f.restarts(), 1);
+  EXPECT_DOUBLE_EQ(f.position()[0], 4.0);
+}
+
+TEST(MotionFilter, RefusesMeasurementsOfTheWrongSizeOrNotFinite) {
+  EXPECT_THROW(MotionFilter(MotionFilterOptions{}), InvalidInput);
+  MotionFilter f(one_joint(1.0));
+  EXPECT_THROW(f.update(0, Eigen::VectorXd::Zero(2), Eigen::MatrixXd::Identity(2, 2)), InvalidInput);
+  EXPECT_THROW(f.update(0, Eigen::VectorXd::Constant(1, NAN), Eigen::MatrixXd::Identity(1, 1)), InvalidInput);
+  EXPECT_FALSE(f.started());
+}
+
+}  // namespace
+}  // namespace semtwin::live

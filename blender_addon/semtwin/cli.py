@@ -3,8 +3,10 @@
     semtwin build  --setup S --out scene.blend [--joints stage.x=12.5,...]
     semtwin render --setup S --joints stage.x=12.5,stage.tilt=10 --out frame.png
                    [--bit-depth 8|16] [--passes index,position,depth] [--samples N] [--view ir|overview]
-    semtwin map    --setup S --frames DIR_OR_VIDEO --out track.csv [--save-blend out.blend]
-                   [--debug-dir DIR] [--start stage.x=...] [--render-loop N [--settled-takes N]] [--average N]
+    semtwin map    --setup S --frames DIR_OR_VIDEO --out track.csv [--save-blend out.blend] [--start stage.x=...]
+                   [--register] [--smooth]        native references, the live engine (the default)
+    semtwin map    --reference cycles ... [--debug-dir DIR] [--render-loop N [--settled-takes N]] [--average N]
+    semtwin follow --setup S --source SRC [--rate HZ|source|camera|fast] [--duration S] --out track.csv
     semtwin sequence --out-dir DIR [--frames N] [--samples N]   simulated captured frames + truth.csv
     semtwin demo   [--setup S] [--out-dir DIR]
 """
@@ -86,9 +88,24 @@ def cmd_render(args):
     _render(args, rig)
 
 
+# map's options that only the Cycles reference path has: any of them chooses it.
+CYCLES_ONLY = ("render_loop", "settled_takes", "average", "noise_threshold", "per_light", "repeats", "samples",
+               "debug_dir")
+
+
 def cmd_map(args):
     from .blender import track_run
 
+    chosen = [o for o in CYCLES_ONLY if getattr(args, o) != _parser_defaults("map")[o]]
+    if args.reference == "native":
+        if chosen:
+            raise ValueError("--" + chosen[0].replace("_", "-") + " needs Cycles references: add --reference cycles")
+        track_run.run_map_live(args.setup, args.frames, args.out, save_blend=args.save_blend,
+                               start=parse_joint_assignments(args.start), register=args.register, smooth=args.smooth,
+                               say=_say)
+        return
+    if args.smooth:
+        raise ValueError("--smooth is the live engine's motion filter: it needs --reference native")
     if args.settled_takes < 0:
         raise ValueError(f"--settled-takes must be 0 or more, got {args.settled_takes}")
     if args.settled_takes and args.render_loop < 1:
@@ -98,6 +115,18 @@ def cmd_map(args):
                       samples=args.samples, average=args.average, noise_threshold=args.noise_threshold,
                       per_light=args.per_light, repeats=args.repeats, register=args.register,
                       settled_takes=args.settled_takes, say=_say)
+
+
+def cmd_follow(args):
+    from . import live
+
+    live.follow(args.setup, args.source, args.out, rate=args.rate, duration=args.duration,
+                start=parse_joint_assignments(args.start), smooth=not args.no_smooth, say=_say)
+
+
+def _parser_defaults(command):
+    sub = next(a for a in _parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return {a.dest: a.default for a in sub.choices[command]._actions}
 
 
 def stage_trajectory(count, kin):
@@ -399,7 +428,25 @@ def _parser():
                          "the camera, and later frames are corrected by it (semtwin.registration)")
     mp.add_argument("--average", type=int, default=1,
                     help="temporal noise filter: average up to N frames while the scene stays still")
+    mp.add_argument("--reference", choices=("native", "cycles"), default="native",
+                    help="the twin's references: rendered natively beside the mapping (fast, the default) or by "
+                         "Cycles, the mapping waiting for each (slow; --render-loop, --average, --samples ... need it)")
+    mp.add_argument("--smooth", action="store_true",
+                    help="the live engine's motion filter over the frames, taken at the camera's rate")
     mp.set_defaults(run=cmd_map)
+
+    fo = sub.add_parser("follow", help="follow a camera (or a recording replayed as one) live: track.csv as it goes")
+    fo.add_argument("--setup", default=REFERENCE_SETUP)
+    fo.add_argument("--source", required=True,
+                    help="a device number, /dev/videoN, a video file, an image folder or a GStreamer pipeline")
+    fo.add_argument("--rate", default="camera",
+                    help="replay rate of recordings: frames per second, 'source' (a video's own), 'camera' (the "
+                         "set-up's, the default) or 'fast'")
+    fo.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    fo.add_argument("--start", default="", help="the configuration the frames start near (default: home)")
+    fo.add_argument("--no-smooth", action="store_true", help="no motion filter: every frame's own estimate")
+    fo.add_argument("--out", required=True, help="track.csv to write")
+    fo.set_defaults(run=cmd_follow)
 
     sq = sub.add_parser("sequence", help="render a simulated captured sequence through the stage's joints")
     sq.add_argument("--setup", default=REFERENCE_SETUP)

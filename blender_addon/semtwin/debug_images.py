@@ -89,3 +89,26 @@ def write_frame_images(directory, index, frame, result, setup):
     os.makedirs(directory, exist_ok=True)
     cv2.imwrite(os.path.join(directory, f"frame_{index:04d}_correspondences.png"), correspondences(frame, result))
     cv2.imwrite(os.path.join(directory, f"frame_{index:04d}_reprojection.png"), reprojection(frame, result, setup))
+
+
+STATUS_COLOURS = {"tracked": (80, 220, 80), "low_confidence": (0, 200, 255), "lost": (60, 60, 255)}
+
+
+def outline_overlay(frame, outline_px, status, lines=()):
+    """The captured frame (grey) with the twin's marker drawn over it: every box's twelve edges
+    from its eight corners (LiveEngine's outline_px, 8 per box, corner i at x = i & 1, y = i & 2,
+    z = i & 4), coloured by the frame's status, and a few lines of text. BGR uint8."""
+    grey = frame if frame.dtype == np.uint8 else np.clip(frame / (257.0 if frame.dtype == np.uint16 else 1 / 255.0), 0, 255).astype(np.uint8)
+    img = cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR)
+    colour = STATUS_COLOURS.get(status, (255, 255, 255))
+    corners = np.asarray(outline_px, float).reshape(-1, 8, 2)
+    for box in corners:
+        for i in range(8):
+            for bit in (1, 2, 4):
+                j = i | bit
+                if j == i or not np.all(np.isfinite(box[[i, j]])):
+                    continue
+                a, b = (tuple(int(round(v * 4)) for v in box[k]) for k in (i, j))
+                cv2.line(img, a, b, colour, 1, cv2.LINE_AA, shift=2)
+    _legend(img, [(text, colour) for text in lines])
+    return img

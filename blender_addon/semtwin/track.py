@@ -16,6 +16,9 @@ from . import _native
 from .frames import FrameError, frames
 
 CSV_TAIL = ("reprojection_px", "matches", "inliers")
+# Appended after the original columns, which keep their names and order: when the frame arrived,
+# how long it took to map, why it is low-confidence or lost, and each mapped joint's 1 sigma.
+CSV_LIVE = ("time_s", "latency_ms", "message")
 
 
 def marker_mask_from_index_pass(index_path, sidecar):
@@ -98,21 +101,31 @@ class Progress:
 
 
 class TrackWriter:
-    """track.csv: frame,status,<the joints that carry the marker>,reprojection_px,matches,inliers.
-    A lost frame writes no joint values: the twin kept its last good state."""
+    """track.csv: frame,status,<the joints that carry the marker>,reprojection_px,matches,inliers,
+    time_s,latency_ms,message,sigma.<joint>... A lost frame writes no joint values (the twin kept
+    its last good state), and its message says why. Refuses an unwritable path with ValueError."""
 
     def __init__(self, path, joint_names):
         self.joint_names = list(joint_names)
-        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-        self.file = open(path, "w", newline="", encoding="utf-8")
+        try:
+            os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+            self.file = open(path, "w", newline="", encoding="utf-8")
+        except OSError as error:
+            raise ValueError(f"{path}: cannot write the track there ({error.strerror})") from None
         self.csv = csv.writer(self.file)
-        self.csv.writerow(["frame", "status", *self.joint_names, *CSV_TAIL])
+        self.csv.writerow(["frame", "status", *self.joint_names, *CSV_TAIL, *CSV_LIVE,
+                           *(f"sigma.{j}" for j in self.joint_names)])
 
     def write(self, frame, result):
         lost = result["status"] == "lost"
         joints = ["" if lost else f"{result['joints'][j]:.6f}" for j in self.joint_names]
+        sigma = result.get("sigma") or {}
+        sigmas = ["" if lost or j not in sigma else f"{sigma[j]:.6f}" for j in self.joint_names]
+        time_s, latency = result.get("time_s"), result.get("latency_ms")
         self.csv.writerow([frame, result["status"], *joints,
-                           "" if lost else f"{result['reprojection_px']:.4f}", result["matches"], result["inliers"]])
+                           "" if lost else f"{result['reprojection_px']:.4f}", result["matches"], result["inliers"],
+                           "" if time_s is None else f"{time_s:.4f}", "" if latency is None else f"{latency:.2f}",
+                           result.get("message", ""), *sigmas])
         self.file.flush()
 
     def close(self):
@@ -144,7 +157,9 @@ def map_frames(mapper, source, on_result=None, render=None, max_renders=2, avera
     how many frames went in."""
     averager = _native.FrameAverage(max_frames=average, setup=setup) if average > 1 else None
     results = []
+    started = time.perf_counter()
     for index, name, image in frames(source):
+        arrived = time.perf_counter()
         if isinstance(image, FrameError):
             result = lost_result(str(image))
             if averager is not None:
@@ -159,6 +174,8 @@ def map_frames(mapper, source, on_result=None, render=None, max_renders=2, avera
                 result = mapper.process(mapped)
             result["averaged"] = averager.count if averager is not None else 1
         result["name"] = name
+        result["time_s"] = arrived - started
+        result["latency_ms"] = 1000 * (time.perf_counter() - arrived)
         results.append(result)
         if on_result:
             on_result(index, name, None if isinstance(image, FrameError) else image, result)

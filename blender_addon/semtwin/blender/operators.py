@@ -3,9 +3,9 @@
 import os
 
 import bpy
-from bpy.props import IntProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
 
-from . import render
+from . import follow, render
 from . import rig as rig_module
 
 
@@ -29,6 +29,9 @@ class SEMTWIN_OT_build_rig(bpy.types.Operator):
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
         context.scene.semtwin_setup_path = path
+        from . import viewport
+
+        viewport.show_rig(context)
         self.report({"INFO"}, f"semtwin rig built from {os.path.basename(path)}")
         return {"FINISHED"}
 
@@ -109,8 +112,136 @@ class SEMTWIN_OT_look_through_ir_camera(_NeedsRig, bpy.types.Operator):
         return {"FINISHED"}
 
 
+class SemtwinFollowSettings(bpy.types.PropertyGroup):
+    source: StringProperty(name="Source", default="0",
+                           description="A device number (0), /dev/videoN, a video file, an image folder or a "
+                                       "GStreamer pipeline")
+    rate: EnumProperty(name="Replay rate", default="CAMERA",
+                       items=(("SOURCE", "Source's own", "A video's own frame rate (else the camera's)"),
+                              ("CAMERA", "Camera rate", "The set-up's camera rate"),
+                              ("FAST", "As fast as possible", "Every frame as soon as the last is mapped"),
+                              ("CUSTOM", "Custom", "Frames per second below")),
+                       description="How recordings (files, folders) are replayed; live devices deliver at their own")
+    rate_hz: FloatProperty(name="Frames per second", default=25.0, min=0.1, max=1000.0)
+    record: BoolProperty(name="Record", default=False,
+                         description="Keyframe every mapped frame on the rig, at its arrival time")
+    smooth: BoolProperty(name="Motion filter", default=True,
+                         description="Smooth the mapped joints over frames (a Kalman filter on the stage)")
+
+    def rate_value(self):
+        return {"SOURCE": "source", "CAMERA": "camera", "FAST": "fast"}.get(self.rate, self.rate_hz)
+
+
+class SEMTWIN_OT_follow_start(_NeedsRig, bpy.types.Operator):
+    """Follow the camera: the rig moves with every mapped frame (Esc or Stop ends it)"""
+
+    bl_idname = "semtwin.follow_start"
+    bl_label = "Start following"
+
+    TICK_S = 0.02  # 50 Hz: the rig shows the newest result at the camera's rate
+
+    _timer = None
+
+    @classmethod
+    def poll(cls, context):
+        return super().poll(context) and follow.current() is None
+
+    def execute(self, context):
+        settings = context.scene.semtwin_follow
+        source = bpy.path.abspath(settings.source) if settings.source.startswith("//") else settings.source
+        try:
+            follow.start(context.scene, source, rate=settings.rate_value(), record=settings.record,
+                         smooth=settings.smooth)
+        except (ValueError, RuntimeError) as error:
+            self.report({"ERROR"}, str(error))
+            print("semtwin:", error)
+            return {"CANCELLED"}
+        self._timer = context.window_manager.event_timer_add(self.TICK_S, window=context.window)
+        context.window_manager.modal_handler_add(self)
+        self.report({"INFO"}, f"following {source}")
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        session = follow.current()
+        if session is None:  # stopped by the Stop button
+            return self._finish(context, "CANCELLED")
+        if event.type == "ESC":
+            follow.stop()
+            self.report({"INFO"}, "following stopped (Esc)")
+            return self._finish(context, "CANCELLED")
+        if event.type == "TIMER":
+            going = session.tick()
+            for area in context.screen.areas if context.screen else ():
+                if area.type in ("VIEW_3D", "IMAGE_EDITOR"):
+                    area.tag_redraw()
+            if not going:
+                follow.stop()
+                stats = session.stats
+                message = session.error or stats["source_error"] or "the source ended"
+                self.report({"WARNING"} if (session.error or stats["source_error"]) else {"INFO"},
+                            f"following stopped: {message} ({stats['mapped']} frames mapped)")
+                print(f"semtwin: following stopped: {message}")
+                return self._finish(context, "FINISHED")
+        return {"PASS_THROUGH"}
+
+    def _finish(self, context, result):
+        if self._timer is not None:
+            context.window_manager.event_timer_remove(self._timer)
+            self._timer = None
+        return {result}
+
+
+class SEMTWIN_OT_follow_stop(bpy.types.Operator):
+    """Stop following; the rig keeps its last good state"""
+
+    bl_idname = "semtwin.follow_stop"
+    bl_label = "Stop"
+
+    @classmethod
+    def poll(cls, context):
+        return follow.current() is not None
+
+    def execute(self, context):
+        session = follow.stop()
+        if session is not None and session.record:
+            self.report({"INFO"}, f"recorded {session.recorded} keyframes (frames {context.scene.frame_start}-"
+                                  f"{context.scene.frame_end})")
+        return {"FINISHED"}
+
+
+class SEMTWIN_OT_show_live_image(bpy.types.Operator):
+    """Show the captured frame with the twin's marker over it in an Image Editor (a new window if none)"""
+
+    bl_idname = "semtwin.show_live_image"
+    bl_label = "Show live picture"
+
+    def execute(self, context):
+        image = bpy.data.images.get(follow.LIVE_IMAGE)
+        if image is None:
+            self.report({"WARNING"}, "no live picture yet: start following first")
+            return {"CANCELLED"}
+        for area in context.screen.areas:
+            if area.type == "IMAGE_EDITOR":
+                area.spaces.active.image = image
+                return {"FINISHED"}
+        # No Image Editor in this screen: split the largest 3D viewport.
+        views = [a for a in context.screen.areas if a.type == "VIEW_3D"]
+        if not views:
+            self.report({"WARNING"}, "no 3D viewport to split for the picture")
+            return {"CANCELLED"}
+        area = max(views, key=lambda a: a.width * a.height)
+        with context.temp_override(area=area):
+            bpy.ops.screen.area_split(direction="VERTICAL", factor=0.5)
+        new = [a for a in context.screen.areas if a.type == "VIEW_3D" and a != area and a.x > area.x - 1]
+        target = max(new, key=lambda a: a.x) if new else area
+        target.type = "IMAGE_EDITOR"
+        target.spaces.active.image = image
+        return {"FINISHED"}
+
+
 CLASSES = (SEMTWIN_OT_build_rig, SEMTWIN_OT_home, SEMTWIN_OT_set_joints, SEMTWIN_OT_render_ir,
-           SEMTWIN_OT_look_through_ir_camera)
+           SEMTWIN_OT_look_through_ir_camera, SemtwinFollowSettings, SEMTWIN_OT_follow_start, SEMTWIN_OT_follow_stop,
+           SEMTWIN_OT_show_live_image)
 
 
 def register():
@@ -118,6 +249,7 @@ def register():
         name="Set-up", subtype="FILE_PATH", description="Set-up description (JSON) the rig is built from")
     for cls in CLASSES:
         bpy.utils.register_class(cls)
+    bpy.types.Scene.semtwin_follow = PointerProperty(type=SemtwinFollowSettings)
     from . import limits_handler
 
     limits_handler.register()
@@ -127,6 +259,8 @@ def unregister():
     from . import limits_handler
 
     limits_handler.unregister()
+    follow.stop()
+    del bpy.types.Scene.semtwin_follow
     for cls in reversed(CLASSES):
         bpy.utils.unregister_class(cls)
     del bpy.types.Scene.semtwin_setup_path

@@ -116,7 +116,45 @@ class SEMTWIN_PT_sensors(_RigPanel, bpy.types.Panel):
                 col.label(text=str(error), icon="ERROR")
 
 
-CLASSES = (SEMTWIN_PT_main, SEMTWIN_PT_joints, SEMTWIN_PT_camera, SEMTWIN_PT_sensors)
+class SEMTWIN_PT_follow(_RigPanel, bpy.types.Panel):
+    bl_idname = "SEMTWIN_PT_follow"
+    bl_label = "Follow camera"
+
+    def draw(self, context):
+        from . import follow
+
+        layout = self.layout
+        settings = context.scene.semtwin_follow
+        session = follow.current()
+        col = layout.column()
+        col.enabled = session is None
+        col.prop(settings, "source")
+        row = col.row(align=True)
+        row.prop(settings, "rate", text="Replay")
+        if settings.rate == "CUSTOM":
+            row.prop(settings, "rate_hz", text="Hz")
+        row = col.row(align=True)
+        row.prop(settings, "record")
+        row.prop(settings, "smooth")
+        row = layout.row(align=True)
+        row.scale_y = 1.3
+        if session is None:
+            row.operator("semtwin.follow_start", icon="PLAY")
+        else:
+            row.operator("semtwin.follow_stop", icon="PAUSE")
+        row.operator("semtwin.show_live_image", text="", icon="IMAGE_DATA")
+        shown = session or follow.last()
+        if shown is None:
+            return
+        box = layout.box()
+        col = box.column(align=True)
+        for text, icon in shown.status_lines():
+            line = col.row()
+            line.alert = icon == "ERROR"
+            line.label(text=text, icon=icon)
+
+
+CLASSES = (SEMTWIN_PT_main, SEMTWIN_PT_joints, SEMTWIN_PT_camera, SEMTWIN_PT_follow, SEMTWIN_PT_sensors)
 
 
 def register():

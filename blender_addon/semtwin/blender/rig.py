@@ -320,6 +320,10 @@ def build_rig(setup_path, scene=None):
         obj.pass_index = index + 1  # the object-index pass tells bodies apart
         obj["semtwin_body"] = body.name
         obj["semtwin_role"] = body.role
+        if body.role == "chamber":
+            # The walls enclose everything: drawn as edges in the viewport so that the stage and
+            # the manipulators show, rendered solid (the IR camera sees them).
+            obj.display_type = "WIRE"
         collection.objects.link(obj)
         body_objects[body.name] = obj
     _place(body_objects["chamber"], rig, np.eye(4))

@@ -10,7 +10,7 @@ import bpy
 import cv2
 import numpy as np
 
-from .. import _native, debug_images, track
+from .. import _native, debug_images, live, track
 from ..registration import CameraRegistration
 from . import render as render_module
 from . import rig as rig_module
@@ -90,6 +90,47 @@ def _drift(kin, a, b):
     r = pa[:3, :3].T @ pb[:3, :3]
     angle = np.degrees(np.arccos(np.clip((np.trace(r) - 1) / 2, -1, 1)))
     return np.linalg.norm(pa[:3, 3] - pb[:3, 3]), angle
+
+
+def run_map_live(setup_path, source, out_csv, save_blend=None, start=None, register=False, smooth=False, say=print):
+    """`semtwin map` on the live engine: every frame mapped in order (lossless), references
+    rendered natively where the twin has moved (no Cycles), the rig written and keyframed as
+    run_map does. smooth: the motion filter, taking the frames as the camera's rate delivers them."""
+    rig = rig_module.build_rig(setup_path)
+    if start:
+        rig_module.set_joints(rig, start)
+    setup, kin = rig_module.setup_of(rig)
+    start_joints = rig_module.joint_values(rig)
+    solved = kin.joints_moving("marker")
+    state = {}
+
+    def on_result(r):
+        index = r["frame"]
+        if register and r["status"] != "lost":
+            if "registration" not in state:
+                state["registration"] = CameraRegistration.at_known_configuration(kin, start_joints, r["camera_from_marker"])
+                dx, dy, dz = state["registration"].offset_mm * 1000
+                say(f"frame {index} ({r['name']}): camera registered at the start configuration: the correction "
+                    f"moves the marker ({dx:+.1f}, {dy:+.1f}, {dz:+.1f}) um in the camera frame")
+            r["joints"] = dict(r["joints"], **state["registration"].joints(r["camera_from_marker"], seed=r["joints"]))
+        if r["status"] != "lost":
+            rig_module.set_joints(rig, {j: r["joints"][j] for j in solved}, limit_motion=False)
+            for a, b, depth in rig_module.collisions(rig):
+                say(f"frame {index} ({r['name']}): flagged: the mapped configuration puts {a} {depth:.3f} mm into {b}")
+            if save_blend:
+                for j in solved:
+                    rig.keyframe_insert(data_path=f'["{j}"]', frame=index + 1)
+        elif r.get("message"):
+            say(f"frame {index} ({r['name']}): lost: {r['message']}")
+
+    results, stats = live.follow(setup_path, source, out_csv, rate="fast", start=start_joints, smooth=smooth,
+                                 lossless=True, on_result=on_result, say=say)
+    if save_blend:
+        scene = bpy.context.scene
+        scene.frame_start, scene.frame_end = 1, max(1, len(results))
+        bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(save_blend), check_existing=False)
+        say(f"scene with keyframes: {os.path.abspath(save_blend)}")
+    return results
 
 
 def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=None, render_loop=0,

@@ -1,0 +1,187 @@
+"""Follow camera: the rig moves with every frame the live engine maps, while Blender stays
+responsive. The engine (semtwin.LiveEngine) captures, maps and renders its references on threads
+of its own; this module only applies its newest result to the rig on a timer tick, records
+keyframes, and keeps a picture of the frame with the twin's marker drawn over it. The operators
+and the panel (operators.py, panels.py) are thin wrappers over FollowSession."""
+
+import time
+
+import bpy
+import numpy as np
+
+from .. import _native, debug_images, live
+from . import rig as rig_module
+
+LIVE_IMAGE = "semtwin live"
+IMAGE_PERIOD_S = 0.1  # the live picture is redrawn at 10 Hz: the rig itself moves every tick
+TIME_PROPERTY = "semtwin_time_s"  # keyframed with the joints when recording: the frame's arrival
+
+
+class FollowSession:
+    """One run of following a source. start() raises ValueError for a bad source or set-up;
+    tick() never raises (a failure stops the session and says why in `error`)."""
+
+    def __init__(self, scene, source, rate="camera", record=False, smooth=True):
+        self.scene = scene
+        self.rig = rig_module.find_rig(scene)
+        if self.rig is None:
+            raise ValueError("build the rig first: there is no semtwin rig in this scene")
+        if not source:
+            raise ValueError("choose a source: a device number, /dev/videoN, a video file, an image folder or a pipeline")
+        self.setup, self.kin = rig_module.setup_of(self.rig)
+        self.solved = self.kin.joints_moving("marker")
+        self.units = {j.name: j.unit for j in self.setup.joints}
+        self.record, self.source = record, source
+        start = {j: v for j, v in rig_module.joint_values(self.rig).items() if j in self.solved}
+        self.engine = live.open_engine(self.setup, start, rate, smooth=smooth)
+        self.engine.start(source)
+        self.started = time.perf_counter()
+        self.last_sequence = 0
+        self.latest = None
+        self.flagged = []
+        self.error = None
+        self.ticks = []  # perf_counter of every tick: the main thread's responsiveness
+        self.recorded = 0
+        self.image_at = 0.0
+        self.frame_offset = scene.frame_current
+        self.last_frame = None
+
+    @property
+    def running(self):
+        return self.engine is not None and self.engine.running
+
+    def tick(self):
+        """Applies the newest mapped frame to the rig (a lost frame moves nothing), records, and
+        returns False once the source has ended."""
+        now = time.perf_counter()
+        self.ticks.append(now)
+        try:
+            if self.record:
+                for r in self.engine.drain():
+                    self._keyframe(r)
+            r = self.engine.latest(self.last_sequence)
+            if r is not None:
+                self.last_sequence = r["sequence"]
+                self.latest = r
+                if r["status"] != "lost":
+                    # What the camera saw is written as it is; a collision is flagged, never hidden.
+                    rig_module.set_joints(self.rig, {j: r["joints"][j] for j in self.solved}, limit_motion=False)
+                    self.flagged = rig_module.collisions(self.rig)
+            if now - self.image_at >= IMAGE_PERIOD_S and self.latest is not None:
+                self.image_at = now
+                self._update_image()
+        except Exception as error:  # a timer must never take Blender down
+            self.error = f"following stopped: {error}"
+            self.stop()
+            return False
+        return self.engine.running
+
+    def _keyframe(self, r):
+        if r["status"] == "lost":
+            return
+        frame = self.frame_offset + int(round(r["time_s"] * self.scene.render.fps / self.scene.render.fps_base))
+        for j in self.solved:
+            self.rig[j] = r["joints"][j]
+            self.rig.keyframe_insert(data_path=f'["{j}"]', frame=frame)
+        self.rig[TIME_PROPERTY] = r["time_s"]
+        self.rig.keyframe_insert(data_path=f'["{TIME_PROPERTY}"]', frame=frame)
+        self.recorded += 1
+        self.last_frame = frame
+
+    def _update_image(self):
+        """The newest mapped frame with the twin's marker at its newest estimate drawn over it."""
+        r = self.latest
+        w, h = self.setup.camera.width, self.setup.camera.height
+        frame = self.last_frame_image(r)
+        lines = [f"{r['status']}  {r['reprojection_px']:.2f} px" if r["status"] != "lost" else "lost",
+                 (r["message"] or "")[:60]]
+        bgr = debug_images.outline_overlay(frame, r["outline_px"], r["status"], lines)
+        rgba = np.ones((h, w, 4), np.float32)
+        rgba[..., :3] = bgr[::-1, :, ::-1] / 255.0  # Blender's images start at the bottom row, in RGB
+        image = bpy.data.images.get(LIVE_IMAGE)
+        if image is None or tuple(image.size) != (w, h):
+            if image is not None:
+                bpy.data.images.remove(image)
+            image = bpy.data.images.new(LIVE_IMAGE, w, h, alpha=False, float_buffer=False)
+        image.pixels.foreach_set(rgba.ravel())
+        image.update()
+
+    def last_frame_image(self, r):
+        frame = self.engine.latest_frame()
+        if frame is None:
+            frame = np.zeros((self.setup.camera.height, self.setup.camera.width), np.uint8)
+        return frame
+
+    def stop(self):
+        if self.engine is None:
+            return
+        self.engine.stop()
+        if self.record:
+            for r in self.engine.drain():
+                self._keyframe(r)
+            if self.last_frame is not None:
+                self.scene.frame_start, self.scene.frame_end = self.frame_offset, self.last_frame
+        self.stats = self.engine.stats()
+
+    def status_lines(self):
+        """What the panel shows: status and reason, reprojection, rate, latency, drops, 1 sigma."""
+        stats = self.engine.stats()
+        lines = []
+        r = self.latest
+        if r is None:
+            lines.append(("waiting for the first frame", "TIME"))
+        else:
+            icon = {"tracked": "CHECKMARK", "low_confidence": "QUESTION", "lost": "ERROR"}[r["status"]]
+            lines.append((r["status"].replace("_", " ") + (f": {r['message']}" if r["message"] else ""), icon))
+            if r["status"] != "lost":
+                lines.append((f"reprojection {r['reprojection_px']:.2f} px, {r['inliers']} inliers", "NONE"))
+        lines.append((f"{stats['rate_hz']:.1f} Hz, latency p50 {stats['latency_p50_ms']:.0f} ms, "
+                      f"p99 {stats['latency_p99_ms']:.0f} ms", "NONE"))
+        lines.append((f"{stats['mapped']} mapped, {stats['dropped']} dropped, {stats['lost']} lost, "
+                      f"{stats['references']} references", "NONE"))
+        if r is not None and r["status"] != "lost":
+            for j in self.solved:
+                unit = self.units.get(j, "")
+                lines.append((f"{j} = {r['joints'][j]:.3f} ± {r['sigma'][j]:.3f} {unit}", "NONE"))
+        for a, b, depth in self.flagged[:3]:
+            lines.append((f"flagged: {a} {depth:.3f} mm into {b}", "ERROR"))
+        if stats["source_error"]:
+            lines.append((stats["source_error"], "ERROR"))
+        if self.error:
+            lines.append((self.error, "ERROR"))
+        if self.record:
+            lines.append((f"recording: {self.recorded} keyframes", "REC"))
+        return lines
+
+    def largest_tick_gap_s(self):
+        gaps = np.diff(self.ticks) if len(self.ticks) > 1 else np.array([0.0])
+        return float(gaps.max())
+
+
+_current = {"session": None, "last": None}
+
+
+def current():
+    """The running session, or None."""
+    return _current["session"]
+
+
+def last():
+    """The last session, running or stopped (its figures stay for the panel)."""
+    return _current["last"]
+
+
+def start(scene, source, rate="camera", record=False, smooth=True):
+    if _current["session"] is not None:
+        raise ValueError("already following: stop first")
+    session = FollowSession(scene, source, rate=rate, record=record, smooth=smooth)
+    _current["session"] = _current["last"] = session
+    return session
+
+
+def stop():
+    session = _current["session"]
+    _current["session"] = None
+    if session is not None:
+        session.stop()
+    return session

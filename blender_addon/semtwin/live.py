@@ -1,0 +1,86 @@
+"""Following a camera: the live engine (semtwin.LiveEngine: capture, mapping and the native
+reference renderer on threads of their own) driven from Python without Blender. `semtwin follow`
+and `semtwin map` run on it; the Blender add-on's Follow camera panel polls the same engine from
+a timer (semtwin.blender.follow)."""
+
+import os
+import time
+
+from . import _native, track
+
+# What `--rate` may say besides a number: the recording's own rate (a video's; else the set-up's
+# camera rate), the set-up's camera rate, or as fast as the mapper takes the frames.
+RATE_NAMES = {"source": -1.0, "fast": 0.0}
+
+
+def replay_rate(rate, setup):
+    """The engine's replay_rate_hz for a rate given as a number (Hz), "source", "camera" or "fast"."""
+    if rate is None or rate == "camera":
+        return float(setup.camera.frame_rate_hz)
+    if isinstance(rate, str):
+        if rate in RATE_NAMES:
+            return RATE_NAMES[rate]
+        try:
+            rate = float(rate)
+        except ValueError:
+            raise ValueError(f"rate {rate!r}: give frames per second, 'source', 'camera' or 'fast'") from None
+    if not rate >= 0 or rate == float("inf"):
+        raise ValueError(f"rate {rate!r}: must be 0 (as fast as possible) or more frames per second")
+    return float(rate)
+
+
+def open_engine(setup, start=None, rate=None, lossless=False, smooth=True):
+    """A LiveEngine for `setup` (a Setup or a path) whose frames begin near `start` ({joint: value})."""
+    if isinstance(setup, str):
+        setup = _native.load_setup(setup)
+    return _native.LiveEngine(setup, start or {}, replay_rate_hz=replay_rate(rate, setup), lossless=lossless,
+                              filter=smooth)
+
+
+def follow(setup_path, source, out_csv, rate=None, duration=None, start=None, smooth=True, lossless=False,
+           on_result=None, say=print, progress=True):
+    """Follows `source` (a device, /dev/videoN, a video, an image folder or a pipeline) and writes
+    every mapped frame to out_csv. Stops at the source's end or after `duration` seconds. Returns
+    (results, stats). Bad sources raise ValueError before anything is written."""
+    if duration is not None and not duration > 0:
+        raise ValueError(f"duration {duration!r}: must be a positive number of seconds")
+    setup = _native.load_setup(setup_path)
+    engine = open_engine(setup, start, rate, lossless, smooth)
+    writer = track.TrackWriter(out_csv, engine.solved_joints)
+    bar = track.Progress() if progress else None
+    results = []
+    try:
+        engine.start(source)
+        began = time.perf_counter()
+        while True:
+            done = not engine.running
+            for r in engine.drain():
+                writer.write(r["frame"], r)
+                results.append(r)
+                if on_result:
+                    on_result(r)
+                if bar:
+                    bar.update(len(results), r["status"])
+            if done or (duration is not None and time.perf_counter() - began >= duration):
+                break
+            time.sleep(0.01)
+    finally:
+        engine.stop()
+        for r in engine.drain():
+            writer.write(r["frame"], r)
+            results.append(r)
+        writer.close()
+        if bar:
+            bar.close()
+    stats = engine.stats()
+    if stats["source_error"]:
+        say(f"source: {stats['source_error']}")
+    say(summary(results, stats))
+    say(f"track: {os.path.abspath(out_csv)}")
+    return results, stats
+
+
+def summary(results, stats):
+    return (track.summary_line(results) + f"; {stats['received']} received, {stats['dropped']} dropped, "
+            f"{stats['references']} references rendered natively, latency p50 {stats['latency_p50_ms']:.1f} ms, "
+            f"p99 {stats['latency_p99_ms']:.1f} ms")

@@ -1,0 +1,197 @@
+"""The Follow camera panel in a real Blender window (run under Xvfb by tests/ui/run): builds the rig
+and follows a replayed recording through the operators' own buttons (bpy.ops), while a timer
+measures how regularly Blender's main thread ticks. Checks that the rig ended within tolerance of
+the truth, that the main thread never stalled (largest gap between ticks under 40 ms: at least
+25 Hz), that a bad source is refused with a message and leaves the rig alone; saves screenshots.
+
+    xvfb-run -a -s "-screen 0 1600x1000x24" blender --factory-startup -noaudio --python-exit-code 1 \\
+        --python tests/ui/follow_in_a_window.py -- OUT_DIR
+
+Exits 0 when every check passed, 1 otherwise (it prints which)."""
+
+import json
+import os
+import sys
+import time
+import traceback
+
+import bpy
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(ROOT, "blender_addon"))
+
+import numpy as np  # noqa: E402
+
+import semtwin  # noqa: E402
+from semtwin import trajectories  # noqa: E402
+from semtwin.blender import follow  # noqa: E402
+from semtwin.blender import rig as rig_module  # noqa: E402
+
+OUT = sys.argv[sys.argv.index("--") + 1] if "--" in sys.argv else "/tmp/semtwin_ui"
+REPLAY = os.path.join(ROOT, "tests", "data", "live_replay")
+SETUP = os.path.join(ROOT, "scenes", "hitachi_s4500.json")
+RATE_HZ = 25.0  # the recording's own rate (tests/data/live_replay/README.md)
+TOLERANCE_MM, TOLERANCE_DEG = 0.4, 0.6  # a single noisy frame's error, several sigma (docs/live.md)
+MAX_TICK_GAP_S = 0.040
+
+checks = []
+ticks = []
+
+
+def check(ok, what):
+    checks.append((bool(ok), what))
+    print(("PASS " if ok else "FAIL ") + what, flush=True)
+
+
+def screenshot(name):
+    path = os.path.join(OUT, name)
+    window = bpy.context.window_manager.windows[0]
+    with bpy.context.temp_override(window=window, screen=window.screen, area=window.screen.areas[0]):
+        bpy.ops.screen.screenshot(filepath=path)
+    return path
+
+
+def context_3d():
+    window = bpy.context.window_manager.windows[0]
+    area = next(a for a in window.screen.areas if a.type == "VIEW_3D")
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    return dict(window=window, screen=window.screen, area=area, region=region)
+
+
+def heartbeat():
+    ticks.append(time.perf_counter())
+    return 0.005 if steps else None
+
+
+def finish(code):
+    with open(os.path.join(OUT, "ui_result.json"), "w", encoding="utf-8") as f:
+        json.dump({"checks": checks, "largest_tick_gap_s": state.get("gap")}, f, indent=1)
+    print(f"ui test: {sum(ok for ok, _ in checks)} passed, {sum(not ok for ok, _ in checks)} failed", flush=True)
+    os._exit(code)
+
+
+state = {}
+
+
+def step_build():
+    bpy.context.scene.semtwin_setup_path = SETUP
+    with bpy.context.temp_override(**context_3d()):
+        result = bpy.ops.semtwin.build_rig()
+    check(result == {"FINISHED"}, "Build rig through its operator")
+    for area in bpy.context.window_manager.windows[0].screen.areas:  # the sidebar, on the semtwin tab
+        if area.type == "VIEW_3D":
+            area.spaces.active.show_region_ui = True
+            for region in area.regions:
+                if region.type == "UI":
+                    region.active_panel_category = "semtwin"
+    return 1.0
+
+
+def step_shot_rig():
+    check(os.path.exists(screenshot("rig_built.png")), "screenshot of the built rig")
+    return 0.1
+
+
+def step_bad_source():
+    scene = bpy.context.scene
+    rig = rig_module.find_rig(scene)
+    before = rig_module.joint_values(rig)
+    scene.semtwin_follow.source = "/nonexistent/recording"
+    with bpy.context.temp_override(**context_3d()):
+        try:
+            result = bpy.ops.semtwin.follow_start()
+        except RuntimeError as error:  # the operator's report, raised by bpy.ops in scripts
+            result = {"CANCELLED"}
+            state["bad_message"] = str(error)
+    check(result == {"CANCELLED"} and "no such file" in state.get("bad_message", ""),
+          f"a missing source is refused with a message ({state.get('bad_message', '').strip()[:80]})")
+    check(rig_module.joint_values(rig) == before and follow.current() is None, "the rig is left as it was")
+    return 0.1
+
+
+def step_start():
+    scene = bpy.context.scene
+    settings = scene.semtwin_follow
+    settings.source = REPLAY
+    settings.rate = "CUSTOM"
+    settings.rate_hz = RATE_HZ
+    settings.record = True
+    with bpy.context.temp_override(**context_3d()):
+        result = bpy.ops.semtwin.follow_start("INVOKE_DEFAULT")
+    check(result == {"RUNNING_MODAL"}, "Start following through its operator")
+    state["started"] = time.perf_counter()
+    state["ticks_from"] = len(ticks)
+    return 1.0
+
+
+def step_show_picture():
+    with bpy.context.temp_override(**context_3d()):
+        result = bpy.ops.semtwin.show_live_image()
+    check(result == {"FINISHED"}, "the live picture shown in an Image Editor")
+    return 0.8
+
+
+def step_shot_following():
+    session = follow.current()
+    check(session is not None and session.latest is not None, "following: results arrive while the UI runs")
+    screenshot("following.png")
+    return 0.2
+
+
+def step_wait_end():
+    if follow.current() is not None and time.perf_counter() - state["started"] < 60:
+        return 0.2
+    session = follow.last()
+    gaps = np.diff(ticks[state["ticks_from"]:])
+    state["gap"] = float(gaps.max()) if len(gaps) else None
+    check(state["gap"] is not None and state["gap"] < MAX_TICK_GAP_S,
+          f"the main thread kept ticking: largest gap {1000 * (state['gap'] or 0):.1f} ms "
+          f"(< {1000 * MAX_TICK_GAP_S:.0f} ms, >= 25 Hz)")
+    check(session is not None and session.largest_tick_gap_s() < 2.5 / RATE_HZ + 0.02,
+          f"the follow timer kept its rate: largest gap {1000 * session.largest_tick_gap_s():.1f} ms")
+    stats = session.stats
+    _, truth = trajectories.read_truth(os.path.join(REPLAY, "truth.csv"))
+    n = len(next(iter(truth.values())))
+    check(stats["received"] == n and stats["mapped"] + stats["dropped"] == n,
+          f"every frame accounted for: {stats['received']} received, {stats['mapped']} mapped, "
+          f"{stats['dropped']} dropped of {n}")
+    check(stats["mapped"] >= 0.9 * n and stats["lost"] == 0, f"{stats['mapped']} mapped, {stats['lost']} lost")
+    rig = rig_module.find_rig(bpy.context.scene)
+    q = rig_module.joint_values(rig)
+    last = {j: float(v[-1]) for j, v in truth.items()}
+    worst_mm = max(abs(q[j] - last[j]) for j in last if j in ("stage.x", "stage.y", "stage.z"))
+    worst_deg = max(abs((q[j] - last[j] + 180) % 360 - 180) for j in last if j in ("stage.rz", "stage.tilt"))
+    check(worst_mm < TOLERANCE_MM and worst_deg < TOLERANCE_DEG,
+          f"the rig ended at the truth within {worst_mm:.3f} mm and {worst_deg:.3f} deg")
+    check(session.recorded >= 0.9 * n, f"recorded {session.recorded} keyframes")
+    screenshot("stopped.png")
+    return 0.1
+
+
+def step_done():
+    finish(0 if all(ok for ok, _ in checks) else 1)
+
+
+steps = [step_build, step_shot_rig, step_bad_source, step_start, step_show_picture, step_shot_following,
+         step_wait_end, step_done]
+
+
+def run_steps():
+    try:
+        step = steps[0]
+        delay = step()
+        if step is step_wait_end and delay == 0.2 and follow.current() is not None:
+            return delay  # not done yet: the same step again
+        steps.pop(0)
+        return delay if steps else None
+    except Exception:
+        traceback.print_exc()
+        check(False, "the UI script raised")
+        finish(1)
+
+
+os.makedirs(OUT, exist_ok=True)
+if not hasattr(bpy.types.Scene, "semtwin_follow"):
+    semtwin.register()  # the add-on from the tree (--factory-startup enables none)
+bpy.app.timers.register(heartbeat, first_interval=0.5)
+bpy.app.timers.register(run_steps, first_interval=1.5)

@@ -5,15 +5,19 @@ target_compile_options(semtwin_core PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(semtwin_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} OpenImageIO::OpenImageIO
                                           nlohmann_json::nlohmann_json)
 
-# semtwin_add_test(<name> <source>...): a GoogleTest binary registered with CTest. Tests find the
-# project's data through SEMTWIN_SOURCE_DIR.
+# Tests and benchmarks find the project's files through SEMTWIN_SOURCE_DIR and the test data
+# (tests/data: images and ground truth, all in the repository) through SEMTWIN_TEST_DATA_DIR.
+set(SEMTWIN_DATA_DEFINITIONS SEMTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             SEMTWIN_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+
+# semtwin_add_test(<name> <source>...): a GoogleTest binary registered with CTest.
 function(semtwin_add_test name)
   if(NOT SEMTWIN_BUILD_TESTS)
     return()
   endif()
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE semtwin_core GTest::gtest GTest::gtest_main)
-  target_compile_definitions(${name} PRIVATE SEMTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_definitions(${name} PRIVATE ${SEMTWIN_DATA_DEFINITIONS})
   add_test(NAME ${name} COMMAND ${name})
 endfunction()
 
@@ -24,7 +28,7 @@ function(semtwin_add_benchmark name)
   endif()
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE semtwin_core benchmark::benchmark)
-  target_compile_definitions(${name} PRIVATE SEMTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_definitions(${name} PRIVATE ${SEMTWIN_DATA_DEFINITIONS})
 endfunction()
 
 foreach(area core image features geometry setup kinematics collision sensor mapping)

@@ -6,8 +6,8 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(ROOT, "blender_addon"))
 
-# Shared test data lives beside the project: ../shared/data from the project root.
-DATA = os.path.join(os.path.dirname(ROOT), "shared", "data")
+# Test data (images and ground truth) is in the repository: tests/data (see its README.md).
+DATA = os.path.join(ROOT, "tests", "data")
 OPENCV_DATA = "/usr/share/doc/opencv-doc/examples/data"
 
 # OpenCV reads EXR (the render passes) only when asked to, before its first EXR read.

@@ -12,9 +12,9 @@ from conftest import DATA
 
 @pytest.fixture(scope="module")
 def boat():
-    image = cv2.imread(os.path.join(DATA, "oxford", "boat", "img1.png"), cv2.IMREAD_GRAYSCALE)
-    if image is None:
-        pytest.skip("Oxford boat sequence not found")
+    path = os.path.join(DATA, "oxford", "boat", "img1.png")
+    image = cv2.imread(path, cv2.IMREAD_GRAYSCALE)
+    assert image is not None, "test data missing: " + path
     return image.astype(np.float32)
 
 

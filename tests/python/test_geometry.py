@@ -138,8 +138,6 @@ def _sift_pair(seq, j):
 # benchmark measured (docs/geometry.md), and at most OpenCV USAC's error plus a margin.
 @pytest.mark.parametrize("seq,j,bound", [("boat", 2, 0.4), ("bikes", 3, 0.8), ("leuven", 4, 0.5), ("ubc", 3, 0.1), ("graf", 2, 1.2)])
 def test_oxford_pairs_against_the_true_homography(seq, j, bound):
-    if not os.path.isdir(os.path.join(DATA, "oxford", seq)):
-        pytest.skip("Oxford data missing")
     src, dst, Ht, grid = _sift_pair(seq, j)
     H, mask = semtwin.find_homography(src, dst, threshold_px=3.0)
     err = np.linalg.norm(apply_h(H, grid) - apply_h(Ht, grid), axis=1).mean()
@@ -312,7 +310,6 @@ def _franka_pose(path):
     return R, np.array(v[:3]) * 1000.0  # m -> mm
 
 
-@pytest.mark.skipif(not os.path.isdir(HANDEYE), reason="ViSP hand-eye data missing")
 def test_hand_eye_consistency_on_real_images():
     K = np.array([[607.5931, 0, 323.4628], [0, 607.5750, 243.2553], [0, 0, 1]])
     X = np.array([[c * 23.6, r * 23.6, 0.0] for r in range(6) for c in range(9)])

@@ -13,7 +13,7 @@ namespace semtwin {
 namespace {
 
 GrayImage oxford(const char* name) {
-  return read_gray_image(std::string(SEMTWIN_SOURCE_DIR "/../shared/data/oxford/") + name);
+  return read_gray_image(std::string(SEMTWIN_TEST_DATA_DIR "/oxford/") + name);
 }
 
 // The descriptor written the slow way: every cell's pixels visited one by one, the responses and

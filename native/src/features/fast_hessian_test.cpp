@@ -130,7 +130,7 @@ TEST(FastHessian, BrightBlobHasNegativeLaplacian) {
 }
 
 GrayImage oxford(const char* name) {
-  return read_gray_image(std::string(SEMTWIN_SOURCE_DIR "/../shared/data/oxford/") + name);
+  return read_gray_image(std::string(SEMTWIN_TEST_DATA_DIR "/oxford/") + name);
 }
 
 TEST(FastHessian, RoiGivesExactlyTheFullImageFeaturesInside) {

@@ -10,7 +10,7 @@ namespace semtwin {
 namespace {
 
 GrayImage oxford(const char* name) {
-  return read_gray_image(std::string(SEMTWIN_SOURCE_DIR "/../shared/data/oxford/") + name);
+  return read_gray_image(std::string(SEMTWIN_TEST_DATA_DIR "/oxford/") + name);
 }
 
 // Turned a quarter clockwise on screen: pixel (x, y) goes to (h - 1 - y, x), a direction's angle

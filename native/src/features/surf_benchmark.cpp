@@ -15,20 +15,20 @@ namespace semtwin {
 namespace {
 
 const GrayImage& graf() {
-  static const GrayImage image = read_gray_image(SEMTWIN_SOURCE_DIR "/../shared/data/oxford/graf/img1.png");
+  static const GrayImage image = read_gray_image(SEMTWIN_TEST_DATA_DIR "/oxford/graf/img1.png");
   return image;
 }
 
 // A marker render (tests/data/README.md): the IR camera's 604 x 576 view of the home configuration.
 const GrayImage& marker_render() {
-  static const GrayImage image = read_gray_image(SEMTWIN_SOURCE_DIR "/tests/data/marker_render_604x576.png");
+  static const GrayImage image = read_gray_image(SEMTWIN_TEST_DATA_DIR "/marker_render_604x576.png");
   return image;
 }
 
 // A 604 x 576 crop of boat img1: the render's size, but a textured scene (about 3400 features).
 const GrayImage& boat_crop() {
   static const GrayImage image = [] {
-    GrayImage boat = read_gray_image(SEMTWIN_SOURCE_DIR "/../shared/data/oxford/boat/img1.png");
+    GrayImage boat = read_gray_image(SEMTWIN_TEST_DATA_DIR "/oxford/boat/img1.png");
     GrayImage crop(604, 576);
     for (int y = 0; y < 576; ++y)
       for (int x = 0; x < 604; ++x) crop.at(x, y) = boat.at(x + 123, y + 52);
@@ -75,7 +75,7 @@ const std::pair<SurfFeatures, SurfFeatures>& sets3000() {
     o.hessian_threshold = 8;  // Bay's 4 layers, about 5300 features (as before); the 3000 strongest are kept
     SurfFeatures a = detect_and_describe(graf(), o);
     SurfFeatures b = detect_and_describe(
-        read_gray_image(SEMTWIN_SOURCE_DIR "/../shared/data/oxford/graf/img2.png"), o);
+        read_gray_image(SEMTWIN_TEST_DATA_DIR "/oxford/graf/img2.png"), o);
     a.features.resize(3000);
     a.descriptors.conservativeResize(3000, Eigen::NoChange);
     b.features.resize(3000);

@@ -26,7 +26,7 @@ GrayImage from_mat(const cv::Mat& m) {
 }
 
 const GrayImage& boat() {
-  static const GrayImage image = read_gray_image(SEMTWIN_SOURCE_DIR "/../shared/data/oxford/boat/img1.png");
+  static const GrayImage image = read_gray_image(SEMTWIN_TEST_DATA_DIR "/oxford/boat/img1.png");
   return image;
 }
 

@@ -16,7 +16,7 @@
 namespace semtwin {
 namespace {
 
-std::string data(const std::string& name) { return std::string(SEMTWIN_SOURCE_DIR "/../shared/data/oxford/") + name; }
+std::string data(const std::string& name) { return std::string(SEMTWIN_TEST_DATA_DIR "/oxford/") + name; }
 
 struct Pair {
   const char* sequence;

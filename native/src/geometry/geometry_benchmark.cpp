@@ -38,7 +38,7 @@ namespace gt = semtwin::geometry::testing;
 
 namespace {
 
-const std::string kData = std::string(SEMTWIN_SOURCE_DIR) + "/../shared/data";
+const std::string kData = std::string(SEMTWIN_TEST_DATA_DIR);
 
 double median(std::vector<double> v) {
   if (v.empty()) return NAN;

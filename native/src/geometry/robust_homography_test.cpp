@@ -141,7 +141,7 @@ struct OxfordPair {
 
 OxfordPair oxford_pair(const std::string& seq, int j) {
   OxfordPair p;
-  const std::string dir = std::string(SEMTWIN_SOURCE_DIR) + "/../shared/data/oxford/" + seq;
+  const std::string dir = std::string(SEMTWIN_TEST_DATA_DIR) + "/oxford/" + seq;
   const cv::Mat im1 = cv::imread(dir + "/img1.png", cv::IMREAD_GRAYSCALE);
   const cv::Mat imj = cv::imread(dir + "/img" + std::to_string(j) + ".png", cv::IMREAD_GRAYSCALE);
   std::ifstream f(dir + "/H1to" + std::to_string(j) + "p");
@@ -196,7 +196,7 @@ TEST(RobustHomography, OxfordPairsAgreeWithTheTrueHomography) {
   const Case cases[] = {{"graf", 3, 0.6, 2.0}, {"graf", 2, 0.7, 2.0}, {"bikes", 3, 0.5, 2.1}};
   for (const Case& c : cases) {
     const OxfordPair p = oxford_pair(c.seq, c.j);
-    if (!p.ok) GTEST_SKIP() << "Oxford data missing";
+    ASSERT_TRUE(p.ok) << "Oxford data missing: " << SEMTWIN_TEST_DATA_DIR "/oxford/" << c.seq;
     for (std::uint64_t seed : {0x5e3717ull, 1ull, 2ull, 3ull, 4ull}) {
       RobustHomographyOptions o;
       o.seed = seed;

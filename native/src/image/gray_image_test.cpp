@@ -52,7 +52,7 @@ TEST(GrayImage, RefusesEmptyImages) {
 }
 
 TEST(GrayImage, ReadsPngThroughOpenImageIO) {
-  GrayImage image = read_gray_image(SEMTWIN_SOURCE_DIR "/../shared/data/oxford/boat/img1.png");
+  GrayImage image = read_gray_image(SEMTWIN_TEST_DATA_DIR "/oxford/boat/img1.png");
   EXPECT_EQ(image.width(), 850);
   EXPECT_EQ(image.height(), 680);
   double sum = 0;

@@ -22,7 +22,7 @@ GrayImage gray_of(const cv::Mat& m) {
 // A real photograph (Oxford graf), shifted by a known sub-pixel amount with a change of gain and
 // black level: the alignment finds the shift.
 TEST(PatchAlignment, FindsAKnownSubPixelShiftDespiteGainAndOffset) {
-  const cv::Mat img = cv::imread(std::string(SEMTWIN_SOURCE_DIR) + "/../shared/data/oxford/graf/img1.png",
+  const cv::Mat img = cv::imread(std::string(SEMTWIN_TEST_DATA_DIR) + "/oxford/graf/img1.png",
                                  cv::IMREAD_GRAYSCALE);
   ASSERT_FALSE(img.empty());
   // Band-limited, as a camera's optics make it, so that shifting by interpolation is exact enough.

@@ -133,6 +133,11 @@ def test_the_render_loop_refines_its_best_view_with_settled_takes(mapped, tmp_pa
     # above (the precision is the demo's to measure, docs/mapping.md).
     assert abs(r["joints"]["stage.x"] - 13.0) < 0.6, r["joints"]
     args = cli._parser().parse_args(["map", "--frames", str(frames), "--out", str(tmp_path / "t.csv"),
-                                     "--settled-takes", "2"])
+                                     "--reference", "cycles", "--settled-takes", "2"])
     with pytest.raises(ValueError, match="render-loop"):
+        cli.cmd_map(args)
+    # The render loop is Cycles': asked for on the native references, map says what to add.
+    args = cli._parser().parse_args(["map", "--frames", str(frames), "--out", str(tmp_path / "t.csv"),
+                                     "--render-loop", "2"])
+    with pytest.raises(ValueError, match="--reference cycles"):
         cli.cmd_map(args)

@@ -30,9 +30,19 @@ def test_a_trajectory_through_every_stage_joint_is_followed(tmp_path):
     spans = {n: max(q[n] for q in trajectory) - min(q[n] for q in trajectory) for n in names}
     assert all(span > 0 for span in spans.values()), spans
 
-    out = tmp_path / "track.csv"
-    results = track_run.run_map(REFERENCE, str(frames), str(out), samples=128)
-    assert all(r["status"] != "lost" for r in results), [r["message"] for r in results]
+    # The same Cycles frames mapped twice: against Cycles references (the mapping waits for each),
+    # and on the live engine against native ones (`semtwin map`'s default).
+    for kind in ("cycles", "native"):
+        out = tmp_path / f"track_{kind}.csv"
+        if kind == "cycles":
+            results = track_run.run_map(REFERENCE, str(frames), str(out), samples=128)
+        else:
+            results = track_run.run_map_live(REFERENCE, str(frames), str(out))
+        assert all(r["status"] != "lost" for r in results), [r["message"] for r in results]
+        check_track(out, trajectory, names, kind)
+
+
+def check_track(out, trajectory, names, kind):
     with open(out, newline="", encoding="utf-8") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == FRAMES
@@ -40,7 +50,7 @@ def test_a_trajectory_through_every_stage_joint_is_followed(tmp_path):
     for n in ("stage.rz",):  # a full-turn joint: compare on the circle
         errors[n] = (errors[n] + 180.0) % 360.0 - 180.0
     rms = {n: float(np.sqrt(np.mean(e ** 2))) for n, e in errors.items()}
-    print("per-joint RMS over", FRAMES, "frames:", ", ".join(f"{n} {v:.4f}" for n, v in rms.items()))
+    print(kind, "references: per-joint RMS over", FRAMES, "frames:", ", ".join(f"{n} {v:.4f}" for n, v in rms.items()))
     reprojection = np.mean([float(row["reprojection_px"]) for row in rows])
     print(f"mean reprojection {reprojection:.3f} px")
     # Single frames (no averaging: the stage moves), 16 Cycles samples, through the camera model.

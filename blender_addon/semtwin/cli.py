@@ -8,7 +8,7 @@
     semtwin map    --reference cycles ... [--debug-dir DIR] [--render-loop N [--settled-takes N]] [--average N]
     semtwin follow --setup S --source SRC [--rate HZ|source|camera|fast] [--duration S] --out track.csv
     semtwin sequence --out-dir DIR [--frames N] [--samples N]   simulated captured frames + truth.csv
-    semtwin demo   [--setup S] [--out-dir DIR]
+    semtwin demo   [--setup S] [--out-dir DIR] [--seed N] [--precise]
 """
 
 import argparse
@@ -352,8 +352,15 @@ def paper_experiment(rig, out_dir, samples, seed=0):
 def cmd_demo(args):
     import bpy
 
+    if args.seed < 0:
+        raise ValueError(f"--seed must be 0 or more, got {args.seed}")
     out_dir = os.path.abspath(args.out_dir)
     os.makedirs(out_dir, exist_ok=True)
+    if not args.precise:
+        from . import quick_demo
+
+        quick_demo.run(args.setup, out_dir, seed=args.seed, say=_say)
+        return
     rig = _rig_at(args.setup, "")
     blend = os.path.join(out_dir, "chamber.blend")
     bpy.ops.wm.save_as_mainfile(filepath=blend, check_existing=False)
@@ -363,8 +370,6 @@ def cmd_demo(args):
     args.out, args.passes, args.view = os.path.join(out_dir, "overview.png"), "", "overview"
     _render(args, rig)
     _say("", "== architecture A on simulated captured frames (IR camera model on)")
-    if args.seed < 0:
-        raise ValueError(f"--seed must be 0 or more, got {args.seed}")
     paper_experiment(rig, out_dir, args.samples, args.seed)
 
 
@@ -461,6 +466,9 @@ def _parser():
     d.add_argument("--seed", type=int, default=0,
                    help="the noise of the experiment (scenes' and twin's renders, camera): another seed repeats it "
                         "with independent noise")
+    d.add_argument("--precise", action="store_true",
+                   help="the paper's experiment at the precision protocol (1024 frames a position, Cycles references "
+                        "at up to 4096 samples, the render loop): about an hour on 2 cores, a few um")
     rendering(d)
     d.set_defaults(run=cmd_demo)
     return p

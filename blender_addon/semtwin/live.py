@@ -45,8 +45,14 @@ def follow(setup_path, source, out_csv, rate=None, duration=None, start=None, sm
     if duration is not None and not duration > 0:
         raise ValueError(f"duration {duration!r}: must be a positive number of seconds")
     setup = _native.load_setup(setup_path)
-    engine = open_engine(setup, start, rate, lossless, smooth)
-    writer = track.TrackWriter(out_csv, engine.solved_joints)
+    replay_rate(rate, setup)
+    _native.frame_source_info(source)  # a bad source is refused before the first reference is rendered
+    writer = track.TrackWriter(out_csv, _native.Kinematics(setup).joints_moving("marker"))
+    try:
+        engine = open_engine(setup, start, rate, lossless, smooth)
+    except Exception:
+        writer.close()
+        raise
     bar = track.Progress() if progress else None
     results = []
     try:

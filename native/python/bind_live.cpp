@@ -5,6 +5,8 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
+
 #include "array_conversions.hpp"
 #include "bindings.hpp"
 #include "core/error.hpp"
@@ -36,7 +38,8 @@ py::dict live_dict(const live::LiveEngine& e, const live::LiveResult& r) {
   d["sequence"] = r.sequence;
   d["frame"] = r.frame_index;
   d["name"] = r.name;
-  d["time_s"] = r.arrival_s;
+  d["time_s"] = r.time_s;
+  d["arrival_s"] = r.arrival_s;
   d["latency_ms"] = r.latency_ms;
   d["sigma"] = named_subset(e.solved_joints(), r.sigma);
   d["raw_sigma"] = named_subset(e.solved_joints(), r.raw_sigma);
@@ -71,6 +74,22 @@ py::dict stats_dict(const live::LiveStats& s) {
 }  // namespace
 
 void bind_live(py::module_& m) {
+  m.def(
+      "frame_source_info",
+      [](const std::string& spec) {
+        py::gil_scoped_release release;
+        const std::unique_ptr<live::FrameSource> source = live::open_frame_source(spec);
+        py::gil_scoped_acquire acquire;
+        py::dict d;
+        d["kind"] = live::to_string(source->kind());
+        d["count"] = source->count();
+        d["rate_hz"] = source->native_rate_hz();
+        return d;
+      },
+      py::arg("spec"),
+      "Opens a frame source and closes it again: {kind, count (-1: unknown), rate_hz (0: none of its own)}; "
+      "ValueError naming it and why when it cannot be opened.");
+
   py::class_<PyLiveEngine>(m, "LiveEngine",
                            "The live twin: frames from a source (or push()) mapped on a worker thread, the newest "
                            "frame winning, references rendered natively beside it, joints through a motion filter. "
@@ -124,12 +143,14 @@ void bind_live(py::module_& m) {
           "pipeline. ValueError when it cannot be opened. Without a source, frames come from push().")
       .def(
           "push",
-          [](PyLiveEngine& p, const py::array& frame, const std::string& name) {
+          [](PyLiveEngine& p, const py::array& frame, const std::string& name, int index, double time_s) {
             GrayImage gray = to_gray(frame);
             py::gil_scoped_release release;
-            p.engine->push(std::move(gray), name);
+            p.engine->push(std::move(gray), name, index, time_s);
           },
-          py::arg("frame"), py::arg("name") = "", "A frame that arrived now (2-D uint8, uint16 or float32).")
+          py::arg("frame"), py::arg("name") = "", py::arg("index") = -1, py::arg("time_s") = -1.0,
+          "A frame that arrived now (2-D uint8, uint16 or float32); time_s: when it was taken on the recording's "
+          "clock (the motion filter's time), default its arrival.")
       .def("stop", [](PyLiveEngine& p) {
         py::gil_scoped_release release;
         p.engine->stop();
@@ -162,7 +183,20 @@ void bind_live(py::module_& m) {
             return out;
           },
           "Every result since the last drain, oldest first (for recording and track.csv).")
-      .def("stats", [](const PyLiveEngine& p) { return stats_dict(p.engine->stats()); });
+      .def("stats", [](const PyLiveEngine& p) { return stats_dict(p.engine->stats()); })
+      .def(
+          "latest_frame",
+          [](const PyLiveEngine& p) -> py::object {
+            const GrayImage g = p.engine->latest_frame();
+            if (g.empty()) return py::none();
+            py::array_t<std::uint8_t> out({g.height(), g.width()});
+            auto v = out.mutable_unchecked<2>();
+            for (int y = 0; y < g.height(); ++y)
+              for (int x = 0; x < g.width(); ++x)
+                v(y, x) = static_cast<std::uint8_t>(std::clamp(g.at(x, y) + 0.5f, 0.0f, 255.0f));
+            return out;
+          },
+          "The newest frame mapped, as 8-bit grey (None before any).");
 }
 
 }  // namespace semtwin::python

@@ -33,6 +33,7 @@ class FollowSession:
         self.units = {j.name: j.unit for j in self.setup.joints}
         self.record, self.source = record, source
         start = {j: v for j, v in rig_module.joint_values(self.rig).items() if j in self.solved}
+        _native.frame_source_info(source)  # refused at once, before the first reference is rendered
         self.engine = live.open_engine(self.setup, start, rate, smooth=smooth)
         self.engine.start(source)
         self.started = time.perf_counter()

@@ -115,13 +115,14 @@ void LiveEngine::start(const std::string& source_spec) {
 
 void LiveEngine::start() { launch(); }
 
-void LiveEngine::push(GrayImage frame, const std::string& name, int index) {
+void LiveEngine::push(GrayImage frame, const std::string& name, int index, double time_s) {
   if (!running_) throw InvalidInput("LiveEngine: push() needs a started engine");
   Pending p;
   p.image = std::move(frame);
   p.name = name;
   p.index = index;
   p.arrival_s = now_s();
+  p.time_s = time_s >= 0 ? time_s : p.arrival_s;
   enqueue(std::move(p));
 }
 
@@ -137,14 +138,19 @@ void LiveEngine::enqueue(Pending p) {
 }
 
 void LiveEngine::capture_loop(std::unique_ptr<FrameSource> source) {
-  const bool paced = source->is_recording() && options_.replay_rate_hz > 0;
+  double rate = options_.replay_rate_hz;
+  if (rate < 0) rate = source->native_rate_hz() > 0 ? source->native_rate_hz() : setup_.camera.frame_rate_hz;
+  const bool paced = source->is_recording() && rate > 0;
+  // Unpaced recordings keep their own clock for the motion filter: a frame per camera period.
+  const double period = 1.0 / (source->native_rate_hz() > 0 ? source->native_rate_hz()
+                                                            : std::max(1.0, setup_.camera.frame_rate_hz));
   const auto begin = std::chrono::steady_clock::now();
   int n = 0;
   while (!stopping_) {
     if (paced) {
       // The frame's time on the recording's clock: sleep until then, waking for stop().
       const auto due = begin + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                   std::chrono::duration<double>(n / options_.replay_rate_hz));
+                                   std::chrono::duration<double>(n / rate));
       while (!stopping_ && std::chrono::steady_clock::now() < due)
         std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(due - std::chrono::steady_clock::now(),
                                                                                   std::chrono::milliseconds(5)));
@@ -159,6 +165,7 @@ void LiveEngine::capture_loop(std::unique_ptr<FrameSource> source) {
     p.name = f->name;
     p.index = f->index;
     p.arrival_s = now_s();
+    p.time_s = source->is_recording() && !paced ? f->index * period : p.arrival_s;
     enqueue(std::move(p));
   }
   std::lock_guard<std::mutex> lock(mutex_);
@@ -197,6 +204,7 @@ void LiveEngine::mapper_loop() {
     r.frame_index = p.index;
     r.name = p.name;
     r.arrival_s = p.arrival_s;
+    r.time_s = p.time_s;
     mapping::FrameResult& f = r.frame;
     const int w = setup_.camera.width, h = setup_.camera.height;
     if (!p.error.empty()) {
@@ -223,7 +231,7 @@ void LiveEngine::mapper_loop() {
       r.raw_sigma = R.diagonal().cwiseSqrt();
       Configuration shown = f.joints;
       if (options_.filter) {
-        filter_.update(p.arrival_s, z, R);
+        filter_.update(p.time_s, z, R);
         const Eigen::VectorXd x = filter_.position();
         for (Eigen::Index k = 0; k < n; ++k) {
           const Joint& j = tree_.joint(solved_index_[k]);
@@ -257,6 +265,10 @@ void LiveEngine::mapper_loop() {
       const Eigen::Vector3d p3 = camera_from_marker * c;
       if (p3.z() > 0) r.outline_px.push_back(camera_.pixel(camera_.distort({p3.x() / p3.z(), p3.y() / p3.z()})));
       else r.outline_px.emplace_back(NAN, NAN);
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!p.image.empty()) newest_frame_ = std::move(p.image);
     }
     publish(std::move(r));
   }
@@ -364,6 +376,11 @@ LiveStats LiveEngine::stats() const {
   s.latency_max_ms = latencies_ms_.empty() ? 0 : *std::max_element(latencies_ms_.begin(), latencies_ms_.end());
   s.rate_hz = mapped_times_.size() > 1 ? (mapped_times_.size() - 1) / std::max(1e-9, mapped_times_.back() - mapped_times_.front()) : 0;
   return s;
+}
+
+GrayImage LiveEngine::latest_frame() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return newest_frame_;
 }
 
 Configuration LiveEngine::configuration() const {

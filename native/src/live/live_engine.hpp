@@ -36,7 +36,8 @@ struct LiveOptions {
   double reference_drift_mm = 0.3;
   double reference_drift_deg = 0.5;
   // Replay rate of recordings, frames per second; 0 as fast as the mapper takes them (lossless
-  // mode) or, live, as fast as they can be read.
+  // mode) or, live, as fast as they can be read; below 0, the recording's own rate (a video's),
+  // else the set-up's camera rate.
   double replay_rate_hz = 0;
   bool lossless = false;               // batch: no drops, references in line
   bool filter = true;                  // the motion filter on the mapped joints
@@ -52,6 +53,7 @@ struct LiveResult {
   int frame_index = 0;                 // the source's own count
   std::string name;
   double arrival_s = 0;                // since start(), when the frame arrived
+  double time_s = 0;                   // when it was taken (the recording's clock; live: its arrival)
   double latency_ms = 0;               // arrival to the result
   mapping::FrameResult frame;          // the mapper's own result (raw joints)
   Configuration joints;                // what the twin shows: filtered (the raw result when lost: last good)
@@ -84,9 +86,10 @@ class LiveEngine {
   // can also be pushed by the caller (push), with or without a source.
   void start(const std::string& source_spec);
   void start();  // no source: frames come from push()
-  // A frame that arrived now (or at `arrival_s`, seconds since start, for replays): replaces a
-  // frame still waiting (counted as dropped), unless lossless, where it waits its turn.
-  void push(GrayImage frame, const std::string& name = "", int index = -1);
+  // A frame that arrived now: replaces a frame still waiting (counted as dropped), unless
+  // lossless, where it waits its turn. `time_s` is when it was taken on the recording's clock
+  // (what the motion filter sees); below 0, its arrival.
+  void push(GrayImage frame, const std::string& name = "", int index = -1, double time_s = -1);
   // Ends capture, lets the mapper finish the frame in hand, joins the threads. Idempotent.
   void stop();
   // Blocks until the source has ended and every frame taken has been mapped (or timeout_s).
@@ -100,6 +103,9 @@ class LiveEngine {
   std::vector<LiveResult> drain();
   LiveStats stats() const;
 
+  // The newest frame that was mapped (for showing it with the twin over it), empty before any.
+  GrayImage latest_frame() const;
+
   const std::vector<std::string>& solved_joints() const { return solved_; }
   const KinematicTree& kinematics() const { return tree_; }
   Configuration configuration() const;  // what the twin shows now
@@ -110,6 +116,7 @@ class LiveEngine {
     std::string name, error;
     int index = 0;
     double arrival_s = 0;
+    double time_s = 0;  // on the recording's clock: the motion filter's time
   };
   double now_s() const;
   void enqueue(Pending p);
@@ -145,6 +152,7 @@ class LiveEngine {
   bool reference_busy_ = false;
   std::deque<LiveResult> results_;
   std::optional<LiveResult> newest_;
+  GrayImage newest_frame_;
   std::uint64_t sequence_ = 0;
   LiveStats stats_;
   std::vector<double> latencies_ms_;

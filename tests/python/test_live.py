@@ -1,0 +1,131 @@
+"""The live engine from Python: following a recorded folder as a camera would deliver it, the
+track it writes, what it refuses, and the native renderer's API."""
+import csv
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+import semtwin
+from semtwin import _native, live, trajectories
+
+from conftest import DATA, ROOT
+
+SETUP = os.path.join(ROOT, "scenes", "hitachi_s4500.json")
+REPLAY = os.path.join(DATA, "live_replay")
+
+
+def test_following_a_recording_maps_every_frame_near_the_truth(tmp_path):
+    out = tmp_path / "track.csv"
+    results, stats = live.follow(SETUP, REPLAY, str(out), rate=50, progress=False, say=lambda *a: None)
+    _, truth = trajectories.read_truth(os.path.join(REPLAY, "truth.csv"))
+    n = len(truth["stage.x"])
+    assert stats["received"] == n and stats["mapped"] + stats["dropped"] == n
+    assert stats["lost"] == 0 and stats["mapped"] >= 0.9 * n
+    with open(out, newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == stats["mapped"]
+    # The old columns first, in their order; then the live ones.
+    header = list(rows[0].keys())
+    assert header[:2] == ["frame", "status"] and header[7:10] == ["reprojection_px", "matches", "inliers"]
+    assert header[10:13] == ["time_s", "latency_ms", "message"]
+    assert header[13:] == [f"sigma.{j}" for j in header[2:7]]
+    errors = []
+    for row in rows:
+        i = int(row["frame"])
+        errors.append([float(row[j]) - truth[j][i] for j in ("stage.x", "stage.y", "stage.z")])
+        assert float(row["latency_ms"]) > 0 and float(row["sigma.stage.x"]) > 0
+        assert row["status"] == "tracked" or row["message"]  # a doubt always says why
+    rms = np.sqrt(np.mean(np.square(errors), axis=0))
+    # Single frames through the camera model, a painter other than the references' (docs/live.md).
+    assert np.all(rms < 0.3), rms
+    times = [float(r["time_s"]) for r in rows]
+    assert times == sorted(times) and times[-1] - times[0] > 0.6 * (n - 1) / 50
+
+
+def first_frames(tmp_path, n):
+    """The recording's first n frames in a folder of their own."""
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    for name in sorted(f for f in os.listdir(REPLAY) if f.endswith(".png"))[:n]:
+        shutil.copy(os.path.join(REPLAY, name), folder / name)
+    return folder
+
+
+def test_lossless_batch_maps_in_order_with_no_drop(tmp_path):
+    results, stats = live.follow(SETUP, str(first_frames(tmp_path, 12)), str(tmp_path / "t.csv"), rate="fast",
+                                 lossless=True, progress=False, say=lambda *a: None)
+    assert stats["dropped"] == 0 and [r["frame"] for r in results] == list(range(stats["received"]))
+
+
+def test_bad_sources_rates_and_outputs_are_refused_with_what_is_wrong(tmp_path):
+    with pytest.raises(ValueError, match="no such file"):
+        live.follow(SETUP, str(tmp_path / "missing"), str(tmp_path / "t.csv"), progress=False)
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(ValueError, match="holds no images"):
+        live.follow(SETUP, str(empty), str(tmp_path / "t.csv"), progress=False)
+    with pytest.raises(ValueError, match="no such device"):
+        live.follow(SETUP, "/dev/video77", str(tmp_path / "t.csv"), progress=False)
+    with pytest.raises(ValueError, match="rate"):
+        live.follow(SETUP, REPLAY, str(tmp_path / "t.csv"), rate="quick", progress=False)
+    with pytest.raises(ValueError, match="rate"):
+        live.follow(SETUP, REPLAY, str(tmp_path / "t.csv"), rate=-3, progress=False)
+    with pytest.raises(ValueError, match="cannot write"):
+        live.follow(SETUP, REPLAY, "/proc/semtwin/track.csv", progress=False)
+    with pytest.raises(ValueError, match="duration"):
+        live.follow(SETUP, REPLAY, str(tmp_path / "t.csv"), duration=0, progress=False)
+
+
+def test_a_recording_with_broken_frames_loses_them_and_keeps_the_last_good_state(tmp_path):
+    frames = first_frames(tmp_path, 9)
+    names = sorted(n for n in os.listdir(frames) if n.endswith(".png"))
+    with open(frames / names[5], "wb") as f:
+        f.write(b"\x89PNG truncated")
+    small = np.zeros((100, 120), np.uint8)
+    import cv2
+
+    cv2.imwrite(str(frames / names[6]), small)
+    results, stats = live.follow(SETUP, str(frames), str(tmp_path / "t.csv"), rate="fast", lossless=True,
+                                 progress=False, say=lambda *a: None)
+    assert results[5]["status"] == "lost" and names[5] in results[5]["message"]
+    assert results[6]["status"] == "lost" and "120x100" in results[6]["message"]
+    assert results[6]["joints"] == results[4]["joints"]  # the twin did not move
+    assert results[7]["status"] != "lost"
+    with open(tmp_path / "t.csv", newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    assert rows[5]["stage.x"] == "" and rows[5]["message"]
+
+
+def test_pushed_frames_and_the_newest_frame_kept_for_the_picture():
+    setup = _native.load_setup(SETUP)
+    engine = live.open_engine(setup)
+    assert engine.latest() is None and engine.latest_frame() is None
+    engine.start()
+    with pytest.raises(ValueError, match="uint8, uint16 or float32"):
+        engine.push(np.zeros((576, 604), np.int64))
+    import cv2
+
+    frame = cv2.imread(os.path.join(REPLAY, "frame_0000.png"), cv2.IMREAD_GRAYSCALE)
+    engine.push(frame, "first")
+    engine.stop()
+    r = engine.latest()
+    assert r is not None and r["name"] == "first" and r["status"] != "lost"
+    assert engine.latest(after=r["sequence"]) is None
+    assert r["outline_px"].shape == (8 * 10, 2)  # the plate and nine cubes, 8 corners each
+    np.testing.assert_array_equal(engine.latest_frame(), frame)
+
+
+def test_the_native_renderer_refuses_what_it_cannot_render():
+    setup = _native.load_setup(SETUP)
+    renderer = semtwin.IrRenderer(setup)
+    with pytest.raises(ValueError, match="stage.z"):
+        renderer.render({"stage.z": 1.0})
+    with pytest.raises(ValueError, match="region"):
+        renderer.render({}, region=(0, 0, 2000, 10))
+    with pytest.raises(ValueError, match="options"):
+        semtwin.IrRenderer(setup, pixel_samples=0)
+    image, mask, box = renderer.render({})
+    assert image.shape == (576, 604) and mask.shape == image.shape and mask.sum() > 5000
+    assert image[0, 0] == 0 and renderer.marker_box({}) == box

@@ -3,10 +3,11 @@ precision protocol instead, cli.paper_experiment).
 
 1. The rig: the chamber built from the set-up, saved as chamber.blend; an overview picture.
 2. The IR view at home (Cycles), with its passes and K.
-3. A captured trajectory: the stage turned by hand (hand-knob speeds, stops), frames made by the
-   native renderer with other settings than the twin's and passed through the analogue camera
-   model, replayed at the camera's rate into the live engine: per-joint errors against the
-   truth while moving and at rest, latency, and a plot of truth against mapped (PNG).
+3. A captured trajectory: the stage turned by hand (hand-knob speeds, stops) for 3 s at 25 Hz
+   (tests/data/live_replay: frames made by the native renderer with other settings than the
+   twin's, through the analogue camera model), replayed at its rate into the live engine:
+   per-joint errors against the truth while moving and at rest, latency, and a plot of truth
+   against mapped (PNG). `--seed N` renders a new one (a few minutes).
 4. The paper's experiment: Cycles renders of the chamber at home and after each move (x, y, z
    +0.5 mm, rz and tilt +2 deg), through the camera model, still for FRAMES frames (averaged in
    linear radiance), mapped against native references, the camera registered at home.
@@ -21,11 +22,14 @@ import numpy as np
 
 from . import _native, live, trajectories, track
 
-TRAJECTORY_S = 6.0
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+RECORDING = os.path.join(ROOT, "tests", "data", "live_replay")  # seed 3's trajectory, rendered
+RECORDING_SEED = 3
+TRAJECTORY_S = 3.0
 TRAJECTORY_HZ = 25.0  # the frames are replayed at this rate (a 25 Hz camera: half the reference's)
 FRAMES = 64           # still frames averaged per position of the paper's experiment
 SCENE_SAMPLES = 8     # Cycles samples of a position's whole frame...
-MARKER_SAMPLES = 96   # ...and of its marker's box, pasted in (the mapping looks there)
+MARKER_SAMPLES = 48   # ...and of its marker's box, pasted in (the mapping looks there)
 PAPER_MOVES = (("stage.x +0.5 mm", {"stage.x": 13.0}), ("stage.y +0.5 mm", {"stage.y": 13.0}),
                ("stage.z +0.5 mm", {"stage.z": 15.5}), ("stage.rz +2 deg", {"stage.rz": 2.0}),
                ("stage.tilt +2 deg", {"stage.tilt": 2.0}))
@@ -59,11 +63,11 @@ def run(setup_path, out_dir, seed=0, say=print):
     blend = os.path.join(out_dir, "chamber.blend")
     bpy.ops.wm.save_as_mainfile(filepath=blend, check_existing=False)
     stage.note(f"rig: {blend} ({len(setup.bodies)} bodies, joints {', '.join(kin.joint_names)})")
-    overview = render.render_overview(os.path.join(out_dir, "overview.png"), samples=16)
+    overview = render.render_overview(os.path.join(out_dir, "overview.png"), samples=8)
     stage.note(f"overview: {overview['image']} ({overview['seconds']:.0f} s)")
 
     stage("rendering the IR camera at home (Cycles)")
-    home_view = render.render_ir(os.path.join(out_dir, "ir_home.png"), samples=16, passes=("index", "position", "depth"))
+    home_view = render.render_ir(os.path.join(out_dir, "ir_home.png"), samples=8, passes=("index", "position", "depth"))
     stage.note(f"IR view: {home_view['image']} ({home_view['seconds']:.0f} s); passes and sidecar beside it")
     stage.note("K = " + np.array2string(np.asarray(home_view["K"]), precision=3, suppress_small=True).replace("\n", ""))
 
@@ -79,11 +83,16 @@ def run(setup_path, out_dir, seed=0, say=print):
 
 
 def trajectory_experiment(setup, out_dir, seed, note):
-    frames_dir = os.path.join(out_dir, "trajectory")
-    times, truth, moving = trajectories.hand_knob_trajectory(setup, TRAJECTORY_S, TRAJECTORY_HZ, seed=seed)
-    started = time.perf_counter()
-    trajectories.render_frames(setup, truth, frames_dir, seed=seed, say=lambda t: note(t))
-    note(f"{len(truth)} frames rendered in {time.perf_counter() - started:.0f} s (native painter + camera model)")
+    times, truth, moving = trajectories.hand_knob_trajectory(setup, TRAJECTORY_S, TRAJECTORY_HZ,
+                                                             seed=RECORDING_SEED + seed)
+    frames_dir = RECORDING
+    if seed:
+        frames_dir = os.path.join(out_dir, "trajectory")
+        started = time.perf_counter()
+        trajectories.render_frames(setup, truth, frames_dir, seed=RECORDING_SEED + seed, say=lambda t: note(t))
+        note(f"{len(truth)} frames rendered in {time.perf_counter() - started:.0f} s (native painter + camera model)")
+    else:
+        note(f"{len(truth)} frames of {frames_dir} (`--seed N`: another trajectory, rendered first)")
     track_csv = os.path.join(out_dir, "trajectory_track.csv")
     results, stats = live.follow(setup.source_path, frames_dir, track_csv, rate=TRAJECTORY_HZ, progress=False,
                                  say=lambda *a: None)

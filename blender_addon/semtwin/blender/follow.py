@@ -4,6 +4,7 @@ of its own; this module only applies its newest result to the rig on a timer tic
 keyframes, and keeps a picture of the frame with the twin's marker drawn over it. The operators
 and the panel (operators.py, panels.py) are thin wrappers over FollowSession."""
 
+import threading
 import time
 
 import bpy
@@ -34,8 +35,12 @@ class FollowSession:
         self.record, self.source = record, source
         start = {j: v for j, v in rig_module.joint_values(self.rig).items() if j in self.solved}
         _native.frame_source_info(source)  # refused at once, before the first reference is rendered
-        self.engine = live.open_engine(self.setup, start, rate, smooth=smooth)
-        self.engine.start(source)
+        # The engine renders its first reference when made: on a thread of its own (the GIL is
+        # released meanwhile), so that Blender goes on drawing; tick() starts it once it is there.
+        self.engine = None
+        self._made = {}
+        self._maker = threading.Thread(target=self._make_engine, args=(start, rate, smooth), daemon=True)
+        self._maker.start()
         self.started = time.perf_counter()
         self.last_sequence = 0
         self.latest = None
@@ -43,19 +48,41 @@ class FollowSession:
         self.error = None
         self.ticks = []  # perf_counter of every tick: the main thread's responsiveness
         self.recorded = 0
+        self.recording = []
+        if self.rig.animation_data is not None and self.rig.animation_data.action is not None:
+            # An earlier recording would drive the joints: it is kept (the action stays in the
+            # file), but no longer assigned, so that the rig shows the camera.
+            self.rig.animation_data.action.use_fake_user = True
+            self.rig.animation_data.action = None
         self.image_at = 0.0
         self.frame_offset = scene.frame_current
         self.last_frame = None
 
+    def _make_engine(self, start, rate, smooth):
+        try:
+            engine = live.open_engine(self.setup, start, rate, smooth=smooth)
+            engine.start(self.source)
+            self._made["engine"] = engine
+        except Exception as error:  # reported by the next tick
+            self._made["error"] = str(error)
+
     @property
     def running(self):
-        return self.engine is not None and self.engine.running
+        return self.engine is None or self.engine.running
 
     def tick(self):
         """Applies the newest mapped frame to the rig (a lost frame moves nothing), records, and
         returns False once the source has ended."""
         now = time.perf_counter()
         self.ticks.append(now)
+        if self.engine is None:
+            if "error" in self._made:
+                self.error = f"could not start: {self._made['error']}"
+                self.stats = {"mapped": 0, "source_error": "", "dropped": 0}
+                return False
+            self.engine = self._made.get("engine")
+            if self.engine is None:
+                return True  # the first reference is still being rendered
         try:
             if self.record:
                 for r in self.engine.drain():
@@ -78,16 +105,36 @@ class FollowSession:
         return self.engine.running
 
     def _keyframe(self, r):
+        """Kept until stop(): keys written while following would drive the rig's properties from
+        the animation and override the newest frame."""
         if r["status"] == "lost":
             return
-        frame = self.frame_offset + int(round(r["time_s"] * self.scene.render.fps / self.scene.render.fps_base))
-        for j in self.solved:
-            self.rig[j] = r["joints"][j]
-            self.rig.keyframe_insert(data_path=f'["{j}"]', frame=frame)
-        self.rig[TIME_PROPERTY] = r["time_s"]
-        self.rig.keyframe_insert(data_path=f'["{TIME_PROPERTY}"]', frame=frame)
+        self.recording.append((r["time_s"], [r["joints"][j] for j in self.solved]))
         self.recorded += 1
-        self.last_frame = frame
+
+    def _write_recording(self):
+        """The recording as a new action on the rig: each mapped joint and the arrival time keyed at
+        the frame of its arrival (the scene's frame rate), so that it replays and saves with the .blend."""
+        if not self.recording:
+            return
+        fps = self.scene.render.fps / self.scene.render.fps_base
+        times = np.array([t for t, _ in self.recording])
+        values = np.array([v for _, v in self.recording])
+        frames = self.frame_offset + times * fps
+        self.rig[TIME_PROPERTY] = float(times[-1])
+        data = self.rig.animation_data or self.rig.animation_data_create()
+        data.action = bpy.data.actions.new("semtwin recording")
+        for k, name in enumerate((*self.solved, TIME_PROPERTY)):
+            curve = data.action.fcurves.new(f'["{name}"]')
+            column = times if name == TIME_PROPERTY else values[:, k]
+            curve.keyframe_points.add(len(frames))
+            curve.keyframe_points.foreach_set("co", np.column_stack([frames, column]).ravel())
+            for point in curve.keyframe_points:
+                point.interpolation = "LINEAR"
+            curve.update()
+        self.last_frame = int(np.ceil(frames[-1]))
+        self.scene.frame_start, self.scene.frame_end = self.frame_offset, max(self.last_frame, self.frame_offset)
+        self.scene.frame_set(self.last_frame)  # where the twin is now: the recording's end
 
     def _update_image(self):
         """The newest mapped frame with the twin's marker at its newest estimate drawn over it."""
@@ -115,17 +162,21 @@ class FollowSession:
 
     def stop(self):
         if self.engine is None:
+            self._maker.join()
+            self.engine = self._made.get("engine")
+        if self.engine is None:
             return
         self.engine.stop()
         if self.record:
             for r in self.engine.drain():
                 self._keyframe(r)
-            if self.last_frame is not None:
-                self.scene.frame_start, self.scene.frame_end = self.frame_offset, self.last_frame
+            self._write_recording()
         self.stats = self.engine.stats()
 
     def status_lines(self):
         """What the panel shows: status and reason, reprojection, rate, latency, drops, 1 sigma."""
+        if self.engine is None:
+            return [(self.error, "ERROR")] if self.error else [("rendering the first reference...", "TIME")]
         stats = self.engine.stats()
         lines = []
         r = self.latest
@@ -133,17 +184,20 @@ class FollowSession:
             lines.append(("waiting for the first frame", "TIME"))
         else:
             icon = {"tracked": "CHECKMARK", "low_confidence": "QUESTION", "lost": "ERROR"}[r["status"]]
-            lines.append((r["status"].replace("_", " ") + (f": {r['message']}" if r["message"] else ""), icon))
+            lines.append((r["status"].replace("_", " "), icon))
+            for part in (r["message"] or "").split(", "):
+                if part:
+                    lines.append((part, "BLANK1"))
             if r["status"] != "lost":
-                lines.append((f"reprojection {r['reprojection_px']:.2f} px, {r['inliers']} inliers", "NONE"))
-        lines.append((f"{stats['rate_hz']:.1f} Hz, latency p50 {stats['latency_p50_ms']:.0f} ms, "
-                      f"p99 {stats['latency_p99_ms']:.0f} ms", "NONE"))
-        lines.append((f"{stats['mapped']} mapped, {stats['dropped']} dropped, {stats['lost']} lost, "
-                      f"{stats['references']} references", "NONE"))
+                lines.append((f"{r['reprojection_px']:.2f} px, {r['inliers']} inliers", "NONE"))
+        lines.append((f"{stats['rate_hz']:.1f} Hz, latency {stats['latency_p50_ms']:.0f} ms", "NONE"))
+        lines.append((f"  (p99 {stats['latency_p99_ms']:.0f} ms)", "BLANK1"))
+        lines.append((f"{stats['mapped']} mapped, {stats['dropped']} dropped", "NONE"))
+        lines.append((f"{stats['lost']} lost, {stats['references']} references", "BLANK1"))
         if r is not None and r["status"] != "lost":
             for j in self.solved:
                 unit = self.units.get(j, "")
-                lines.append((f"{j} = {r['joints'][j]:.3f} ± {r['sigma'][j]:.3f} {unit}", "NONE"))
+                lines.append((f"{j} {r['joints'][j]:.3f} ± {r['sigma'][j]:.3f} {unit}", "NONE"))
         for a, b, depth in self.flagged[:3]:
             lines.append((f"flagged: {a} {depth:.3f} mm into {b}", "ERROR"))
         if stats["source_error"]:

@@ -24,6 +24,7 @@ class SEMTWIN_OT_build_rig(bpy.types.Operator):
             self.report({"ERROR"}, "choose a set-up file (.json) first")
             return {"CANCELLED"}
         try:
+            _remove_factory_objects()
             rig_module.build_rig(path, context.scene)
         except (ValueError, OSError, RuntimeError) as error:
             self.report({"ERROR"}, str(error))
@@ -34,6 +35,15 @@ class SEMTWIN_OT_build_rig(bpy.types.Operator):
         viewport.show_rig(context)
         self.report({"INFO"}, f"semtwin rig built from {os.path.basename(path)}")
         return {"FINISHED"}
+
+
+def _remove_factory_objects():
+    """A new file's cube, light and camera have no place in the chamber (the cube would sit on the
+    beam axis): removed when they are still the factory's own, anything else is left alone."""
+    for name in ("Cube", "Light", "Camera"):
+        obj = bpy.data.objects.get(name)
+        if obj is not None and obj.data is not None and obj.data.name == name and obj.data.users == 1:
+            bpy.data.objects.remove(obj, do_unlink=True)
 
 
 class _NeedsRig:

@@ -66,7 +66,7 @@ def heartbeat():
 def finish(code):
     with open(os.path.join(OUT, "ui_result.json"), "w", encoding="utf-8") as f:
         json.dump({"checks": checks, "largest_tick_gap_s": state.get("gap")}, f, indent=1)
-    print(f"ui test: {sum(ok for ok, _ in checks)} passed, {sum(not ok for ok, _ in checks)} failed", flush=True)
+    print(f"ui: {sum(ok for ok, _ in checks)} passed, {sum(not ok for ok, _ in checks)} failed", flush=True)
     os._exit(code)
 
 
@@ -81,10 +81,28 @@ def step_build():
     for area in bpy.context.window_manager.windows[0].screen.areas:  # the sidebar, on the semtwin tab
         if area.type == "VIEW_3D":
             area.spaces.active.show_region_ui = True
-            for region in area.regions:
-                if region.type == "UI":
-                    region.active_panel_category = "semtwin"
     return 1.0
+
+
+def click_semtwin_tab():
+    """Clicks the sidebar's semtwin tab (as a person would: Blender 3.4 has no API to choose the
+    tab). The tabs run down the sidebar's right edge: Tool, View, semtwin (and Item first when an
+    object is active: none is, after Build rig)."""
+    import subprocess
+
+    window = bpy.context.window_manager.windows[0]
+    area = next(a for a in window.screen.areas if a.type == "VIEW_3D")
+    ui = next(r for r in area.regions if r.type == "UI")
+    x = ui.x + ui.width - 8
+    bpy.context.view_layer.objects.active = None
+    y = window.height - (ui.y + ui.height) + 126  # from the window's top: the third tab's middle
+    print(f"click at {x},{y} (window {window.width}x{window.height}, ui region {ui.x},{ui.y} {ui.width}x{ui.height})", flush=True)
+    subprocess.run(["xdotool", "mousemove", str(x), str(y), "click", "1"], check=False)
+
+
+def step_tab():
+    click_semtwin_tab()
+    return 0.5
 
 
 def step_shot_rig():
@@ -121,14 +139,17 @@ def step_start():
     check(result == {"RUNNING_MODAL"}, "Start following through its operator")
     state["started"] = time.perf_counter()
     state["ticks_from"] = len(ticks)
-    return 1.0
+    return 0.1
 
 
 def step_show_picture():
+    session = follow.current()
+    if session is not None and session.latest is None and time.perf_counter() - state["started"] < 30:
+        return "again"  # the first frame is not mapped yet
     with bpy.context.temp_override(**context_3d()):
         result = bpy.ops.semtwin.show_live_image()
     check(result == {"FINISHED"}, "the live picture shown in an Image Editor")
-    return 0.8
+    return 0.5
 
 
 def step_shot_following():
@@ -143,6 +164,9 @@ def step_wait_end():
         return 0.2
     session = follow.last()
     gaps = np.diff(ticks[state["ticks_from"]:])
+    for k in np.flatnonzero(gaps > 0.1):
+        print(f"largest gap: {1000 * gaps[k]:.0f} ms after the tick at {ticks[state['ticks_from'] + k] - ticks[0]:.2f} s",
+              flush=True)
     state["gap"] = float(gaps.max()) if len(gaps) else None
     check(state["gap"] is not None and state["gap"] < MAX_TICK_GAP_S,
           f"the main thread kept ticking: largest gap {1000 * (state['gap'] or 0):.1f} ms "
@@ -172,16 +196,18 @@ def step_done():
     finish(0 if all(ok for ok, _ in checks) else 1)
 
 
-steps = [step_build, step_shot_rig, step_bad_source, step_start, step_show_picture, step_shot_following,
+steps = [step_build, step_tab, step_shot_rig, step_bad_source, step_start, step_show_picture, step_shot_following,
          step_wait_end, step_done]
 
 
 def run_steps():
     try:
         step = steps[0]
+        t = time.perf_counter()
         delay = step()
-        if step is step_wait_end and delay == 0.2 and follow.current() is not None:
-            return delay  # not done yet: the same step again
+        print(f"step {step.__name__} at {t - ticks[0] if ticks else 0:.2f} s took {time.perf_counter() - t:.2f} s", flush=True)
+        if delay == "again" or (step is step_wait_end and delay == 0.2 and follow.current() is not None):
+            return 0.05  # not done yet: the same step again
         steps.pop(0)
         return delay if steps else None
     except Exception:
@@ -191,6 +217,7 @@ def run_steps():
 
 
 os.makedirs(OUT, exist_ok=True)
+bpy.context.preferences.view.show_splash = False
 if not hasattr(bpy.types.Scene, "semtwin_follow"):
     semtwin.register()  # the add-on from the tree (--factory-startup enables none)
 bpy.app.timers.register(heartbeat, first_interval=0.5)

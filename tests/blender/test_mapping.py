@@ -88,10 +88,13 @@ def test_the_rig_holds_the_last_good_frame(mapped):
 def test_csv_and_keyframes(mapped):
     with open(mapped["csv"], newline="") as f:
         rows = list(csv.reader(f))
-    assert rows[0] == ["frame", "status", "stage.z", "stage.tilt", "stage.y", "stage.x", "stage.rz",
-                       "reprojection_px", "matches", "inliers"]
+    joints = ["stage.z", "stage.tilt", "stage.y", "stage.x", "stage.rz"]
+    # The original columns keep their names and order; the live ones follow.
+    assert rows[0] == ["frame", "status", *joints, "reprojection_px", "matches", "inliers",
+                       "time_s", "latency_ms", "message", *(f"sigma.{j}" for j in joints)]
     assert len(rows) == 1 + 8
-    assert rows[3][1] == "lost" and rows[3][2] == ""  # a lost frame writes no joints
+    assert rows[3][1] == "lost" and rows[3][2] == ""  # a lost frame writes no joints...
+    assert rows[3][12]  # ...and says why
     assert float(rows[2][5]) == pytest.approx(mapped["results"][1]["joints"]["stage.x"], abs=1e-6)
     bpy.ops.wm.open_mainfile(filepath=str(mapped["blend"]))
     rig = rig_module.find_rig(bpy.context.scene)

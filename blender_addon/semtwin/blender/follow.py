@@ -14,7 +14,7 @@ from .. import _native, debug_images, live
 from . import rig as rig_module
 
 LIVE_IMAGE = "semtwin live"
-IMAGE_PERIOD_S = 0.1  # the live picture is redrawn at 10 Hz: the rig itself moves every tick
+IMAGE_PERIOD_S = 0.2  # the live picture is redrawn at 5 Hz (about 20 ms each): the rig moves every tick
 TIME_PROPERTY = "semtwin_time_s"  # keyframed with the joints when recording: the frame's arrival
 
 
@@ -57,6 +57,8 @@ class FollowSession:
         self.image_at = 0.0
         self.frame_offset = scene.frame_current
         self.last_frame = None
+        self.changed = False  # the last tick applied a new result: the views need drawing
+        self.image_changed = False
 
     def _make_engine(self, start, rate, smooth):
         try:
@@ -88,6 +90,7 @@ class FollowSession:
                 for r in self.engine.drain():
                     self._keyframe(r)
             r = self.engine.latest(self.last_sequence)
+            self.changed = r is not None
             if r is not None:
                 self.last_sequence = r["sequence"]
                 self.latest = r
@@ -95,9 +98,11 @@ class FollowSession:
                     # What the camera saw is written as it is; a collision is flagged, never hidden.
                     rig_module.set_joints(self.rig, {j: r["joints"][j] for j in self.solved}, limit_motion=False)
                     self.flagged = rig_module.collisions(self.rig)
-            if now - self.image_at >= IMAGE_PERIOD_S and self.latest is not None:
+            self.image_changed = False
+            if now - self.image_at >= IMAGE_PERIOD_S and self.latest is not None and self.changed:
                 self.image_at = now
                 self._update_image()
+                self.image_changed = True
         except Exception as error:  # a timer must never take Blender down
             self.error = f"following stopped: {error}"
             self.stop()
@@ -143,15 +148,17 @@ class FollowSession:
         frame = self.last_frame_image(r)
         lines = [f"{r['status']}  {r['reprojection_px']:.2f} px" if r["status"] != "lost" else "lost",
                  (r["message"] or "")[:60]]
+        import cv2
+
         bgr = debug_images.outline_overlay(frame, r["outline_px"], r["status"], lines)
-        rgba = np.ones((h, w, 4), np.float32)
-        rgba[..., :3] = bgr[::-1, :, ::-1] / 255.0  # Blender's images start at the bottom row, in RGB
-        image = bpy.data.images.get(LIVE_IMAGE)
-        if image is None or tuple(image.size) != (w, h):
-            if image is not None:
-                bpy.data.images.remove(image)
-            image = bpy.data.images.new(LIVE_IMAGE, w, h, alpha=False, float_buffer=False)
-        image.pixels.foreach_set(rgba.ravel())
+        # Blender's images start at the bottom row, in RGBA floats; done by OpenCV on contiguous
+        # buffers (numpy's strided flip cost more than everything else in a tick).
+        rgba = cv2.cvtColor(cv2.flip(bgr, 0), cv2.COLOR_BGR2RGBA)
+        if getattr(self, "_pixels", None) is None or self._pixels.shape != rgba.shape:
+            self._pixels = np.empty(rgba.shape, np.float32)
+        np.multiply(rgba, 1 / 255.0, out=self._pixels, casting="unsafe")
+        image = live_image(w, h)
+        image.pixels.foreach_set(self._pixels.ravel())
         image.update()
 
     def last_frame_image(self, r):
@@ -161,17 +168,25 @@ class FollowSession:
         return frame
 
     def stop(self):
+        """Ends following. The engine's threads are joined on a thread of its own (a reference
+        being rendered takes up to a second to finish), so Blender does not wait for them."""
+        self.ended_at = time.perf_counter()
         if self.engine is None:
             self._maker.join()
             self.engine = self._made.get("engine")
         if self.engine is None:
             return
-        self.engine.stop()
+        engine = self.engine
+        if engine.running:
+            # Frames already mapped are kept; what the source still delivers is not waited for.
+            threading.Thread(target=engine.stop, daemon=True).start()
+        else:
+            engine.stop()  # the source ended: nothing left to wait for
         if self.record:
-            for r in self.engine.drain():
+            for r in engine.drain():
                 self._keyframe(r)
             self._write_recording()
-        self.stats = self.engine.stats()
+        self.stats = engine.stats()
 
     def status_lines(self):
         """What the panel shows: status and reason, reprojection, rate, latency, drops, 1 sigma."""
@@ -211,6 +226,17 @@ class FollowSession:
     def largest_tick_gap_s(self):
         gaps = np.diff(self.ticks) if len(self.ticks) > 1 else np.array([0.0])
         return float(gaps.max())
+
+
+def live_image(width, height):
+    """The Image Editor's live picture (made black if it is not there yet)."""
+    image = bpy.data.images.get(LIVE_IMAGE)
+    if image is None or tuple(image.size) != (width, height):
+        if image is not None:
+            bpy.data.images.remove(image)
+        # A float image: its pixels are set as they are, where a byte image converts each.
+        image = bpy.data.images.new(LIVE_IMAGE, width, height, alpha=False, float_buffer=True)
+    return image
 
 
 _current = {"session": None, "last": None}

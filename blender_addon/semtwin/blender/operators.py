@@ -181,9 +181,7 @@ class SEMTWIN_OT_follow_start(_NeedsRig, bpy.types.Operator):
             return self._finish(context, "CANCELLED")
         if event.type == "TIMER":
             going = session.tick()
-            for area in context.screen.areas if context.screen else ():
-                if area.type in ("VIEW_3D", "IMAGE_EDITOR"):
-                    area.tag_redraw()
+            self._draw(context, session)
             if not going:
                 follow.stop()
                 stats = session.stats
@@ -193,6 +191,27 @@ class SEMTWIN_OT_follow_start(_NeedsRig, bpy.types.Operator):
                 print(f"semtwin: following stopped: {message}")
                 return self._finish(context, "FINISHED")
         return {"PASS_THROUGH"}
+
+    # Drawing is what costs the main thread (a software-rendered window takes 100 ms and more):
+    # the rig's properties take every result, the views are drawn when there is something new,
+    # and less often when drawing was slow, so that the timer keeps its rate.
+    _drawn_at = 0.0
+    _draw_period = 0.0
+
+    def _draw(self, context, session):
+        import time
+
+        now = time.perf_counter()
+        if len(session.ticks) > 1 and self._drawn_at:
+            gap = session.ticks[-1] - session.ticks[-2]
+            slow = gap > 2 * self.TICK_S and session.ticks[-2] >= self._drawn_at
+            self._draw_period = min(0.5, max(self._draw_period, 2 * gap)) if slow else max(0.0, self._draw_period - 0.01)
+        if not session.changed or now - self._drawn_at < self._draw_period:
+            return
+        self._drawn_at = now
+        for area in context.screen.areas if context.screen else ():
+            if area.type == "VIEW_3D" or (area.type == "IMAGE_EDITOR" and session.image_changed):
+                area.tag_redraw()
 
     def _finish(self, context, result):
         if self._timer is not None:
@@ -226,10 +245,12 @@ class SEMTWIN_OT_show_live_image(bpy.types.Operator):
     bl_label = "Show live picture"
 
     def execute(self, context):
-        image = bpy.data.images.get(follow.LIVE_IMAGE)
-        if image is None:
-            self.report({"WARNING"}, "no live picture yet: start following first")
+        rig = rig_module.find_rig(context.scene)
+        if rig is None:
+            self.report({"WARNING"}, "build the rig first")
             return {"CANCELLED"}
+        setup, _ = rig_module.setup_of(rig)
+        image = follow.live_image(setup.camera.width, setup.camera.height)  # black until a frame is mapped
         for area in context.screen.areas:
             if area.type == "IMAGE_EDITOR":
                 area.spaces.active.image = image

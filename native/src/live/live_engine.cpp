@@ -8,6 +8,12 @@
 #include "geometry/pose.hpp"
 #include "live/joint_covariance.hpp"
 
+#ifdef __linux__
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#endif
+
 namespace semtwin::live {
 namespace {
 
@@ -304,6 +310,11 @@ void LiveEngine::publish(LiveResult r) {
 }
 
 void LiveEngine::reference_loop() {
+#ifdef __linux__
+  // Rendering a reference is background work: on a machine with few cores it must not take the
+  // time the mapper and the operator's window need (the frame's path never waits for it).
+  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), 10);
+#endif
   for (;;) {
     Configuration q;
     {

@@ -69,6 +69,7 @@ class SEMTWIN_PT_joints(_RigPanel, bpy.types.Panel):
 class SEMTWIN_PT_camera(_RigPanel, bpy.types.Panel):
     bl_idname = "SEMTWIN_PT_camera"
     bl_label = "Virtual IR camera"
+    bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
         layout = self.layout
@@ -154,7 +155,8 @@ class SEMTWIN_PT_follow(_RigPanel, bpy.types.Panel):
             line.label(text=text, icon=icon)
 
 
-CLASSES = (SEMTWIN_PT_main, SEMTWIN_PT_joints, SEMTWIN_PT_camera, SEMTWIN_PT_follow, SEMTWIN_PT_sensors)
+# The order they show in: following the camera first, what a session is about.
+CLASSES = (SEMTWIN_PT_main, SEMTWIN_PT_follow, SEMTWIN_PT_joints, SEMTWIN_PT_camera, SEMTWIN_PT_sensors)
 
 
 def register():

@@ -59,7 +59,12 @@ LiveEngine::LiveEngine(const Setup& setup, const Configuration& start, const Liv
     : setup_(setup),
       tree_(setup_),
       options_(options),
-      renderer_(setup_, options.renderer),
+      // In line (batch), a reference holds up every frame after it: it takes every core.
+      renderer_(setup_, [&] {
+        render::IrRenderOptions o = options.renderer;
+        if (options.lossless && o.threads == 1) o.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+        return o;
+      }()),
       marker_(mapping::MarkerModel::from_setup(setup_)),
       camera_(camera_of(setup_)),
       filter_(MotionFilterOptions{Eigen::VectorXd::Ones(1)}) {
@@ -134,7 +139,13 @@ void LiveEngine::push(GrayImage frame, const std::string& name, int index, doubl
 
 void LiveEngine::enqueue(Pending p) {
   std::unique_lock<std::mutex> lock(mutex_);
-  if (options_.lossless) frame_taken_.wait(lock, [&] { return !pending_ || stopping_; });
+  if (options_.lossless) {
+    frame_taken_.wait(lock, [&] { return !pending_ || stopping_; });
+    // A batch's frame arrives when the mapper can take it: its latency is its mapping's.
+    const double waited_until = now_s();
+    if (p.time_s == p.arrival_s) p.time_s = waited_until;
+    p.arrival_s = waited_until;
+  }
   if (stopping_) return;
   if (pending_) ++stats_.dropped;
   if (p.index < 0) p.index = static_cast<int>(stats_.received);

@@ -5,6 +5,7 @@ target_sources(semtwin_core PRIVATE fast_hessian.cpp orientation.cpp descriptor.
 set_source_files_properties(orientation.cpp TARGET_DIRECTORY semtwin_core PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 find_package(Threads REQUIRED)
 target_link_libraries(semtwin_core PUBLIC Threads::Threads)
-semtwin_add_test(features_test fast_hessian_test.cpp orientation_test.cpp descriptor_test.cpp matcher_test.cpp)
+semtwin_add_test(features_test fast_hessian_test.cpp orientation_test.cpp descriptor_test.cpp matcher_test.cpp
+                              evaluation_test.cpp)
 semtwin_add_test(surf_oxford_test surf_oxford_test.cpp surf_invariance_test.cpp)
 semtwin_add_benchmark(surf_benchmark surf_benchmark.cpp)

@@ -24,9 +24,9 @@ struct Pair {
   // 0: SurfOptions' defaults (6 layers, threshold 28); 4: Bay's layout at threshold 16 (the default
   // before); 5: OpenCV's nOctaveLayers = 3 at threshold 16.
   int layers;
-  // Repeatability floor; < 0: not measured. cv::evaluateFeatureDetector takes most of this test's
-  // time, so it runs once per pair, for the default configuration, and not where it gives no
-  // figure (-1: graf 1->5 and 1->6). The pairs are measured concurrently, one per core.
+  // Repeatability floor; < 0: not measured. Measured once per pair, for the default configuration,
+  // and not where cv::evaluateFeatureDetector gives no figure (-1: graf 1->5 and 1->6). The pairs
+  // are measured concurrently, one per core.
   double min_repeatability;
   int min_correct;
 };

@@ -10,6 +10,10 @@ target_link_libraries(semtwin_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} OpenImage
 set(SEMTWIN_DATA_DEFINITIONS SEMTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              SEMTWIN_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
 
+# The longest test binaries' run times in seconds (serial, on the 2 cores): `ctest -j` starts the
+# costliest first, which a fresh build has no record of. The others count as quick.
+set(SEMTWIN_TEST_SECONDS live_test=40 surf_oxford_test=12 mapping_test=8 render_test=6)
+
 # semtwin_add_test(<name> <source>...): a GoogleTest binary registered with CTest.
 function(semtwin_add_test name)
   if(NOT SEMTWIN_BUILD_TESTS)
@@ -19,6 +23,11 @@ function(semtwin_add_test name)
   target_link_libraries(${name} PRIVATE semtwin_core GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE ${SEMTWIN_DATA_DEFINITIONS})
   add_test(NAME ${name} COMMAND ${name})
+  foreach(entry ${SEMTWIN_TEST_SECONDS})
+    if(entry MATCHES "^${name}=([0-9]+)$")
+      set_tests_properties(${name} PROPERTIES COST ${CMAKE_MATCH_1})
+    endif()
+  endforeach()
 endfunction()
 
 # semtwin_add_benchmark(<name> <source>...): a Google Benchmark binary (not run by the tests).

@@ -57,23 +57,52 @@ TEST(IrRenderer, LightFallsOffWithTheSquareOfItsDistance) {
   setup.lights[0].power_w = 0.001;  // dim: nothing saturates
   const Configuration home = KinematicTree(setup).home();
   const Eigen::Vector3d marker_at = KinematicTree(setup).chamber_from_frame("marker", home).translation();
-  const Eigen::Vector3d direction = Eigen::Vector3d(-0.6, -0.55, 0.5).normalized();  // towards the camera
-  double radiance[2];
+  // Towards the camera: the camera sees the marker, so nothing lies between (the column and the
+  // detector would shadow other directions).
+  const Eigen::Vector3d direction =
+      (KinematicTree(setup).chamber_from_camera(home).translation() - marker_at).normalized();
+  // A pixel on a cube's top that the marker shows (the probes' tips hang over parts of it).
+  const mapping::MarkerModel marker = mapping::MarkerModel::from_setup(setup);
+  const geometry::Camera camera = geometry::Camera::from_matrix(setup.camera.K());
+  const KinematicTree tree(setup);
+  const geometry::Pose pose = camera_from_marker(tree, home);
+  IrRenderOptions direct_only;
+  direct_only.bounce_samples = 0;  // light bounced off the surroundings falls off otherwise
+  const auto box = IrRenderer(setup, direct_only).marker_box(home, 0);
+  ASSERT_TRUE(box);
+  const IrRender probe = IrRenderer(setup, direct_only).render(home, *box);
+  Eigen::Vector2i pixel(-1, -1);
+  Eigen::Vector3d seen;
+  for (int y = box->y0 + 3; y < box->y1 - 3 && pixel.x() < 0; ++y)
+    for (int x = box->x0 + 3; x < box->x1 - 3 && pixel.x() < 0; ++x) {
+      bool inside = true;  // the pixel and its neighbours on one cube top: no edge within the filter
+      for (int dy = -2; dy <= 2; ++dy)
+        for (int dx = -2; dx <= 2; ++dx) {
+          const auto hit = marker.raycast(camera, pose, {x + dx, y + dy});
+          inside = inside && hit && std::abs(hit->point.z() - setup.marker.cube_size) < 1e-9 &&
+                   probe.marker_mask[static_cast<std::size_t>(y + dy) * setup.camera.width + x + dx];
+        }
+      if (inside) pixel = {x, y}, seen = marker.raycast(camera, pose, {x, y})->point;
+    }
+  ASSERT_GE(pixel.x(), 0);
+  const Eigen::Vector3d seen_chamber = tree.chamber_from_frame("marker", home) * seen;
+  const Eigen::Vector3d up = tree.chamber_from_frame("marker", home).linear().col(2);  // the cube top's normal
+  double radiance[2], distance[2], cosine[2];
   for (int k = 0; k < 2; ++k) {
     setup.lights[0].body_from_light = Eigen::Isometry3d::Identity();
-    setup.lights[0].body_from_light.translation() = marker_at + (k ? 80.0 : 40.0) * direction;
-    IrRenderOptions direct_only;
-    direct_only.bounce_samples = 0;  // light bounced off the surroundings falls off otherwise
+    setup.lights[0].body_from_light.translation() = marker_at + (k ? 60.0 : 30.0) * direction;
+    const Eigen::Vector3d to_light = setup.lights[0].body_from_light.translation() - seen_chamber;
+    distance[k] = to_light.norm();
+    cosine[k] = up.dot(to_light) / distance[k];
     const IrRenderer renderer(setup, direct_only);
-    const auto box = renderer.marker_box(home, 0);
-    ASSERT_TRUE(box);
-    // The middle cube's top, at the box's centre.
-    const IrRender view = renderer.render(home, {(box->x0 + box->x1) / 2 - 1, (box->y0 + box->y1) / 2 - 1,
-                                                 (box->x0 + box->x1) / 2 + 2, (box->y0 + box->y1) / 2 + 2});
-    radiance[k] = srgb_to_linear(view.image.at((box->x0 + box->x1) / 2, (box->y0 + box->y1) / 2) / 255.0);
+    const IrRender view = renderer.render(home, {pixel.x() - 1, pixel.y() - 1, pixel.x() + 2, pixel.y() + 2});
+    radiance[k] = srgb_to_linear(view.image.at(pixel.x(), pixel.y()) / 255.0);
   }
   ASSERT_GT(radiance[1], 0);
-  EXPECT_NEAR(radiance[0] / radiance[1], 4.0, 0.05) << radiance[0] << " " << radiance[1];
+  // Irradiance falls with the square of the distance, times the cosine of incidence (the gloss,
+  // 4 % of the light at most here, changes a little with the direction too: 3 % allowed).
+  const double expected = std::pow(distance[1] / distance[0], 2) * cosine[0] / cosine[1];
+  EXPECT_NEAR(radiance[0] / radiance[1], expected, 0.03 * expected) << radiance[0] << " " << radiance[1];
 }
 
 TEST(IrRenderer, AgreesWithCyclesOnTheMarkersRadianceAndShape) {

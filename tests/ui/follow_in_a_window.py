@@ -110,7 +110,7 @@ def click_semtwin_tab():
     bpy.context.view_layer.objects.active = None
     y = window.height - (ui.y + ui.height) + 126  # from the window's top: the third tab's middle
     print(f"click at {x},{y} (window {window.width}x{window.height}, ui region {ui.x},{ui.y} {ui.width}x{ui.height})", flush=True)
-    subprocess.run(["xdotool", "mousemove", str(x), str(y), "click", "1"], check=False)
+    subprocess.run(["xdotool", "mousemove", str(x), str(y), "click", "1"], check=True)  # scripts/setup installs it
 
 
 def step_tab():

@@ -43,6 +43,8 @@ def main():
     p.add_argument("--rate", type=float, default=50.0)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--camera", choices=sorted(CAMERAS), default="reference")
+    p.add_argument("--register", type=float, default=0.0, metavar="SECONDS",
+                   help="the first SECONDS (the stage at rest at home) register the camera, as an operator would")
     p.add_argument("--frames-dir", default=None, help="where the frames are (made there if missing)")
     p.add_argument("--out", default=os.path.join(ROOT, "out", "bench_live"))
     args = p.parse_args()
@@ -55,7 +57,11 @@ def main():
                                    say=lambda t: print(t, flush=True))
         print(f"{len(truth)} frames rendered in {time.perf_counter() - started:.0f} s", flush=True)
     track_csv = os.path.join(args.out, f"track_{args.camera}_seed{args.seed}.csv")
-    results, stats = live.follow(SETUP, frames_dir, track_csv, rate=args.rate, progress=False, say=print)
+    register_frames = int(round(args.register * args.rate))
+    if register_frames and any(moving[:register_frames]):
+        raise SystemExit(f"--register {args.register}: the stage moves within that time")
+    results, stats = live.follow(SETUP, frames_dir, track_csv, rate=args.rate, progress=False, say=print,
+                                 register_frames=register_frames)
     mapped = {r["frame"]: r for r in results if r["status"] != "lost"}
     since_motion = np.zeros(len(times))
     last = -1e9

@@ -38,12 +38,16 @@ def open_engine(setup, start=None, rate=None, lossless=False, smooth=True):
 
 
 def follow(setup_path, source, out_csv, rate=None, duration=None, start=None, smooth=True, lossless=False,
-           on_result=None, say=print, progress=True):
+           register_frames=0, on_result=None, say=print, progress=True):
     """Follows `source` (a device, /dev/videoN, a video, an image folder or a pipeline) and writes
-    every mapped frame to out_csv. Stops at the source's end or after `duration` seconds. Returns
-    (results, stats). Bad sources raise ValueError before anything is written."""
+    every mapped frame to out_csv. Stops at the source's end or after `duration` seconds. With
+    register_frames > 0 the set-up stands at `start` (home for joints not named) for that many
+    first frames, which register the camera (LiveEngine.register_at). Returns (results, stats).
+    Bad sources raise ValueError before anything is written."""
     if duration is not None and not duration > 0:
         raise ValueError(f"duration {duration!r}: must be a positive number of seconds")
+    if not (isinstance(register_frames, int) and register_frames >= 0):
+        raise ValueError(f"register_frames {register_frames!r}: must be 0 (no registration) or a number of frames")
     setup = _native.load_setup(setup_path)
     replay_rate(rate, setup)
     _native.frame_source_info(source)  # a bad source is refused before the first reference is rendered
@@ -56,6 +60,8 @@ def follow(setup_path, source, out_csv, rate=None, duration=None, start=None, sm
     bar = track.Progress() if progress else None
     results = []
     try:
+        if register_frames:
+            engine.register_at(start or {}, register_frames)
         engine.start(source)
         began = time.perf_counter()
         while True:
@@ -81,9 +87,24 @@ def follow(setup_path, source, out_csv, rate=None, duration=None, start=None, sm
     stats = engine.stats()
     if stats["source_error"]:
         say(f"source: {stats['source_error']}")
+    if register_frames:
+        say(registration_line(stats))
     say(summary(results, stats))
     say(f"track: {os.path.abspath(out_csv)}")
     return results, stats
+
+
+def registration_line(stats):
+    """What the camera registration did, for the terminal and the panel."""
+    if not stats["registered"]:
+        left = stats["registration_frames_left"]
+        return f"camera not registered: {left} frame(s) at the known configuration still to map" if left else \
+            "camera not registered"
+    dx, dy, dz = (1000 * v for v in stats["registration_offset_mm"])
+    sx, sy, sz = (1000 * v for v in stats["registration_spread_mm"])
+    return (f"camera registered: the marker moved ({dx:+.1f}, {dy:+.1f}, {dz:+.1f}) um (camera x, y, z: z along "
+            f"the line of sight), {stats['registration_rotation_deg']:.3f} deg; frames spread ({sx:.1f}, {sy:.1f}, "
+            f"{sz:.1f}) um 1 sigma")
 
 
 def summary(results, stats):

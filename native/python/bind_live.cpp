@@ -68,6 +68,11 @@ py::dict stats_dict(const live::LiveStats& s) {
   d["source_ended"] = s.source_ended;
   d["source_error"] = s.source_error;
   d["last_message"] = s.last_message;
+  d["registration_frames_left"] = s.registration_frames_left;
+  d["registered"] = s.registered;
+  d["registration_offset_mm"] = s.registration_offset_mm;
+  d["registration_rotation_deg"] = s.registration_rotation_deg;
+  d["registration_spread_mm"] = s.registration_spread_mm;
   return d;
 }
 
@@ -151,6 +156,16 @@ void bind_live(py::module_& m) {
           py::arg("frame"), py::arg("name") = "", py::arg("index") = -1, py::arg("time_s") = -1.0,
           "A frame that arrived now (2-D uint8, uint16 or float32); time_s: when it was taken on the recording's "
           "clock (the motion filter's time), default its arrival.")
+      .def(
+          "register_at",
+          [](PyLiveEngine& p, const JointValues& known, int frames) {
+            const Configuration q = configuration(p.engine->kinematics(), known);
+            p.engine->register_at(q, frames);
+          },
+          py::arg("known"), py::arg("frames") = 20,
+          "The set-up stands at `known` ({joint: value}, home for joints not named) for the next `frames` mapped "
+          "frames: they register the camera (its pose corrected so the twin maps them at `known`), and later "
+          "frames are mapped with it; stats() says when it is done and the correction. ValueError out of range.")
       .def("stop", [](PyLiveEngine& p) {
         py::gil_scoped_release release;
         p.engine->stop();

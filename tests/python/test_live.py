@@ -59,6 +59,34 @@ def test_lossless_batch_maps_in_order_with_no_drop(tmp_path):
     assert stats["dropped"] == 0 and [r["frame"] for r in results] == list(range(stats["received"]))
 
 
+def test_registering_at_home_removes_the_bias_the_twin_cannot_know(tmp_path):
+    """The recording stands at home for its first half second: those frames register the camera.
+    The painter and camera model differ from the twin's references (a bias along the line of
+    sight); after registration the frames that follow, moving, sit nearer the truth."""
+    frames = first_frames(tmp_path, 40)
+    _, truth = trajectories.read_truth(os.path.join(REPLAY, "truth.csv"))
+    home = _native.Kinematics(_native.load_setup(SETUP)).home()
+    assert all(abs(truth[j][k] - home[j]) < 1e-9 for j in truth for k in range(10))
+    bias = {}
+    for register in (0, 10):
+        results, stats = live.follow(SETUP, str(frames), str(tmp_path / f"t{register}.csv"), rate="fast",
+                                     lossless=True, register_frames=register, progress=False, say=lambda *a: None)
+        later = [r for r in results if r["frame"] >= 10 and r["status"] != "lost"]
+        assert len(later) == 30
+        bias[register] = np.array([np.mean([r["joints"][j] - truth[j][r["frame"]] for r in later])
+                                   for j in ("stage.x", "stage.y", "stage.z")])
+    assert stats["registered"] and stats["registration_frames_left"] == 0
+    offset = np.array(stats["registration_offset_mm"])
+    assert abs(offset[2]) > 3 * max(abs(offset[0]), abs(offset[1])), offset  # along the line of sight
+    assert np.linalg.norm(bias[10]) < 0.5 * np.linalg.norm(bias[0]), bias
+    assert "camera registered" in live.registration_line(stats)
+    engine = live.open_engine(SETUP)
+    with pytest.raises(ValueError, match="frame"):
+        engine.register_at({}, 0)
+    with pytest.raises(ValueError, match="stage.tilt"):
+        engine.register_at({"stage.tilt": 90.0}, 5)
+
+
 def test_bad_sources_rates_and_outputs_are_refused_with_what_is_wrong(tmp_path):
     with pytest.raises(ValueError, match="no such file"):
         live.follow(SETUP, str(tmp_path / "missing"), str(tmp_path / "t.csv"), progress=False)

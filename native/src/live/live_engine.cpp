@@ -78,6 +78,7 @@ LiveEngine::LiveEngine(const Setup& setup, const Configuration& start, const Liv
   filter_ = MotionFilter(filter_options(tree_, solved_index_, options_));
   double ms = 0;
   mapping::ReferenceMap map = build_reference(reference_q_, ms);
+  current_reference_ = map;
   mapper_ = std::make_unique<mapping::FrameMapper>(setup_, std::move(map), reference_q_, options_.mapper);
   stats_.references = 1;
   stats_.reference_ms = ms;
@@ -212,9 +213,14 @@ void LiveEngine::mapper_loop() {
       mapping_busy_ = true;
       frame_taken_.notify_all();
       if (reference_ready_) {
+        current_reference_ = reference_ready_->first;
         mapper_->set_reference(std::move(reference_ready_->first));
         reference_q_ = reference_ready_->second;
         reference_ready_.reset();
+      }
+      if (registration_request_) {
+        registering_ = std::move(registration_request_);
+        registration_request_.reset();
       }
     }
     LiveResult r;
@@ -238,6 +244,7 @@ void LiveEngine::mapper_loop() {
       }
     }
     if (f.status == mapping::FrameStatus::lost) f.joints = mapper_->configuration();
+    else if (registering_) collect_registration(f);
     const Eigen::Index n = static_cast<Eigen::Index>(solved_index_.size());
     r.sigma = r.raw_sigma = Eigen::VectorXd::Zero(n);
     if (f.status != mapping::FrameStatus::lost) {
@@ -262,7 +269,8 @@ void LiveEngine::mapper_loop() {
       if (needs_reference(shown_)) {
         if (options_.lossless) {
           double ms = 0;
-          mapper_->set_reference(build_reference(shown_, ms));
+          current_reference_ = build_reference(shown_, ms);
+          mapper_->set_reference(current_reference_);
           reference_q_ = shown_;
           std::lock_guard<std::mutex> lock(mutex_);
           ++stats_.references;
@@ -277,7 +285,7 @@ void LiveEngine::mapper_loop() {
       }
     }
     r.joints = shown_;
-    const Eigen::Isometry3d camera_from_marker = tree_.chamber_from_camera(shown_).inverse() * tree_.chamber_from_frame("marker", shown_);
+    const Eigen::Isometry3d camera_from_marker = displayed_camera_from_marker(shown_);
     for (const Eigen::Vector3d& c : marker_.corners()) {
       const Eigen::Vector3d p3 = camera_from_marker * c;
       if (p3.z() > 0) r.outline_px.push_back(camera_.pixel(camera_.distort({p3.x() / p3.z(), p3.y() / p3.z()})));
@@ -293,6 +301,45 @@ void LiveEngine::mapper_loop() {
   mapping_busy_ = false;
   running_ = false;
   done_.notify_all();
+}
+
+void LiveEngine::register_at(const Configuration& known, int frames) {
+  if (frames < 1) throw InvalidInput("register_at: at least 1 frame, not " + std::to_string(frames));
+  PendingRegistration r;
+  r.known = tree_.validated(known);
+  r.frames = frames;
+  std::lock_guard<std::mutex> lock(mutex_);
+  registration_request_ = std::move(r);
+  stats_.registration_frames_left = frames;
+}
+
+void LiveEngine::collect_registration(mapping::FrameResult& f) {
+  registering_->measured.push_back(f.camera_from_marker);
+  const int left = registering_->frames - static_cast<int>(registering_->measured.size());
+  if (left > 0) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stats_.registration_frames_left = left;
+    return;
+  }
+  const CameraRegistration reg = register_camera(setup_, registering_->known, registering_->measured);
+  // The reference map keeps its own render's pose: it serves the corrected camera as it is.
+  mapper_ = std::make_unique<mapping::FrameMapper>(reg.setup, current_reference_, registering_->known, options_.mapper);
+  camera_correction_ = reg.correction;
+  filter_.reset();
+  // This frame, as the others collected, stood at the known configuration: it starts the twin there.
+  f.joints = registering_->known;
+  registering_.reset();
+  std::lock_guard<std::mutex> lock(mutex_);
+  stats_.registration_frames_left = 0;
+  stats_.registered = true;
+  stats_.registration_offset_mm = reg.offset_mm;
+  stats_.registration_rotation_deg = reg.rotation_deg;
+  stats_.registration_spread_mm = reg.spread_mm;
+}
+
+Eigen::Isometry3d LiveEngine::displayed_camera_from_marker(const Configuration& q) const {
+  // The registered camera sits at chamber_from_camera * C.
+  return camera_correction_.inverse() * tree_.chamber_from_camera(q).inverse() * tree_.chamber_from_frame("marker", q);
 }
 
 void LiveEngine::publish(LiveResult r) {

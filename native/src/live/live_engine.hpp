@@ -21,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "live/camera_registration.hpp"
 #include "live/frame_source.hpp"
 #include "live/motion_filter.hpp"
 #include "mapping/frame_mapper.hpp"
@@ -72,6 +73,12 @@ struct LiveStats {
   bool running = false, source_ended = false;
   std::string source_error;            // why the source stopped early, if it did
   std::string last_message;            // the latest frame's reason for low confidence or loss
+  // Camera registration (register_at): frames still to collect, and once done its correction.
+  int registration_frames_left = 0;
+  bool registered = false;
+  Eigen::Vector3d registration_offset_mm = Eigen::Vector3d::Zero();  // camera frame, z: line of sight
+  double registration_rotation_deg = 0;
+  Eigen::Vector3d registration_spread_mm = Eigen::Vector3d::Zero();
 };
 
 class LiveEngine {
@@ -90,6 +97,11 @@ class LiveEngine {
   // lossless, where it waits its turn. `time_s` is when it was taken on the recording's clock
   // (what the motion filter sees); below 0, its arrival.
   void push(GrayImage frame, const std::string& name = "", int index = -1, double time_s = -1);
+  // The set-up stands at `known` (e.g. its home, read on the stage's scales) for the next `frames`
+  // mapped frames: their mean measured pose registers the camera (live/camera_registration.hpp),
+  // and every later frame is mapped with the corrected camera; the twin is put at `known` then.
+  // Throws InvalidInput for joints out of range or frames < 1. Callable before or while running.
+  void register_at(const Configuration& known, int frames);
   // Ends capture, lets the mapper finish the frame in hand, joins the threads. Idempotent.
   void stop();
   // Blocks until the source has ended and every frame taken has been mapped (or timeout_s).
@@ -127,6 +139,8 @@ class LiveEngine {
   void publish(LiveResult r);
   bool needs_reference(const Configuration& q) const;
   void launch();
+  void collect_registration(mapping::FrameResult& f);
+  Eigen::Isometry3d displayed_camera_from_marker(const Configuration& q) const;
 
   Setup setup_;
   KinematicTree tree_;
@@ -140,6 +154,15 @@ class LiveEngine {
   MotionFilter filter_;
   Configuration shown_;
   Configuration reference_q_;
+  mapping::ReferenceMap current_reference_;  // the mapper's, kept to start a registered mapper on
+  struct PendingRegistration {
+    Configuration known;
+    int frames = 0;
+    std::vector<geometry::Pose> measured;
+  };
+  std::optional<PendingRegistration> registration_request_;  // set under mutex_, taken by the mapper
+  std::optional<PendingRegistration> registering_;           // the mapper thread's
+  Eigen::Isometry3d camera_correction_ = Eigen::Isometry3d::Identity();  // the mapper thread's
   std::chrono::steady_clock::time_point t0_;
 
   mutable std::mutex mutex_;

@@ -4,7 +4,7 @@
     semtwin render --setup S --joints stage.x=12.5,stage.tilt=10 --out frame.png
                    [--bit-depth 8|16] [--passes index,position,depth] [--samples N] [--view ir|overview]
     semtwin map    --setup S --frames DIR_OR_VIDEO --out track.csv [--save-blend out.blend] [--start stage.x=...]
-                   [--register] [--smooth]        native references, the live engine (the default)
+                   [--register [N]] [--smooth]    native references, the live engine (the default)
     semtwin map    --reference cycles ... [--debug-dir DIR] [--render-loop N [--settled-takes N]] [--average N]
     semtwin follow --setup S --source SRC [--rate HZ|source|camera|fast] [--duration S] --out track.csv
     semtwin sequence --out-dir DIR [--frames N] [--samples N]   simulated captured frames + truth.csv
@@ -120,8 +120,11 @@ def cmd_map(args):
 def cmd_follow(args):
     from . import live
 
+    if args.register < 0:
+        raise ValueError(f"--register {args.register}: give a number of frames (0: no registration)")
     live.follow(args.setup, args.source, args.out, rate=args.rate, duration=args.duration,
-                start=parse_joint_assignments(args.start), smooth=not args.no_smooth, say=_say)
+                start=parse_joint_assignments(args.start), smooth=not args.no_smooth, register_frames=args.register,
+                say=_say)
 
 
 def _parser_defaults(command):
@@ -428,9 +431,9 @@ def _parser():
                     help="render the twin one light at a time and add them (see `semtwin render --per-light`)")
     mp.add_argument("--repeats", type=int, default=1,
                     help="average N renders of the twin with independent seeds (see `semtwin render --repeats`)")
-    mp.add_argument("--register", action="store_true",
-                    help="the first good frame is at --start (e.g. home, read on the stage's scales): it registers "
-                         "the camera, and later frames are corrected by it (semtwin.registration)")
+    mp.add_argument("--register", type=int, nargs="?", const=1, default=0, metavar="N",
+                    help="the first N frames (1 if not given) are at --start (e.g. home, read on the stage's "
+                         "scales): they register the camera, and later frames are mapped with it")
     mp.add_argument("--average", type=int, default=1,
                     help="temporal noise filter: average up to N frames while the scene stays still")
     mp.add_argument("--reference", choices=("native", "cycles"), default="native",
@@ -450,6 +453,9 @@ def _parser():
     fo.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
     fo.add_argument("--start", default="", help="the configuration the frames start near (default: home)")
     fo.add_argument("--no-smooth", action="store_true", help="no motion filter: every frame's own estimate")
+    fo.add_argument("--register", type=int, nargs="?", const=25, default=0, metavar="N",
+                    help="the set-up stands at --start (e.g. home, read on the stage's scales) for the first N frames "
+                         "(25 if not given): they register the camera, and later frames are mapped with it")
     fo.add_argument("--out", required=True, help="track.csv to write")
     fo.set_defaults(run=cmd_follow)
 

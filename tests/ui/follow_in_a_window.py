@@ -23,7 +23,7 @@ sys.path.insert(0, os.path.join(ROOT, "blender_addon"))
 import numpy as np  # noqa: E402
 
 import semtwin  # noqa: E402
-from semtwin import trajectories  # noqa: E402
+from semtwin import live, trajectories  # noqa: E402
 from semtwin.blender import follow  # noqa: E402
 from semtwin.blender import rig as rig_module  # noqa: E402
 
@@ -183,6 +183,9 @@ def step_start():
     settings.rate = "CUSTOM"
     settings.rate_hz = RATE_HZ
     settings.record = True
+    # The recording stands at home (where the rig was built) for its first half second.
+    settings.register = True
+    settings.register_frames = 10
     with bpy.context.temp_override(**context_3d()):
         result = bpy.ops.semtwin.follow_start("INVOKE_DEFAULT")
     check(result == {"RUNNING_MODAL"}, "Start following through its operator")
@@ -239,6 +242,7 @@ def step_wait_end():
           f"every frame accounted for: {stats['received']} received, {stats['mapped']} mapped, "
           f"{stats['dropped']} dropped of {n}")
     check(stats["mapped"] >= 0.9 * n and stats["lost"] == 0, f"{stats['mapped']} mapped, {stats['lost']} lost")
+    check(stats["registered"], "the camera was registered on the first frames: " + live.registration_line(stats))
     rig = rig_module.find_rig(bpy.context.scene)
     q = rig_module.joint_values(rig)
     last = {j: float(v[-1]) for j, v in truth.items()}

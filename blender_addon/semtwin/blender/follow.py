@@ -22,7 +22,7 @@ class FollowSession:
     """One run of following a source. start() raises ValueError for a bad source or set-up;
     tick() never raises (a failure stops the session and says why in `error`)."""
 
-    def __init__(self, scene, source, rate="camera", record=False, smooth=True):
+    def __init__(self, scene, source, rate="camera", record=False, smooth=True, register_frames=0):
         self.scene = scene
         self.rig = rig_module.find_rig(scene)
         if self.rig is None:
@@ -39,6 +39,9 @@ class FollowSession:
         # released meanwhile), so that Blender goes on drawing; tick() starts it once it is there.
         self.engine = None
         self._made = {}
+        if not (isinstance(register_frames, int) and register_frames >= 0):
+            raise ValueError(f"register_frames {register_frames!r}: a number of frames (0: no registration)")
+        self.register_frames = register_frames
         self._maker = threading.Thread(target=self._make_engine, args=(start, rate, smooth), daemon=True)
         self._maker.start()
         self.started = time.perf_counter()
@@ -63,6 +66,8 @@ class FollowSession:
     def _make_engine(self, start, rate, smooth):
         try:
             engine = live.open_engine(self.setup, start, rate, smooth=smooth)
+            if self.register_frames:
+                engine.register_at(start, self.register_frames)
             engine.start(self.source)
             self._made["engine"] = engine
         except Exception as error:  # reported by the next tick
@@ -207,6 +212,12 @@ class FollowSession:
                 lines.append((f"{r['reprojection_px']:.2f} px, {r['inliers']} inliers", "NONE"))
         lines.append((f"{stats['rate_hz']:.1f} Hz, latency {stats['latency_p50_ms']:.0f} ms", "NONE"))
         lines.append((f"  (p99 {stats['latency_p99_ms']:.0f} ms)", "BLANK1"))
+        if self.register_frames:
+            if stats["registered"]:
+                dz = 1000 * stats["registration_offset_mm"][2]
+                lines.append((f"registered: {dz:+.0f} um in depth", "CHECKMARK"))
+            else:
+                lines.append((f"registering: {stats['registration_frames_left']} frames to go", "TIME"))
         lines.append((f"{stats['mapped']} mapped, {stats['dropped']} dropped", "NONE"))
         lines.append((f"{stats['lost']} lost, {stats['references']} references", "BLANK1"))
         if r is not None and r["status"] != "lost":
@@ -252,10 +263,10 @@ def last():
     return _current["last"]
 
 
-def start(scene, source, rate="camera", record=False, smooth=True):
+def start(scene, source, rate="camera", record=False, smooth=True, register_frames=0):
     if _current["session"] is not None:
         raise ValueError("already following: stop first")
-    session = FollowSession(scene, source, rate=rate, record=record, smooth=smooth)
+    session = FollowSession(scene, source, rate=rate, record=record, smooth=smooth, register_frames=register_frames)
     _current["session"] = _current["last"] = session
     return session
 

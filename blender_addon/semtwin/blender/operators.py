@@ -137,6 +137,11 @@ class SemtwinFollowSettings(bpy.types.PropertyGroup):
                          description="Keyframe every mapped frame on the rig, at its arrival time")
     smooth: BoolProperty(name="Motion filter", default=True,
                          description="Smooth the mapped joints over frames (a Kalman filter on the stage)")
+    register: BoolProperty(name="Register at start", default=False,
+                           description="The stage stands where the rig shows now (e.g. home, read on its scales) "
+                                       "for the first frames: they register the camera, removing the twin's bias")
+    register_frames: IntProperty(name="Frames", default=25, min=1, max=1000,
+                                 description="How many frames at rest register the camera (their mean is taken)")
 
     def rate_value(self):
         return {"SOURCE": "source", "CAMERA": "camera", "FAST": "fast"}.get(self.rate, self.rate_hz)
@@ -161,7 +166,7 @@ class SEMTWIN_OT_follow_start(_NeedsRig, bpy.types.Operator):
         source = bpy.path.abspath(settings.source) if settings.source.startswith("//") else settings.source
         try:
             follow.start(context.scene, source, rate=settings.rate_value(), record=settings.record,
-                         smooth=settings.smooth)
+                         smooth=settings.smooth, register_frames=settings.register_frames if settings.register else 0)
         except (ValueError, RuntimeError) as error:
             self.report({"ERROR"}, str(error))
             print("semtwin:", error)

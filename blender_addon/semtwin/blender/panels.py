@@ -137,6 +137,11 @@ class SEMTWIN_PT_follow(_RigPanel, bpy.types.Panel):
         row = col.row(align=True)
         row.prop(settings, "record")
         row.prop(settings, "smooth")
+        row = col.row(align=True)
+        row.prop(settings, "register")
+        sub = row.row(align=True)
+        sub.enabled = settings.register
+        sub.prop(settings, "register_frames", text="")
         row = layout.row(align=True)
         row.scale_y = 1.3
         if session is None:

@@ -92,27 +92,21 @@ def _drift(kin, a, b):
     return np.linalg.norm(pa[:3, 3] - pb[:3, 3]), angle
 
 
-def run_map_live(setup_path, source, out_csv, save_blend=None, start=None, register=False, smooth=False, say=print):
+def run_map_live(setup_path, source, out_csv, save_blend=None, start=None, register=0, smooth=False, say=print):
     """`semtwin map` on the live engine: every frame mapped in order (lossless), references
     rendered natively where the twin has moved (no Cycles), the rig written and keyframed as
-    run_map does. smooth: the motion filter, taking the frames as the camera's rate delivers them."""
+    run_map does. smooth: the motion filter, taking the frames as the camera's rate delivers them.
+    register: the first `register` frames stand at the start configuration and register the camera
+    (LiveEngine.register_at); the track holds the registered joints."""
     rig = rig_module.build_rig(setup_path)
     if start:
         rig_module.set_joints(rig, start)
     setup, kin = rig_module.setup_of(rig)
     start_joints = rig_module.joint_values(rig)
     solved = kin.joints_moving("marker")
-    state = {}
 
     def on_result(r):
         index = r["frame"]
-        if register and r["status"] != "lost":
-            if "registration" not in state:
-                state["registration"] = CameraRegistration.at_known_configuration(kin, start_joints, r["camera_from_marker"])
-                dx, dy, dz = state["registration"].offset_mm * 1000
-                say(f"frame {index} ({r['name']}): camera registered at the start configuration: the correction "
-                    f"moves the marker ({dx:+.1f}, {dy:+.1f}, {dz:+.1f}) um in the camera frame")
-            r["joints"] = dict(r["joints"], **state["registration"].joints(r["camera_from_marker"], seed=r["joints"]))
         if r["status"] != "lost":
             rig_module.set_joints(rig, {j: r["joints"][j] for j in solved}, limit_motion=False)
             for a, b, depth in rig_module.collisions(rig):
@@ -124,7 +118,7 @@ def run_map_live(setup_path, source, out_csv, save_blend=None, start=None, regis
             say(f"frame {index} ({r['name']}): lost: {r['message']}")
 
     results, stats = live.follow(setup_path, source, out_csv, rate="fast", start=start_joints, smooth=smooth,
-                                 lossless=True, on_result=on_result, say=say)
+                                 lossless=True, register_frames=int(register), on_result=on_result, say=say)
     if save_blend:
         scene = bpy.context.scene
         scene.frame_start, scene.frame_end = 1, max(1, len(results))

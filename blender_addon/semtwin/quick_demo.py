@@ -28,6 +28,7 @@ RECORDING_SEED = 3
 TRAJECTORY_S = 3.0
 TRAJECTORY_HZ = 25.0  # the frames are replayed at this rate (a 25 Hz camera: half the reference's)
 FRAMES = 64           # still frames averaged per position of the paper's experiment
+REGISTER_FRAMES = 10  # the trajectory's frames at home, before its first turn, that register the camera
 SCENE_SAMPLES = 8     # Cycles samples of a position's whole frame...
 MARKER_SAMPLES = 48   # ...and of its marker's box, pasted in (the mapping looks there)
 PAPER_MOVES = (("stage.x +0.5 mm", {"stage.x": 13.0}), ("stage.y +0.5 mm", {"stage.y": 13.0}),
@@ -94,8 +95,14 @@ def trajectory_experiment(setup, out_dir, seed, note):
     else:
         note(f"{len(truth)} frames of {frames_dir} (`--seed N`: another trajectory, rendered first)")
     track_csv = os.path.join(out_dir, "trajectory_track.csv")
+    # The stage stands at home before the first turn, as the operator knows: those frames (up to
+    # REGISTER_FRAMES) register the camera.
+    at_rest = next((i for i, m in enumerate(moving) if m), len(moving))
+    register = min(REGISTER_FRAMES, max(0, at_rest - 1))
     results, stats = live.follow(setup.source_path, frames_dir, track_csv, rate=TRAJECTORY_HZ, progress=False,
-                                 say=lambda *a: None)
+                                 register_frames=register, say=lambda *a: None)
+    if register:
+        note(f"first {register} frames at home: {live.registration_line(stats)}")
     names = list(truth[0].keys())
     mapped = {r["frame"]: r for r in results if r["status"] != "lost"}
     rows = {}
@@ -201,7 +208,7 @@ def paper_experiment(rig, setup, kin, out_dir, seed, note):
     from .registration import CameraRegistration
 
     home = kin.home()
-    renderer = _native.IrRenderer(setup)
+    renderer = _native.IrRenderer(setup, threads=os.cpu_count() or 1)
 
     def measure(joints, name, k):
         started = time.perf_counter()

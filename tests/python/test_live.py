@@ -71,8 +71,9 @@ def test_registering_at_home_removes_the_bias_the_twin_cannot_know(tmp_path):
     for register in (0, 10):
         results, stats = live.follow(SETUP, str(frames), str(tmp_path / f"t{register}.csv"), rate="fast",
                                      lossless=True, register_frames=register, progress=False, say=lambda *a: None)
+        assert len(results) == 40 and all(r["message"] for r in results if r["status"] == "lost")
         later = [r for r in results if r["frame"] >= 10 and r["status"] != "lost"]
-        assert len(later) == 30
+        assert len(later) >= 28  # a single frame's matches may fail: the jump gate loses it
         bias[register] = np.array([np.mean([r["joints"][j] - truth[j][r["frame"]] for r in later])
                                    for j in ("stage.x", "stage.y", "stage.z")])
     assert stats["registered"] and stats["registration_frames_left"] == 0

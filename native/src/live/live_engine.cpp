@@ -194,10 +194,24 @@ void LiveEngine::capture_loop(std::unique_ptr<FrameSource> source) {
   done_.notify_all();
 }
 
-bool LiveEngine::needs_reference(const Configuration& q) const {
+bool LiveEngine::needs_reference(const Configuration& q, double drift_mm, double drift_deg) const {
   const Eigen::Isometry3d a = tree_.chamber_from_frame("marker", reference_q_), b = tree_.chamber_from_frame("marker", q);
-  return (a.translation() - b.translation()).norm() > options_.reference_drift_mm ||
-         geometry::rotation_angle_deg(a.linear(), b.linear()) > options_.reference_drift_deg;
+  return (a.translation() - b.translation()).norm() > drift_mm ||
+         geometry::rotation_angle_deg(a.linear(), b.linear()) > drift_deg;
+}
+
+Configuration LiveEngine::reference_target(double time_s) const {
+  if (!options_.filter || !filter_.started() || filter_.rest_probability() > options_.rest_probability) return shown_;
+  // Where the stage will be once the reference is rendered, if it keeps turning as it does.
+  const double lead_s = stats_.reference_ms / 1000.0;
+  const Eigen::VectorXd x = filter_.predict(time_s + lead_s);
+  Configuration q = shown_;
+  for (std::size_t k = 0; k < solved_index_.size(); ++k) {
+    const Joint& j = tree_.joint(solved_index_[k]);
+    const double v = x[static_cast<Eigen::Index>(k)];
+    q[solved_index_[k]] = j.wraps ? v : std::clamp(v, j.lower, j.upper);
+  }
+  return tree_.quantised(q);
 }
 
 void LiveEngine::mapper_loop() {
@@ -266,7 +280,9 @@ void LiveEngine::mapper_loop() {
         r.sigma = r.raw_sigma;
       }
       shown_ = tree_.quantised(shown);
-      if (needs_reference(shown_)) {
+      const bool at_rest = options_.filter && filter_.rest_probability() > options_.rest_probability;
+      if (needs_reference(shown_, options_.reference_drift_mm, options_.reference_drift_deg) ||
+          (at_rest && needs_reference(shown_, options_.rest_reference_drift_mm, options_.rest_reference_drift_deg))) {
         if (options_.lossless) {
           double ms = 0;
           current_reference_ = build_reference(shown_, ms);
@@ -278,7 +294,7 @@ void LiveEngine::mapper_loop() {
         } else {
           std::lock_guard<std::mutex> lock(mutex_);
           if (!reference_busy_ && !reference_ready_) {
-            reference_request_ = shown_;
+            reference_request_ = reference_target(p.time_s);
             reference_wanted_.notify_one();
           }
         }

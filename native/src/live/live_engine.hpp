@@ -36,6 +36,15 @@ struct LiveOptions {
   // A new reference is rendered where the twin is once it is this far from the last one.
   double reference_drift_mm = 0.3;
   double reference_drift_deg = 0.5;
+  // Once the stage has stopped (the motion filter's rest model likely above rest_probability), a
+  // reference is rendered where it stands as soon as it is this far from the last: at rest the
+  // twin is compared with a render of its own pose, which removes what the render's pose changes
+  // in the shading (tens of um at 0.3 mm).
+  double rest_reference_drift_mm = 0.03;
+  double rest_reference_drift_deg = 0.05;
+  double rest_probability = 0.9;
+  // While moving, the reference is rendered where the filter expects the stage to be when it is
+  // ready (the last reference's render time ahead), not where it was when asked for.
   // Replay rate of recordings, frames per second; 0 as fast as the mapper takes them (lossless
   // mode) or, live, as fast as they can be read; below 0, the recording's own rate (a video's),
   // else the set-up's camera rate.
@@ -137,7 +146,8 @@ class LiveEngine {
   void reference_loop();
   mapping::ReferenceMap build_reference(const Configuration& q, double& ms) const;
   void publish(LiveResult r);
-  bool needs_reference(const Configuration& q) const;
+  bool needs_reference(const Configuration& q, double drift_mm, double drift_deg) const;
+  Configuration reference_target(double time_s) const;
   void launch();
   void collect_registration(mapping::FrameResult& f);
   Eigen::Isometry3d displayed_camera_from_marker(const Configuration& q) const;

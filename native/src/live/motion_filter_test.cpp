@@ -54,6 +54,48 @@ TEST(MotionFilter, FollowsAKnobTurnWithLittleLag) {
   EXPECT_NEAR(f.velocity()[0], 0.0, 0.2);  // stopped again
 }
 
+// The two-model filter against one model alone on the same frames: stops of 2 s between turns.
+struct KnobRun {
+  double rest_rms = 0, moving_rms = 0, worst_moving = 0;
+};
+KnobRun run_knob(const MotionFilterOptions& o, unsigned seed) {
+  MotionFilter f(o);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0, 0.1);
+  const Eigen::MatrixXd R = Eigen::MatrixXd::Constant(1, 1, 0.01);
+  double rest2 = 0, move2 = 0;
+  int rest_n = 0, move_n = 0;
+  KnobRun out;
+  for (int k = 0; k < 50 * 12; ++k) {
+    const double t = k / 50.0, phase = std::fmod(t, 4.0);  // turns of 2 s at 0.5 mm/s, then 2 s at rest
+    const double turns = std::floor(t / 4.0);
+    const double truth = turns + (phase < 2 ? 0.5 * phase : 1.0);
+    f.update(t, Eigen::VectorXd::Constant(1, truth + noise(rng)), R);
+    const double e = f.position()[0] - truth;
+    if (t < 4) continue;
+    if (phase < 2) move2 += e * e, ++move_n, out.worst_moving = std::max(out.worst_moving, std::abs(e));
+    else if (phase > 2.5) rest2 += e * e, ++rest_n;
+  }
+  out.rest_rms = std::sqrt(rest2 / rest_n);
+  out.moving_rms = std::sqrt(move2 / move_n);
+  return out;
+}
+
+TEST(MotionFilter, TwoModelsAverageLongerAtRestWithoutLaggingATurn) {
+  MotionFilterOptions imm = one_joint(4.0), single = one_joint(4.0);
+  single.rest_density_fraction = 0;
+  double imm_rest = 0, single_rest = 0, imm_move = 0, single_move = 0, worst = 0;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    const KnobRun a = run_knob(imm, seed), b = run_knob(single, seed);
+    imm_rest += a.rest_rms / 5, single_rest += b.rest_rms / 5;
+    imm_move += a.moving_rms / 5, single_move += b.moving_rms / 5;
+    worst = std::max(worst, a.worst_moving);  // the first frames of an abrupt start
+  }
+  EXPECT_LT(imm_rest, 0.6 * single_rest) << "at rest: two models " << imm_rest << ", one " << single_rest;
+  EXPECT_LT(imm_move, 1.3 * single_move) << "turning: two models " << imm_move << ", one " << single_move;
+  EXPECT_LT(worst, 0.2) << "rest " << imm_rest << " vs " << single_rest << ", moving " << imm_move << " vs " << single_move;
+}
+
 TEST(MotionFilter, StartsOverWhenAFrameIsFarOutsideItsPrediction) {
   MotionFilter f(one_joint(4.0));
   const Eigen::MatrixXd R = Eigen::MatrixXd::Constant(1, 1, 1e-4);

@@ -84,3 +84,23 @@ def test_malformed_setup_and_joint_syntax_are_reported(tmp_path):
     assert run.returncode == 2 and "bodies: the first body must be the root, named 'chamber'" in run.stderr
     run = run_semtwin("render", "--joints", "stage.x:3", "--out", str(tmp_path / "x.png"))
     assert run.returncode == 2 and "is not of the form name=value" in run.stderr
+
+
+def test_follow_registers_the_camera_on_its_first_frames_at_home(tmp_path):
+    import shutil
+
+    from conftest import DATA
+
+    replay = os.path.join(DATA, "live_replay")
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    for name in sorted(f for f in os.listdir(replay) if f.endswith(".png"))[:14]:
+        shutil.copy(os.path.join(replay, name), frames / name)
+    track = tmp_path / "track.csv"
+    run = run_semtwin("follow", "--source", str(frames), "--rate", "25", "--register", "10", "--out", str(track))
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "camera registered: the marker moved" in run.stdout, run.stdout
+    with open(track, encoding="utf-8") as f:
+        assert len(f.readlines()) >= 1 + 10  # live: a frame may be dropped on a busy machine, not the ten
+    run = run_semtwin("follow", "--source", str(frames), "--register", "-3", "--out", str(tmp_path / "t.csv"))
+    assert run.returncode == 2 and "--register -3: give a number of frames" in run.stderr

@@ -59,10 +59,13 @@ LiveEngine::LiveEngine(const Setup& setup, const Configuration& start, const Liv
     : setup_(setup),
       tree_(setup_),
       options_(options),
-      // In line (batch), a reference holds up every frame after it: it takes every core.
+      // In line (batch), a reference holds up every frame after it: it takes every core. Live, it
+      // takes every core too, at the reference thread's low priority (its workers inherit it):
+      // the mapper and the operator's window still come first, and a reference sooner is a
+      // reference nearer the stage.
       renderer_(setup_, [&] {
         render::IrRenderOptions o = options.renderer;
-        if (options.lossless && o.threads == 1) o.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+        if (o.threads == 1) o.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
         return o;
       }()),
       marker_(mapping::MarkerModel::from_setup(setup_)),

@@ -72,7 +72,8 @@ LiveEngine::LiveEngine(const Setup& setup, const Configuration& start, const Liv
       camera_(camera_of(setup_)),
       filter_(MotionFilterOptions{Eigen::VectorXd::Ones(1)}) {
   if (!(options.reference_drift_mm > 0) || !(options.reference_drift_deg > 0) || !(options.replay_rate_hz >= 0) ||
-      !(options.covariance_scale > 0) || options.keep_results == 0)
+      !(options.covariance_scale > 0) || !(options.pose_floor_deg >= 0) || !(options.pose_floor_mm >= 0) ||
+      options.keep_results == 0)
     throw InvalidInput("LiveEngine: drift thresholds and the covariance scale must be positive, the replay rate "
                        "0 or more, keep_results at least 1");
   reference_q_ = shown_ = tree_.validated(start);
@@ -267,7 +268,10 @@ void LiveEngine::mapper_loop() {
     if (f.status != mapping::FrameStatus::lost) {
       Eigen::VectorXd z(n);
       for (Eigen::Index k = 0; k < n; ++k) z[k] = f.joints[solved_index_[k]];
-      const auto cov = joint_covariance(tree_, f.joints, "marker", solved_index_, f.covariance * options_.covariance_scale);
+      Eigen::Matrix<double, 6, 6> pose_cov = f.covariance * options_.covariance_scale;
+      pose_cov.diagonal().head<3>().array() += options_.pose_floor_deg * options_.pose_floor_deg;
+      pose_cov.diagonal().tail<3>().array() += options_.pose_floor_mm * options_.pose_floor_mm;
+      const auto cov = joint_covariance(tree_, f.joints, "marker", solved_index_, pose_cov);
       const Eigen::MatrixXd R = cov ? *cov : Eigen::MatrixXd(Eigen::MatrixXd::Identity(n, n) * (kFallbackSigma * kFallbackSigma));
       r.raw_sigma = R.diagonal().cwiseSqrt();
       Configuration shown = f.joints;

@@ -55,6 +55,10 @@ struct LiveOptions {
   // defaults for hand knobs (mm for prismatic joints, degrees for revolute ones).
   Eigen::VectorXd acceleration_density;
   double covariance_scale = 1.0;       // the mapper's pose covariance is multiplied by this
+  // ...and gets this much more on each axis: what its noise model leaves out (line jitter, the
+  // twin's render against the camera's) measured 2-3 times its lateral sigma of 4 um; without
+  // it the motion filter took good frames for jumps.
+  double pose_floor_deg = 0.02, pose_floor_mm = 0.01;
   std::size_t keep_results = 100000;   // results kept for drain() before the oldest are dropped
 };
 

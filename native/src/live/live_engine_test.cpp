@@ -85,6 +85,44 @@ TEST(LiveEngine, LosslessMapsEveryFrameOfAMoveAndRendersReferencesOnTheWay) {
   EXPECT_LT(worst, 0.4);
 }
 
+// The camera model alone on one render: frames at rest that differ only by their noise.
+GrayImage captured(const render::IrRender& r, unsigned seed) {
+  cv::Mat linear(r.image.height(), r.image.width(), CV_32F);
+  for (int y = 0; y < linear.rows; ++y)
+    for (int x = 0; x < linear.cols; ++x) {
+      const double v = r.image.at(x, y) / 255.0;
+      linear.at<float>(y, x) = static_cast<float>(v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
+    }
+  IrCameraModel camera;
+  camera.seed = seed;
+  const cv::Mat c = simulate_ir_capture(linear, camera);
+  return GrayImage::from_uint8(c.ptr<std::uint8_t>(), c.cols, c.rows, static_cast<int>(c.step1()));
+}
+
+TEST(LiveEngine, AStageAtRestGetsAReferenceWhereItStands) {
+  const Scene s;
+  // 0.15 mm from the first reference: within a moving stage's reach of it (0.3 mm), not at rest.
+  const Configuration rest = s.at({{"stage.x", 12.65}});
+  const render::IrRender view = s.painter.render_marker_box(rest);
+  LiveOptions o;
+  o.lossless = true;  // references in line: the test does not depend on the machine's speed
+  LiveEngine engine(s.setup, s.tree.home(), o);
+  engine.start();
+  for (int k = 0; k < 75; ++k) engine.push(captured(view, 300 + k), "", k, k / 50.0);
+  engine.stop();
+  const std::vector<LiveResult> results = engine.drain();
+  ASSERT_EQ(results.size(), 75u);
+  // The first reference, then where the stage came to rest (again once the filter has settled
+  // further than 30 um from there), and none while it stands.
+  EXPECT_EQ(results.front().reference, 1);
+  EXPECT_GE(engine.stats().references, 2);
+  EXPECT_LE(engine.stats().references, 4);
+  EXPECT_EQ(results[60].reference, results.back().reference);
+  // The painter and the default camera model differ from the twin: a bias along the line of
+  // sight that registration takes out (LiveEngine.register_at), not this test's business.
+  EXPECT_LT(s.error_mm(results.back().joints, rest), 0.3);
+}
+
 TEST(LiveEngine, TheNewestFrameWinsAndDropsAreCounted) {
   const Scene s;
   LiveEngine engine(s.setup, s.tree.home(), {});

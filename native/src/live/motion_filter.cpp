@@ -11,8 +11,9 @@ MotionFilter::MotionFilter(const MotionFilterOptions& options)
     : options_(options), n_(static_cast<int>(options.acceleration_density.size())) {
   if (n_ == 0 || !options.acceleration_density.allFinite() || (options.acceleration_density.array() < 0).any())
     throw InvalidInput("MotionFilter: one finite, non-negative acceleration density per joint is needed");
-  if (!(options.restart_sigma > 0) || !(options.initial_velocity_sigma >= 0))
-    throw InvalidInput("MotionFilter: restart_sigma must be positive and initial_velocity_sigma non-negative");
+  if (!(options.restart_sigma > 0) || !(options.initial_velocity_sigma >= 0) || options.restart_after < 1)
+    throw InvalidInput("MotionFilter: restart_sigma must be positive, initial_velocity_sigma non-negative and "
+                       "restart_after at least 1");
   if (!(options.rest_density_fraction >= 0 && options.rest_density_fraction < 1) || !(options.switch_rate_hz > 0))
     throw InvalidInput("MotionFilter: rest_density_fraction must be in [0, 1) and switch_rate_hz positive");
   models_.push_back({false, options.acceleration_density, Eigen::VectorXd::Zero(2 * n_), Eigen::MatrixXd::Identity(2 * n_, 2 * n_)});
@@ -25,6 +26,7 @@ MotionFilter::MotionFilter(const MotionFilterOptions& options)
 
 void MotionFilter::start(double time_s, const Eigen::VectorXd& z, const Eigen::MatrixXd& R) {
   started_ = true;
+  set_aside_in_a_row_ = 0;
   t_ = time_s;
   for (Model& m : models_) {
     m.x.setZero();
@@ -130,7 +132,14 @@ void MotionFilter::update(double time_s, const Eigen::VectorXd& z, const Eigen::
     I_KH.leftCols(n_) -= K;
     m.P = I_KH * P * I_KH.transpose() + K * R * K.transpose();
   }
-  if (failed || worst_mahalanobis2 > options_.restart_sigma * options_.restart_sigma) {
+  const bool beyond = worst_mahalanobis2 > options_.restart_sigma * options_.restart_sigma;
+  if (beyond && !failed && set_aside_in_a_row_ + 1 < options_.restart_after) {
+    ++set_aside_in_a_row_;
+    ++set_aside_;
+    return;
+  }
+  set_aside_in_a_row_ = 0;
+  if (failed || beyond) {
     start(time_s, z, R);
     ++restarts_;
     return;

@@ -25,9 +25,12 @@ struct MotionFilterOptions {
   // may change. Hand knobs start and stop a 0.5 mm/s move within a fraction of a second.
   Eigen::VectorXd acceleration_density;
   // A measurement further than this many sigma from the prediction (Mahalanobis, over all joints)
-  // restarts the filter there: the stage was moved faster than the model allows (or a jump was
-  // confirmed by the mapper), and lagging behind would be worse than starting over.
+  // is set aside; `restart_after` of them in a row restart the filter there: the stage was moved
+  // faster than the model allows (or a jump was confirmed by the mapper), and lagging behind would
+  // be worse than starting over. Fewer are bad frames (a single frame's covariance is not always
+  // right about its shape), which must not drag the twin along.
   double restart_sigma = 12.0;
+  int restart_after = 3;
   double initial_velocity_sigma = 1.0;  // per second, in each joint's unit
   // The rest model's random walk of the position (unit^2 / s), as a fraction of each joint's
   // acceleration density (unit^2 / s^3): 2.5e-5 lets 4 mm^2/s^3 drift 10 um in a second. 0: one
@@ -56,6 +59,7 @@ class MotionFilter {
   Eigen::VectorXd sigma() const { return position_covariance().diagonal().cwiseMax(0).cwiseSqrt(); }
   double time() const { return t_; }
   int restarts() const { return restarts_; }
+  int set_aside() const { return set_aside_; }  // single frames beyond restart_sigma, not used
   // Where the filter expects the joints at a later time (no update).
   Eigen::VectorXd predict(double time_s) const;
 
@@ -77,6 +81,8 @@ class MotionFilter {
   Eigen::VectorXd x_;          // the combined estimate: position, velocity
   Eigen::MatrixXd P_;
   int restarts_ = 0;
+  int set_aside_ = 0;
+  int set_aside_in_a_row_ = 0;
 };
 
 }  // namespace semtwin::live

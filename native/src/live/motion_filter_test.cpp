@@ -96,11 +96,16 @@ TEST(MotionFilter, TwoModelsAverageLongerAtRestWithoutLaggingATurn) {
   EXPECT_LT(worst, 0.2) << "rest " << imm_rest << " vs " << single_rest << ", moving " << imm_move << " vs " << single_move;
 }
 
-TEST(MotionFilter, StartsOverWhenAFrameIsFarOutsideItsPrediction) {
+TEST(MotionFilter, SetsAsideFramesFarOutsideItsPredictionAndStartsOverOnThreeInARow) {
   MotionFilter f(one_joint(4.0));
   const Eigen::MatrixXd R = Eigen::MatrixXd::Constant(1, 1, 1e-4);
   for (int k = 0; k < 50; ++k) f.update(k / 50.0, Eigen::VectorXd::Constant(1, 1.0), R);
-  f.update(1.0, Eigen::VectorXd::Constant(1, 4.0), R);  // a confirmed 3 mm jump
+  f.update(1.0, Eigen::VectorXd::Constant(1, 4.0), R);  // frames 3 mm off: set aside...
+  f.update(1.02, Eigen::VectorXd::Constant(1, 4.0), R);
+  EXPECT_EQ(f.restarts(), 0);
+  EXPECT_EQ(f.set_aside(), 2);
+  EXPECT_NEAR(f.position()[0], 1.0, 1e-3);
+  f.update(1.04, Eigen::VectorXd::Constant(1, 4.0), R);  // ...until the third confirms them: start over there
   EXPECT_EQ(f.restarts(), 1);
   EXPECT_DOUBLE_EQ(f.position()[0], 4.0);
 }

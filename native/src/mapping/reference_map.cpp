@@ -30,7 +30,7 @@ ReferenceMap build_reference_map(const GrayImage& render, const std::vector<std:
     const auto hit = marker.raycast(camera, camera_from_marker, px);
     if (!hit) continue;
     bool one_face = true;
-    for (const Eigen::Vector2d d : {Eigen::Vector2d(m, 0), Eigen::Vector2d(-m, 0), Eigen::Vector2d(0, m),
+    for (const Eigen::Vector2d& d : {Eigen::Vector2d(m, 0), Eigen::Vector2d(-m, 0), Eigen::Vector2d(0, m),
                                     Eigen::Vector2d(0, -m)}) {
       const auto around = marker.raycast(camera, camera_from_marker, px + d);
       one_face = one_face && around && around->plane == hit->plane;

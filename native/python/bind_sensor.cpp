@@ -18,14 +18,16 @@ void bind_sensor(py::module_& m) {
       "simulate_ir_capture",
       [](py::array image, std::uint64_t seed, double blur_sigma_px, double vignetting, double gain,
          double black_level, double shot_noise, double read_noise, double line_jitter_px, double gamma,
-         int bit_depth) {
+         int bit_depth, double blur_along_lines_px, double fixed_pattern_gain, std::uint64_t pattern_seed,
+         double interlace_offset_px, double knee, double knee_slope, int jpeg_quality) {
         if (image.ndim() != 2 || !py::isinstance<py::array_t<float>>(image))
           throw InvalidInput("simulate_ir_capture: expected a 2-D float32 array of linear radiance, got " +
                              std::to_string(image.ndim()) + "-D " + std::string(py::str(image.dtype())));
         auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(image);
         const cv::Mat linear(int(a.shape(0)), int(a.shape(1)), CV_32F, const_cast<float*>(a.data()));
         IrCameraModel model{blur_sigma_px, vignetting, gain, black_level, shot_noise, read_noise,
-                            line_jitter_px, gamma, bit_depth, seed};
+                            line_jitter_px, gamma, bit_depth, seed, blur_along_lines_px, fixed_pattern_gain,
+                            pattern_seed, interlace_offset_px, knee, knee_slope, jpeg_quality};
         cv::Mat out;
         {
           py::gil_scoped_release release;
@@ -43,10 +45,13 @@ void bind_sensor(py::module_& m) {
       py::arg("image"), py::arg("seed") = 1, py::arg("blur_sigma_px") = 0.7, py::arg("vignetting") = 0.25,
       py::arg("gain") = 1.0, py::arg("black_level") = 0.02, py::arg("shot_noise") = 0.004,
       py::arg("read_noise") = 0.008, py::arg("line_jitter_px") = 0.15, py::arg("gamma") = 1.0 / 2.2,
-      py::arg("bit_depth") = 8,
+      py::arg("bit_depth") = 8, py::arg("blur_along_lines_px") = 0.0, py::arg("fixed_pattern_gain") = 0.0,
+      py::arg("pattern_seed") = 7, py::arg("interlace_offset_px") = 0.0, py::arg("knee") = 1.0,
+      py::arg("knee_slope") = 0.5, py::arg("jpeg_quality") = 0,
       "A render (2-D float32, linear radiance about 0..1) as an analogue IR chamber camera would capture "
-      "it: blur, vignetting, gain, shot and read noise, line jitter, gamma, quantisation. Deterministic "
-      "per seed; returns uint8 or uint16.");
+      "it: blur (and more along the lines), vignetting, gain and fixed-pattern gain, shot and read noise, "
+      "line jitter and interlacing, a knee, gamma, quantisation, JPEG. Deterministic per seed (the "
+      "pattern per pattern_seed); returns uint8 or uint16. Defaults: sensor/ir_camera_model.hpp.");
 
   py::class_<StaticFrameAverage>(m, "FrameAverage",
                                  "Temporal noise filter for a still scene: the running mean of the frames since "

@@ -3,7 +3,9 @@
 #include <cmath>
 #include <random>
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "core/error.hpp"
 
@@ -26,6 +28,13 @@ void check(const cv::Mat& linear, const IrCameraModel& m) {
   if (!in(m.line_jitter_px, 0, 10)) throw InvalidInput("simulate_ir_capture: line_jitter_px must lie in [0, 10]");
   if (!in(m.gamma, 0.1, 10)) throw InvalidInput("simulate_ir_capture: gamma must lie in [0.1, 10]");
   if (m.bit_depth != 8 && m.bit_depth != 16) throw InvalidInput("simulate_ir_capture: bit_depth must be 8 or 16");
+  if (!in(m.blur_along_lines_px, 0, 20)) throw InvalidInput("simulate_ir_capture: blur_along_lines_px must lie in [0, 20]");
+  if (!in(m.fixed_pattern_gain, 0, 0.5)) throw InvalidInput("simulate_ir_capture: fixed_pattern_gain must lie in [0, 0.5]");
+  if (!in(m.interlace_offset_px, -10, 10)) throw InvalidInput("simulate_ir_capture: interlace_offset_px must lie in [-10, 10]");
+  if (!in(m.knee, 0.05, 1) || !in(m.knee_slope, 0, 1))
+    throw InvalidInput("simulate_ir_capture: knee must lie in [0.05, 1] and knee_slope in [0, 1]");
+  if (m.jpeg_quality < 0 || m.jpeg_quality > 100 || (m.jpeg_quality > 0 && m.bit_depth != 8))
+    throw InvalidInput("simulate_ir_capture: jpeg_quality must lie in 0-100, and JPEG needs bit_depth 8");
 }
 
 }  // namespace
@@ -34,11 +43,15 @@ cv::Mat simulate_ir_capture(const cv::Mat& linear, const IrCameraModel& m) {
   check(linear, m);
   const int w = linear.cols, h = linear.rows;
   cv::Mat signal;
-  if (m.blur_sigma_px > 0) {
-    cv::GaussianBlur(linear, signal, cv::Size(0, 0), m.blur_sigma_px, m.blur_sigma_px, cv::BORDER_REFLECT);
+  const double blur_x = std::sqrt(m.blur_sigma_px * m.blur_sigma_px + m.blur_along_lines_px * m.blur_along_lines_px);
+  if (blur_x > 0) {
+    cv::GaussianBlur(linear, signal, cv::Size(0, 0), blur_x, m.blur_sigma_px > 0 ? m.blur_sigma_px : 1e-6,
+                     cv::BORDER_REFLECT);
   } else {
     signal = linear.clone();
   }
+  std::mt19937_64 pattern_rng(m.pattern_seed);
+  std::normal_distribution<double> pattern(0.0, 1.0);
 
   std::mt19937_64 rng(m.seed);
   std::normal_distribution<double> unit(0.0, 1.0);
@@ -50,7 +63,8 @@ cv::Mat simulate_ir_capture(const cv::Mat& linear, const IrCameraModel& m) {
     float* dst = noisy.ptr<float>(y);
     for (int x = 0; x < w; ++x) {
       const double r2 = ((x - cx) * (x - cx) + (y - cy) * (y - cy)) / std::max(corner2, 1.0);
-      double v = std::max(0.0, double(src[x])) * m.gain * (1.0 - m.vignetting * r2) + m.black_level;
+      const double own_gain = m.fixed_pattern_gain > 0 ? 1.0 + m.fixed_pattern_gain * pattern(pattern_rng) : 1.0;
+      double v = std::max(0.0, double(src[x])) * m.gain * own_gain * (1.0 - m.vignetting * r2) + m.black_level;
       const double sigma = std::sqrt(m.shot_noise * v + m.read_noise * m.read_noise);
       dst[x] = float(v + sigma * unit(rng));
     }
@@ -59,7 +73,7 @@ cv::Mat simulate_ir_capture(const cv::Mat& linear, const IrCameraModel& m) {
   // Line jitter: each line resampled at a shifted position (linear interpolation, edges clamped).
   cv::Mat jittered(h, w, CV_32F);
   for (int y = 0; y < h; ++y) {
-    const double shift = m.line_jitter_px > 0 ? m.line_jitter_px * unit(rng) : 0.0;
+    const double shift = (m.line_jitter_px > 0 ? m.line_jitter_px * unit(rng) : 0.0) + (y % 2 ? m.interlace_offset_px : 0.0);
     const float* src = noisy.ptr<float>(y);
     float* dst = jittered.ptr<float>(y);
     for (int x = 0; x < w; ++x) {
@@ -75,11 +89,18 @@ cv::Mat simulate_ir_capture(const cv::Mat& linear, const IrCameraModel& m) {
   for (int y = 0; y < h; ++y) {
     const float* src = jittered.ptr<float>(y);
     for (int x = 0; x < w; ++x) {
-      const double encoded = std::pow(std::clamp(double(src[x]), 0.0, 1.0), m.gamma);
+      double v = std::clamp(double(src[x]), 0.0, 1.0);
+      if (v > m.knee) v = m.knee + (v - m.knee) * m.knee_slope;
+      const double encoded = std::pow(v, m.gamma);
       const double q = std::round(encoded * full);
       if (m.bit_depth == 8) out.at<std::uint8_t>(y, x) = std::uint8_t(q);
       else out.at<std::uint16_t>(y, x) = std::uint16_t(q);
     }
+  }
+  if (m.jpeg_quality > 0) {
+    std::vector<std::uint8_t> bytes;
+    cv::imencode(".jpg", out, bytes, {cv::IMWRITE_JPEG_QUALITY, m.jpeg_quality});
+    out = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
   }
   return out;
 }

@@ -1,0 +1,142 @@
+#!/usr/bin/python3
+"""Fidelity over a family of cameras the twin was not tuned on: analogue IR cameras whose
+response, exposure, vignetting, blur, line jitter, interlacing, fixed-pattern and temporal noise
+and compression are drawn from ranges a real one could have (CAMERA_RANGES). For each camera:
+single frames at home, mapped with the defaults and no registration (the bias the set-up does
+not know, split along the line of sight and across it, and the reported 1 sigma against the
+scatter); then the same camera registered on its home frames and a 0.5 mm move of each stage
+axis mapped (the paper's experiment, single frames). Prints each camera and the median and worst.
+
+    /usr/bin/python3 scripts/bench_camera_family.py [--cameras 12] [--frames 6] [--seed 0] [--out DIR]
+
+The scenes are rendered once by the native painter (other settings than the references); each
+camera then makes its own frames from them. About 5 s a camera on 2 cores."""
+
+import argparse
+import json
+import os
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "blender_addon"))
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+
+from semtwin import _native, live, trajectories  # noqa: E402
+
+SETUP = os.path.join(ROOT, "scenes", "hitachi_s4500.json")
+# (low, high) of each parameter of the camera model (semtwin.simulate_ir_capture).
+CAMERA_RANGES = {
+    "gamma": (0.35, 0.6), "knee": (0.7, 1.0), "knee_slope": (0.3, 0.7), "black_level": (0.0, 0.05),
+    "gain": (0.75, 1.25), "vignetting": (0.0, 0.25), "blur_sigma_px": (0.4, 1.0), "blur_along_lines_px": (0.0, 0.6),
+    "line_jitter_px": (0.0, 0.2), "interlace_offset_px": (-0.3, 0.3), "fixed_pattern_gain": (0.0, 0.02),
+    "shot_noise": (0.002, 0.008), "read_noise": (0.003, 0.012),
+}
+MOVES = {"stage.x": 0.5, "stage.y": 0.5, "stage.z": 0.5}
+
+
+def draw_camera(rng):
+    c = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in CAMERA_RANGES.items()}
+    c["jpeg_quality"] = int(rng.choice([0, 0, 75, 90]))
+    c["pattern_seed"] = int(rng.integers(1, 1 << 30))
+    return c
+
+
+def linear_of(image):
+    """The painter's sRGB render as linear radiance."""
+    return np.where(image <= 0.04045, image / 12.92, ((image + 0.055) / 1.055) ** 2.4).astype(np.float32)
+
+
+def marker_in_camera(kin, q):
+    t = np.linalg.inv(kin.chamber_from_camera(q)) @ kin.chamber_from_frame("marker", q)
+    return t[:3, 3]
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--cameras", type=int, default=12)
+    p.add_argument("--frames", type=int, default=6, help="single frames per position and camera")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default=os.path.join(ROOT, "out", "camera_family"))
+    args = p.parse_args()
+    if args.cameras < 1 or args.frames < 2:
+        raise SystemExit("--cameras must be at least 1 and --frames at least 2")
+    setup = _native.load_setup(SETUP)
+    kin = _native.Kinematics(setup)
+    home = kin.home()
+    names = kin.joints_moving("marker")
+    positions = {"home": {n: home[n] for n in names}}
+    for j, d in MOVES.items():
+        positions[j] = {n: kin.validate(dict(home, **{j: home[j] + d}))[n] for n in names}
+    painter = _native.IrRenderer(setup, **trajectories.PAINTER)
+    scenes = {}
+    for label, q in positions.items():
+        image, _, box = painter.render(q, region=trajectories._grown_box(painter, q, 90, setup))
+        scenes[label] = linear_of(image)
+    rng = np.random.default_rng(args.seed)
+    rows = []
+    for c in range(args.cameras):
+        camera = draw_camera(rng)
+        folder = os.path.join(args.out, f"camera_{c:02d}")
+        os.makedirs(folder, exist_ok=True)
+        order = [(label, k) for label in positions for k in range(args.frames)]
+        for i, (label, k) in enumerate(order):
+            frame = _native.simulate_ir_capture(scenes[label], seed=1000 * c + i + 1, **camera)
+            cv2.imwrite(os.path.join(folder, f"frame_{i:04d}.png"), frame)
+        results, _ = live.follow(SETUP, folder, os.path.join(folder, "track.csv"), rate="fast", lossless=True,
+                                 smooth=False, register_frames=args.frames, progress=False, say=lambda *a: None)
+        by_frame = {r["frame"]: r for r in results}
+        # Home, before the registration takes effect (its last frame is put at home by it).
+        true_home = marker_in_camera(kin, home)
+        home_err, home_sigma = [], []
+        for i in range(args.frames - 1):
+            r = by_frame.get(i)
+            if r is None or r["status"] == "lost":
+                continue
+            home_err.append(marker_in_camera(kin, dict(home, **r["raw_joints"])) - true_home)
+            home_sigma.append(np.sqrt(np.array(r["covariance"])[5, 5]))
+        home_err = np.array(home_err)
+        row = {"camera": c, "model": camera, "home_frames": len(home_err)}
+        if len(home_err):
+            bias = home_err.mean(axis=0)
+            row.update(home_line_of_sight_um=1000 * bias[2], home_across_um=1000 * float(np.hypot(bias[0], bias[1])),
+                       home_scatter_z_um=1000 * float(home_err[:, 2].std()),
+                       sigma_ratio_z=float(np.sqrt(np.mean(home_err[:, 2] ** 2)) / np.median(home_sigma)))
+        # The moves, registered at home.
+        for j_index, j in enumerate(MOVES, start=1):
+            errs = []
+            for k in range(args.frames):
+                r = by_frame.get(j_index * args.frames + k)
+                if r is None or r["status"] == "lost":
+                    continue
+                measured = kin.chamber_from_frame("marker", dict(home, **r["joints"]))[:3, 3]
+                truth = kin.chamber_from_frame("marker", dict(home, **positions[j]))[:3, 3]
+                errs.append(1000 * np.linalg.norm(measured - truth))
+            row[f"move_{j}_um"] = float(np.median(errs)) if errs else float("nan")
+        row["lost"] = sum(r["status"] == "lost" for r in results)
+        row["low_confidence"] = sum(r["status"] == "low_confidence" for r in results)
+        rows.append(row)
+        print(f"camera {c:2d}: home {row.get('home_line_of_sight_um', float('nan')):+7.1f} um along the line of sight, "
+              f"{row.get('home_across_um', float('nan')):5.1f} across, scatter {row.get('home_scatter_z_um', float('nan')):5.1f}, "
+              f"rms/sigma {row.get('sigma_ratio_z', float('nan')):4.2f}; registered moves "
+              + " ".join(f"{j[6:]} {row[f'move_{j}_um']:5.1f}" for j in MOVES)
+              + f" um; {row['low_confidence']} low-confidence, {row['lost']} lost of {len(order)}"
+              f"  (gamma {camera['gamma']:.2f}, blur {camera['blur_sigma_px']:.2f}+{camera['blur_along_lines_px']:.2f}, "
+              f"vign {camera['vignetting']:.2f}, jpeg {camera['jpeg_quality']})", flush=True)
+    keys = ["home_line_of_sight_um", "home_across_um", "home_scatter_z_um", "sigma_ratio_z"] + [f"move_{j}_um" for j in MOVES]
+    summary = {}
+    print(f"\nover {len(rows)} cameras ({args.frames} single frames a position):")
+    for k in keys:
+        v = np.array([r[k] for r in rows if k in r and np.isfinite(r[k])])
+        if not len(v):
+            continue
+        worst = float(v[np.argmax(np.abs(v))]) if k != "sigma_ratio_z" else float(v.min())
+        summary[k] = {"median": float(np.median(v)), "worst": worst}
+        print(f"  {k:22s} median {np.median(v):+8.2f}   worst {worst:+8.2f}")
+    with open(os.path.join(args.out, f"camera_family_seed{args.seed}.json"), "w", encoding="utf-8") as f:
+        json.dump({"rows": rows, "summary": summary, "ranges": CAMERA_RANGES}, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()

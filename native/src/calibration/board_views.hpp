@@ -1,0 +1,35 @@
+// A planar chessboard seen in a set of images: its inner corners found to sub-pixel precision, with
+// the corners' positions on the board (mm, z = 0). Calibration (intrinsics, hand-eye) starts here.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+namespace semtwin::calibration {
+
+// A chessboard by its inner corners (columns x rows, as OpenCV counts them) and square size.
+struct Board {
+  int columns = 9, rows = 6;
+  double square_mm = 25.0;
+  // The inner corners on the board, row by row (OpenCV's corner order), z = 0, mm.
+  std::vector<cv::Point3f> corners_mm() const;
+  // Throws InvalidInput unless columns, rows >= 2 (not both equal: a square board's corner order
+  // flips between views) and square_mm > 0.
+  void check() const;
+};
+
+// One image's detection: `found` false when the board was not seen (corners empty).
+struct BoardView {
+  std::string source;  // the image's path (or a caller's label)
+  cv::Size image_size;
+  bool found = false;
+  std::vector<cv::Point2f> corners_px;  // OpenCV pixel convention, in corners_mm()'s order
+};
+
+// Finds the board in a grey or colour image and refines its corners (sub-pixel).
+BoardView detect_board(const cv::Mat& image, const Board& board, const std::string& source);
+// Reads the image first; throws InvalidInput naming the file when it cannot be read.
+BoardView detect_board_in_file(const std::string& path, const Board& board);
+
+}  // namespace semtwin::calibration

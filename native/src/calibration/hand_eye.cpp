@@ -1,0 +1,220 @@
+#include "calibration/hand_eye.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <sstream>
+
+#include "calibration/pose_conversions.hpp"
+#include "core/error.hpp"
+
+namespace semtwin::calibration {
+namespace {
+
+constexpr double kDeg = 180.0 / M_PI;
+
+double angle_deg(const Eigen::Matrix3d& R) { return Eigen::AngleAxisd(R).angle() * kDeg; }
+
+// Rotation and translation perturbed apart (rotation about the parent's axes, about the pose's
+// own origin): the sigmas then read as "where the camera is" and "how it is turned".
+Eigen::Isometry3d perturbed(const Eigen::Isometry3d& pose, const Eigen::Matrix<double, 6, 1>& d) {
+  Eigen::Isometry3d out = pose;
+  out.linear() = rotation_from_vector(d.head<3>()) * pose.linear();
+  out.translation() += d.tail<3>();
+  return out;
+}
+
+struct Problem {
+  const geometry::Camera& camera;
+  std::vector<cv::Point3f> target;
+  std::vector<Eigen::Isometry3d> motion;  // camera_from_target_i = Z^-1 * motion_i * W
+  std::vector<const std::vector<cv::Point2f>*> corners;
+
+  Eigen::VectorXd residuals(const Eigen::Isometry3d& Z, const Eigen::Isometry3d& W) const {
+    Eigen::VectorXd r(static_cast<Eigen::Index>(2 * target.size() * motion.size()));
+    Eigen::Index k = 0;
+    const Eigen::Isometry3d camera_from_mount = Z.inverse();
+    for (std::size_t v = 0; v < motion.size(); ++v) {
+      const Eigen::Isometry3d camera_from_target = camera_from_mount * motion[v] * W;
+      for (std::size_t i = 0; i < target.size(); ++i) {
+        const Eigen::Vector3d c = camera_from_target * Eigen::Vector3d(target[i].x, target[i].y, target[i].z);
+        const Eigen::Vector2d px = camera.pixel(camera.distort({c.x() / c.z(), c.y() / c.z()}));
+        r(k++) = px.x() - (*corners[v])[i].x;
+        r(k++) = px.y() - (*corners[v])[i].y;
+      }
+    }
+    return r;
+  }
+
+  Eigen::MatrixXd jacobian(const Eigen::Isometry3d& Z, const Eigen::Isometry3d& W) const {
+    Eigen::MatrixXd J(static_cast<Eigen::Index>(2 * target.size() * motion.size()), 12);
+    for (int p = 0; p < 12; ++p) {
+      // Central differences: 1e-6 rad and 1e-4 mm are far below the solution's own uncertainty.
+      const double h = p % 6 < 3 ? 1e-6 : 1e-4;
+      Eigen::Matrix<double, 6, 1> d = Eigen::Matrix<double, 6, 1>::Zero();
+      d(p % 6) = h;
+      const bool z = p < 6;
+      const Eigen::VectorXd plus = residuals(z ? perturbed(Z, d) : Z, z ? W : perturbed(W, d));
+      const Eigen::VectorXd minus = residuals(z ? perturbed(Z, -d) : Z, z ? W : perturbed(W, -d));
+      J.col(p) = (plus - minus) / (2 * h);
+    }
+    return J;
+  }
+};
+
+PoseSigma sigma_of(const Eigen::MatrixXd& covariance, int at) {
+  PoseSigma s;
+  for (int i = 0; i < 3; ++i) {
+    s.rotation_deg(i) = std::sqrt(covariance(at + i, at + i)) * kDeg;
+    s.translation_mm(i) = std::sqrt(covariance(at + 3 + i, at + 3 + i));
+  }
+  return s;
+}
+
+}  // namespace
+
+HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const Board& board, const geometry::Camera& camera,
+                           Mounting mounting, const HandEyeOptions& options) {
+  board.check();
+  HandEye out;
+  out.mounting = mounting;
+  Problem problem{camera, board.corners_mm(), {}, {}};
+  const cv::Mat K = [&] {
+    cv::Mat k;
+    cv::eigen2cv(Eigen::Matrix3d(camera.matrix()), k);
+    return k;
+  }();
+  const auto& d = camera.distortion;
+  const cv::Mat dist = (cv::Mat_<double>(5, 1) << d.k1, d.k2, d.p1, d.p2, d.k3);
+  std::vector<Eigen::Isometry3d> camera_from_target;  // per view, PnP alone
+  for (const HandEyeView& v : views) {
+    if (!v.board.found) {
+      out.views_without_board.push_back(v.board.source);
+      continue;
+    }
+    if (v.board.corners_px.size() != problem.target.size())
+      throw InvalidInput(v.board.source + ": " + std::to_string(v.board.corners_px.size()) + " corners for a " +
+                         std::to_string(board.columns) + "x" + std::to_string(board.rows) + " board");
+    if (!v.base_from_hand.matrix().allFinite()) throw InvalidInput(v.board.source + ": its carrier pose is not finite");
+    cv::Mat rvec, tvec;
+    cv::solvePnP(problem.target, v.board.corners_px, K, dist, rvec, tvec, false, cv::SOLVEPNP_ITERATIVE);
+    camera_from_target.push_back(isometry_from_cv(rvec, tvec));
+    out.views_used.push_back(v.board.source);
+    problem.motion.push_back(mounting == Mounting::camera_fixed ? v.base_from_hand : v.base_from_hand.inverse());
+    problem.corners.push_back(&v.board.corners_px);
+  }
+  const std::size_t n = problem.motion.size();
+  if (static_cast<int>(n) < options.min_views)
+    throw InvalidInput("too few views: the target was found in " + std::to_string(n) + " view(s), at least " +
+                       std::to_string(options.min_views) + " are needed: add views at other stage configurations");
+
+  // Each pair of views' relative motion turns about some axis; with every axis alike (or no turn at
+  // all) the rotation about it, and the position along it, stay unknown.
+  std::vector<Eigen::Vector3d> axes;
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t b = a + 1; b < n; ++b) {
+      const Eigen::AngleAxisd turn(Eigen::Matrix3d(problem.motion[a].linear().transpose() * problem.motion[b].linear()));
+      if (turn.angle() * kDeg > options.min_turn_deg) axes.push_back(turn.axis());
+    }
+  double spread = 0;
+  for (std::size_t a = 0; a < axes.size(); ++a)
+    for (std::size_t b = a + 1; b < axes.size(); ++b)
+      spread = std::max(spread, std::acos(std::min(1.0, std::abs(axes[a].dot(axes[b])))) * kDeg);
+  if (spread < options.min_axis_spread_deg) {
+    std::ostringstream s;
+    s.precision(3);
+    s << "views all alike (degenerate): the " << n << " configurations "
+      << (axes.empty() ? "never turn the carrier by more than " + std::to_string(int(options.min_turn_deg)) + " deg"
+                       : "turn it about one axis only (axes within " + std::to_string(spread).substr(0, 4) + " deg)")
+      << ": the camera's pose needs turns about two different axes (e.g. stage.rz and stage.tilt)";
+    throw InvalidInput(s.str());
+  }
+
+  // Start: OpenCV's Tsai on (hand motions, target in camera): gripper_i * Z * camera_from_target_i = W.
+  std::vector<cv::Mat> R_g, t_g, R_c, t_c;
+  for (std::size_t v = 0; v < n; ++v) {
+    cv::Mat r, t, R;
+    cv_from_isometry(problem.motion[v].inverse(), r, t);
+    cv::Rodrigues(r, R);
+    R_g.push_back(R), t_g.push_back(t);
+    cv_from_isometry(camera_from_target[v], r, t);
+    cv::Rodrigues(r, R);
+    R_c.push_back(R), t_c.push_back(t);
+  }
+  cv::Mat R_z, t_z;
+  cv::calibrateHandEye(R_g, t_g, R_c, t_c, R_z, t_z, cv::CALIB_HAND_EYE_TSAI);
+  Eigen::Matrix3d Rz;
+  Eigen::Vector3d tz;
+  cv::cv2eigen(R_z, Rz);
+  cv::cv2eigen(t_z, tz);
+  Eigen::Isometry3d Z = Eigen::Isometry3d::Identity();
+  Z.linear() = Eigen::Quaterniond(Rz).normalized().toRotationMatrix();
+  Z.translation() = tz;
+  out.tsai_mount_from_camera = Z;
+  // W from every view's chain, averaged (rotations through their quaternions' mean).
+  Eigen::Vector3d t_sum = Eigen::Vector3d::Zero();
+  Eigen::Vector4d q_sum = Eigen::Vector4d::Zero();
+  for (std::size_t v = 0; v < n; ++v) {
+    const Eigen::Isometry3d w = problem.motion[v].inverse() * Z * camera_from_target[v];
+    Eigen::Quaterniond q(w.linear());
+    if (q_sum.dot(q.coeffs()) < 0) q.coeffs() *= -1;
+    q_sum += q.coeffs();
+    t_sum += w.translation();
+  }
+  Eigen::Isometry3d W = Eigen::Isometry3d::Identity();
+  W.linear() = Eigen::Quaterniond(q_sum.normalized()).toRotationMatrix();
+  W.translation() = t_sum / static_cast<double>(n);
+
+  // Levenberg-Marquardt on both poses.
+  Eigen::VectorXd r = problem.residuals(Z, W);
+  double cost = r.squaredNorm(), lambda = 1e-3;
+  for (int it = 0; it < 100; ++it) {
+    const Eigen::MatrixXd J = problem.jacobian(Z, W);
+    const Eigen::MatrixXd A = J.transpose() * J;
+    const Eigen::VectorXd g = J.transpose() * r;
+    bool improved = false;
+    for (int tries = 0; tries < 10 && !improved; ++tries) {
+      Eigen::MatrixXd damped = A;
+      damped.diagonal() += lambda * A.diagonal();
+      const Eigen::VectorXd step = -damped.ldlt().solve(g);
+      const Eigen::Isometry3d Z1 = perturbed(Z, step.head<6>()), W1 = perturbed(W, step.tail<6>());
+      const Eigen::VectorXd r1 = problem.residuals(Z1, W1);
+      if (r1.squaredNorm() < cost) {
+        const double gain = cost - r1.squaredNorm();
+        Z = Z1, W = W1, r = r1, cost = r1.squaredNorm();
+        lambda = std::max(lambda / 10, 1e-9);
+        improved = true;
+        if (gain < 1e-12 * cost) it = 100;
+      } else {
+        lambda *= 10;
+      }
+    }
+    if (!improved) break;
+  }
+  out.mount_from_camera = Z;
+  out.carrier_from_target = W;
+
+  const Eigen::Index m = r.size();
+  out.rms_px = std::sqrt(cost / (static_cast<double>(m) / 2));
+  const Eigen::MatrixXd J = problem.jacobian(Z, W);
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(J.transpose() * J);
+  if (lu.rank() < 12)
+    throw InvalidInput("views all alike (degenerate): the views leave the camera's pose undetermined; add "
+                       "configurations turned about other axes");
+  const Eigen::MatrixXd covariance = cost / static_cast<double>(m - 12) * lu.inverse();
+  out.sigma_camera = sigma_of(covariance, 0);
+  out.sigma_target = sigma_of(covariance, 6);
+  const std::size_t per_view = 2 * problem.target.size();
+  for (std::size_t v = 0; v < n; ++v) {
+    const Eigen::VectorXd rv = r.segment(static_cast<Eigen::Index>(v * per_view), static_cast<Eigen::Index>(per_view));
+    out.view_rms_px.push_back(std::sqrt(rv.squaredNorm() / static_cast<double>(problem.target.size())));
+    const Eigen::Isometry3d predicted = Z.inverse() * problem.motion[v] * W;
+    out.view_translation_mm.push_back((predicted.translation() - camera_from_target[v].translation()).norm());
+    out.view_rotation_deg.push_back(angle_deg(predicted.linear().transpose() * camera_from_target[v].linear()));
+  }
+  return out;
+}
+
+}  // namespace semtwin::calibration

@@ -1,0 +1,191 @@
+// Hand-eye on ViSP's real eye-in-hand data (tests/data/visp-handeye/eye-in-hand: a Franka Panda
+// carrying a camera over a 9x6 chessboard, the robot's poses from its kinematics), against ViSP's
+// published result for the same files; and the station's own case (camera fixed, target on the
+// carrier) closed on synthetic views, with the refusals of bad sets of views.
+#include "calibration/hand_eye.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <fstream>
+#include <functional>
+#include <random>
+#include <regex>
+#include <sstream>
+
+#include "calibration/pose_conversions.hpp"
+#include "core/error.hpp"
+
+namespace semtwin::calibration {
+namespace {
+
+const std::string kDir = std::string(SEMTWIN_TEST_DATA_DIR) + "/visp-handeye/eye-in-hand/";
+constexpr double kDeg = 180.0 / M_PI;
+
+std::string text_of(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// ViSP's vpPoseVector YAML: [tx ty tz (m), theta-u (rad)], here in mm.
+Eigen::Isometry3d read_pose_vector(const std::string& path) {
+  const std::string t = text_of(path);
+  std::vector<double> v;
+  const std::regex number(R"(\[\s*([-+0-9.eE]+)\s*\])");
+  for (auto it = std::sregex_iterator(t.begin(), t.end(), number); it != std::sregex_iterator(); ++it)
+    v.push_back(std::stod((*it)[1]));
+  EXPECT_EQ(v.size(), 6u) << path;
+  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+  p.translation() = 1000.0 * Eigen::Vector3d(v[0], v[1], v[2]);
+  p.linear() = rotation_from_vector({v[3], v[4], v[5]});
+  return p;
+}
+
+double xml_value(const std::string& text, const std::string& tag) {
+  std::smatch m;
+  EXPECT_TRUE(std::regex_search(text, m, std::regex("<" + tag + ">([-+0-9.eE]+)</" + tag + ">"))) << tag;
+  return std::stod(m[1]);
+}
+
+geometry::Camera franka_camera() {
+  const std::string xml = text_of(kDir + "franka_camera.xml");
+  Eigen::Matrix3d K;
+  K << xml_value(xml, "px"), 0, xml_value(xml, "u0"), 0, xml_value(xml, "py"), xml_value(xml, "v0"), 0, 0, 1;
+  return geometry::Camera::from_matrix(K);
+}
+
+const Board kVispBoard{9, 6, 23.6};
+
+std::vector<HandEyeView> visp_views() {
+  std::vector<HandEyeView> views;
+  for (int i = 1; i <= 8; ++i) {
+    const std::string n = std::to_string(i);
+    views.push_back({detect_board_in_file(kDir + "franka_image-" + n + ".png", kVispBoard),
+                     read_pose_vector(kDir + "franka_pose_rPe_" + n + ".yaml")});
+  }
+  return views;
+}
+
+std::string message_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InvalidInput& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(HandEye, ViSPEyeInHandDataAgainstViSPsPublishedResult) {
+  const HandEye h = calibrate_hand_eye(visp_views(), kVispBoard, franka_camera(), Mounting::camera_on_hand);
+  ASSERT_EQ(h.views_used.size(), 8u);
+  // ViSP's tutorial: eMc t = (57.7152, -33.92489, -42.2769) mm, theta-u (0.00178353 0.00917375 1.58178236).
+  Eigen::Isometry3d visp = Eigen::Isometry3d::Identity();
+  visp.translation() << 57.71520, -33.92489, -42.27690;
+  visp.linear() = rotation_from_vector({0.00178353, 0.00917375, 1.58178236});
+  const double dt = (h.mount_from_camera.translation() - visp.translation()).norm();
+  const double dr = Eigen::AngleAxisd(Eigen::Matrix3d(visp.linear().transpose() * h.mount_from_camera.linear())).angle() * kDeg;
+  std::printf("against ViSP: %.2f mm, %.3f deg; rms %.3f px; sigma t (%.2f %.2f %.2f) mm r (%.3f %.3f %.3f) deg\n", dt,
+              dr, h.rms_px, h.sigma_camera.translation_mm.x(), h.sigma_camera.translation_mm.y(),
+              h.sigma_camera.translation_mm.z(), h.sigma_camera.rotation_deg.x(), h.sigma_camera.rotation_deg.y(),
+              h.sigma_camera.rotation_deg.z());
+  // ViSP's own per-view consistency on these files is 5.4 mm and 0.46 deg (mean): two sound
+  // solvers agree to that scale, not to the reprojection sigma (the robot's poses carry errors
+  // a reprojection residual does not see).
+  EXPECT_LT(dt, 5.0);
+  EXPECT_LT(dr, 0.5);
+  // Our per-view consistency is of ViSP's size too.
+  double mean_t = 0, mean_r = 0;
+  for (std::size_t v = 0; v < 8; ++v) mean_t += h.view_translation_mm[v] / 8, mean_r += h.view_rotation_deg[v] / 8;
+  std::printf("per-view consistency: %.2f mm, %.3f deg (ViSP: 5.4 mm, 0.46 deg)\n", mean_t, mean_r);
+  EXPECT_LT(mean_t, 10.0);
+  EXPECT_LT(mean_r, 1.0);
+  // The refinement does not lose to its start on the reprojection it minimises.
+  EXPECT_LT((h.tsai_mount_from_camera.translation() - h.mount_from_camera.translation()).norm(), 10.0);
+}
+
+// The station: camera fixed in the chamber, the target carried by a stage that shifts and turns.
+struct StationScene {
+  geometry::Camera camera = [] {
+    Eigen::Matrix3d K;
+    K << 1024.1, 0, 301.5, 0, 1023.5, 287.5, 0, 0, 1;
+    return geometry::Camera::from_matrix(K, geometry::Distortion{-0.12, 0.05, 4e-4, -3e-4, 0});
+  }();
+  Board board{9, 6, 1.0};
+  Eigen::Isometry3d base_from_camera, hand_from_target;
+  StationScene() {
+    base_from_camera = Eigen::Isometry3d::Identity();
+    base_from_camera.linear() = rotation_from_vector({1.9, -0.4, 0.3});
+    base_from_camera.translation() << -65, -60, 35;
+    hand_from_target = Eigen::Isometry3d::Identity();
+    hand_from_target.linear() = rotation_from_vector({0, 0, 0.2});
+    hand_from_target.translation() << -4, -2.5, 1;
+  }
+  // The target's corners where the camera sees it with the hand at base_from_hand, with noise.
+  HandEyeView view(const Eigen::Isometry3d& base_from_hand, std::mt19937& rng, double noise_px) const {
+    std::normal_distribution<double> n(0, noise_px);
+    HandEyeView v{{"view", {604, 576}, true, {}}, base_from_hand};
+    const Eigen::Isometry3d c = base_from_camera.inverse() * base_from_hand * hand_from_target;
+    for (const auto& p : board.corners_mm()) {
+      const Eigen::Vector3d x = c * Eigen::Vector3d(p.x, p.y, p.z);
+      const Eigen::Vector2d px = camera.pixel(camera.distort({x.x() / x.z(), x.y() / x.z()}));
+      v.board.corners_px.emplace_back(float(px.x() + n(rng)), float(px.y() + n(rng)));
+    }
+    return v;
+  }
+  // A stage pose aiming the marker about where the camera looks (101 mm ahead of it).
+  Eigen::Isometry3d stage(double rz_deg, double tilt_deg, const Eigen::Vector3d& shift) const {
+    Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+    p.linear() = (Eigen::AngleAxisd(tilt_deg / kDeg, Eigen::Vector3d::UnitX()) *
+                  Eigen::AngleAxisd(rz_deg / kDeg, Eigen::Vector3d::UnitZ())).toRotationMatrix();
+    p.translation() = shift;
+    return p;
+  }
+};
+
+TEST(HandEye, FixedCameraRecoversTheStationsPoseWithinItsSigma) {
+  StationScene s;
+  std::mt19937 rng(3);
+  // Turned so that the target faces the camera: found by the look-at of the camera's axis.
+  const Eigen::Vector3d ahead = s.base_from_camera * Eigen::Vector3d(0, 0, 101);
+  std::vector<HandEyeView> views;
+  for (double rz : {-20.0, 0.0, 25.0})
+    for (double tilt : {0.0, 15.0, 30.0}) {
+      Eigen::Isometry3d base_from_hand = s.stage(rz, tilt, Eigen::Vector3d::Zero());
+      base_from_hand.translation() = ahead - base_from_hand.linear() * s.hand_from_target.translation();
+      views.push_back(s.view(base_from_hand, rng, 0.05));
+    }
+  const HandEye h = calibrate_hand_eye(views, s.board, s.camera, Mounting::camera_fixed);
+  const Eigen::Vector3d dt = h.mount_from_camera.translation() - s.base_from_camera.translation();
+  const double dr =
+      Eigen::AngleAxisd(Eigen::Matrix3d(s.base_from_camera.linear().transpose() * h.mount_from_camera.linear())).angle() *
+      kDeg;
+  for (int i = 0; i < 3; ++i) EXPECT_LT(std::abs(dt(i)), 4 * h.sigma_camera.translation_mm(i) + 1e-6) << i;
+  EXPECT_LT(dt.norm(), 0.1);
+  EXPECT_LT(dr, 0.05);
+  EXPECT_NEAR(h.rms_px, 0.05, 0.01);  // the noise put in
+  EXPECT_GT(h.sigma_camera.translation_mm.norm(), 1e-4);
+}
+
+TEST(HandEye, TurnsAboutOneAxisOnlyAndTooFewViewsAreRefused) {
+  StationScene s;
+  std::mt19937 rng(5);
+  const Eigen::Vector3d ahead = s.base_from_camera * Eigen::Vector3d(0, 0, 101);
+  std::vector<HandEyeView> views;
+  for (double rz : {-20.0, 0.0, 20.0, 40.0}) {
+    Eigen::Isometry3d b = s.stage(rz, 20, Eigen::Vector3d::Zero());
+    b.translation() = ahead - b.linear() * s.hand_from_target.translation();
+    views.push_back(s.view(b, rng, 0.05));
+  }
+  std::string m = message_of([&] { calibrate_hand_eye(views, s.board, s.camera, Mounting::camera_fixed); });
+  EXPECT_NE(m.find("views all alike (degenerate)"), std::string::npos) << m;
+  EXPECT_NE(m.find("about one axis only"), std::string::npos) << m;
+  EXPECT_NE(m.find("two different axes"), std::string::npos) << m;
+  views.resize(2);
+  m = message_of([&] { calibrate_hand_eye(views, s.board, s.camera, Mounting::camera_fixed); });
+  EXPECT_NE(m.find("too few views: the target was found in 2 view(s), at least 3"), std::string::npos) << m;
+}
+
+}  // namespace
+}  // namespace semtwin::calibration

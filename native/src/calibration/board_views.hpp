@@ -25,7 +25,13 @@ struct BoardView {
   cv::Size image_size;
   bool found = false;
   std::vector<cv::Point2f> corners_px;  // OpenCV pixel convention, in corners_mm()'s order
+  // "columns" or "rows" when the chessboard visibly continues past the corners found along that
+  // direction: the board has more inner corners than stated (the detector finds a part of it).
+  std::string continues_along;
 };
+
+// Throws InvalidInput naming the first view whose board continues past the stated size.
+void check_board_size(const std::vector<BoardView>& views, const Board& board);
 
 // Finds the board in a grey or colour image and refines its corners (sub-pixel).
 BoardView detect_board(const cv::Mat& image, const Board& board, const std::string& source);

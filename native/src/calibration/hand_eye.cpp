@@ -78,9 +78,20 @@ PoseSigma sigma_of(const Eigen::MatrixXd& covariance, int at) {
 HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const Board& board, const geometry::Camera& camera,
                            Mounting mounting, const HandEyeOptions& options) {
   board.check();
+  std::vector<BoardView> seen;
+  for (const HandEyeView& v : views) seen.push_back(v.board);
+  check_board_size(seen, board);
+  return calibrate_hand_eye(views, board.corners_mm(), camera, mounting, options);
+}
+
+HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const std::vector<cv::Point3f>& target_mm,
+                           const geometry::Camera& camera, Mounting mounting, const HandEyeOptions& options) {
+  if (target_mm.size() < 4)
+    throw InvalidInput("calibrate_hand_eye: the target needs at least 4 known points, got " +
+                       std::to_string(target_mm.size()));
   HandEye out;
   out.mounting = mounting;
-  Problem problem{camera, board.corners_mm(), {}, {}};
+  Problem problem{camera, target_mm, {}, {}};
   const cv::Mat K = [&] {
     cv::Mat k;
     cv::eigen2cv(Eigen::Matrix3d(camera.matrix()), k);
@@ -95,8 +106,8 @@ HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const Board& b
       continue;
     }
     if (v.board.corners_px.size() != problem.target.size())
-      throw InvalidInput(v.board.source + ": " + std::to_string(v.board.corners_px.size()) + " corners for a " +
-                         std::to_string(board.columns) + "x" + std::to_string(board.rows) + " board");
+      throw InvalidInput(v.board.source + ": " + std::to_string(v.board.corners_px.size()) + " image points for " +
+                         std::to_string(problem.target.size()) + " target points");
     if (!v.base_from_hand.matrix().allFinite()) throw InvalidInput(v.board.source + ": its carrier pose is not finite");
     cv::Mat rvec, tvec;
     cv::solvePnP(problem.target, v.board.corners_px, K, dist, rvec, tvec, false, cv::SOLVEPNP_ITERATIVE);
@@ -132,40 +143,58 @@ HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const Board& b
     throw InvalidInput(s.str());
   }
 
-  // Start: OpenCV's Tsai on (hand motions, target in camera): gripper_i * Z * camera_from_target_i = W.
+  // Start: OpenCV's closed-form solvers on (carrier motions, target in camera), each giving Z with
+  // gripper_i * Z * camera_from_target_i = W; W then from every view's chain, averaged (rotations
+  // through their quaternions' mean). Which solver does best depends on the motions (Tsai's lost
+  // 130 mm on ViSP's eye-to-hand set where Park's was within 1 mm): the start with the least
+  // reprojection error is kept.
   std::vector<cv::Mat> R_g, t_g, R_c, t_c;
   for (std::size_t v = 0; v < n; ++v) {
-    cv::Mat r, t, R;
-    cv_from_isometry(problem.motion[v].inverse(), r, t);
-    cv::Rodrigues(r, R);
-    R_g.push_back(R), t_g.push_back(t);
-    cv_from_isometry(camera_from_target[v], r, t);
-    cv::Rodrigues(r, R);
-    R_c.push_back(R), t_c.push_back(t);
+    cv::Mat rg, tg, Rg, rc, tc, Rc;  // each its own buffer: the vectors keep headers, not copies
+    cv_from_isometry(problem.motion[v].inverse(), rg, tg);
+    cv::Rodrigues(rg, Rg);
+    R_g.push_back(Rg), t_g.push_back(tg);
+    cv_from_isometry(camera_from_target[v], rc, tc);
+    cv::Rodrigues(rc, Rc);
+    R_c.push_back(Rc), t_c.push_back(tc);
   }
-  cv::Mat R_z, t_z;
-  cv::calibrateHandEye(R_g, t_g, R_c, t_c, R_z, t_z, cv::CALIB_HAND_EYE_TSAI);
-  Eigen::Matrix3d Rz;
-  Eigen::Vector3d tz;
-  cv::cv2eigen(R_z, Rz);
-  cv::cv2eigen(t_z, tz);
-  Eigen::Isometry3d Z = Eigen::Isometry3d::Identity();
-  Z.linear() = Eigen::Quaterniond(Rz).normalized().toRotationMatrix();
-  Z.translation() = tz;
-  out.tsai_mount_from_camera = Z;
-  // W from every view's chain, averaged (rotations through their quaternions' mean).
-  Eigen::Vector3d t_sum = Eigen::Vector3d::Zero();
-  Eigen::Vector4d q_sum = Eigen::Vector4d::Zero();
-  for (std::size_t v = 0; v < n; ++v) {
-    const Eigen::Isometry3d w = problem.motion[v].inverse() * Z * camera_from_target[v];
-    Eigen::Quaterniond q(w.linear());
-    if (q_sum.dot(q.coeffs()) < 0) q.coeffs() *= -1;
-    q_sum += q.coeffs();
-    t_sum += w.translation();
+  auto target_for = [&](const Eigen::Isometry3d& Z) {
+    Eigen::Vector3d t_sum = Eigen::Vector3d::Zero();
+    Eigen::Vector4d q_sum = Eigen::Vector4d::Zero();
+    for (std::size_t v = 0; v < n; ++v) {
+      const Eigen::Isometry3d w = problem.motion[v].inverse() * Z * camera_from_target[v];
+      Eigen::Quaterniond q(w.linear());
+      if (q_sum.dot(q.coeffs()) < 0) q.coeffs() *= -1;
+      q_sum += q.coeffs();
+      t_sum += w.translation();
+    }
+    Eigen::Isometry3d W = Eigen::Isometry3d::Identity();
+    W.linear() = Eigen::Quaterniond(q_sum.normalized()).toRotationMatrix();
+    W.translation() = t_sum / static_cast<double>(n);
+    return W;
+  };
+  const std::pair<cv::HandEyeCalibrationMethod, const char*> methods[] = {
+      {cv::CALIB_HAND_EYE_TSAI, "Tsai"}, {cv::CALIB_HAND_EYE_PARK, "Park"}, {cv::CALIB_HAND_EYE_HORAUD, "Horaud"},
+      {cv::CALIB_HAND_EYE_DANIILIDIS, "Daniilidis"}};
+  Eigen::Isometry3d Z = Eigen::Isometry3d::Identity(), W = Eigen::Isometry3d::Identity();
+  double best = INFINITY;
+  for (const auto& [method, name] : methods) {
+    cv::Mat R_z, t_z;
+    cv::calibrateHandEye(R_g, t_g, R_c, t_c, R_z, t_z, method);
+    Eigen::Matrix3d Rz;
+    Eigen::Vector3d tz;
+    cv::cv2eigen(R_z, Rz);
+    cv::cv2eigen(t_z, tz);
+    if (!Rz.allFinite() || !tz.allFinite()) continue;
+    Eigen::Isometry3d z = Eigen::Isometry3d::Identity();
+    z.linear() = Eigen::Quaterniond(Rz).normalized().toRotationMatrix();
+    z.translation() = tz;
+    const Eigen::Isometry3d w = target_for(z);
+    const double cost = problem.residuals(z, w).squaredNorm();
+    if (cost < best) best = cost, Z = z, W = w, out.start_method = name;
   }
-  Eigen::Isometry3d W = Eigen::Isometry3d::Identity();
-  W.linear() = Eigen::Quaterniond(q_sum.normalized()).toRotationMatrix();
-  W.translation() = t_sum / static_cast<double>(n);
+  if (!std::isfinite(best)) throw Error("calibrate_hand_eye: no closed-form solver gave a start");
+  out.start_mount_from_camera = Z;
 
   // Levenberg-Marquardt on both poses.
   Eigen::VectorXd r = problem.residuals(Z, W);

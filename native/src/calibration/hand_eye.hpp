@@ -1,6 +1,6 @@
 // The camera's pose from a calibration target seen at several known configurations of a carrier
 // (the stage moving the marker past a fixed camera, or a robot carrying the camera): the AX = XB
-// (hand-eye) problem. OpenCV's calibrateHandEye (Tsai) gives the start; a joint least squares over
+// (hand-eye) problem. OpenCV's calibrateHandEye gives the start; a joint least squares over
 // every corner of every view (both unknown poses at once, the camera's intrinsics fixed) refines
 // it and gives the poses' 1-sigma uncertainty and residuals.
 #pragma once
@@ -43,7 +43,9 @@ struct HandEye {
   Eigen::Isometry3d mount_from_camera = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d carrier_from_target = Eigen::Isometry3d::Identity();
   PoseSigma sigma_camera, sigma_target;
-  Eigen::Isometry3d tsai_mount_from_camera = Eigen::Isometry3d::Identity();  // OpenCV's start
+  // The closed-form start (OpenCV's calibrateHandEye, the best of its solvers on reprojection).
+  Eigen::Isometry3d start_mount_from_camera = Eigen::Isometry3d::Identity();
+  std::string start_method;
   double rms_px = 0;                 // every corner through the solved chain
   std::vector<std::string> views_used, views_without_board;
   std::vector<double> view_rms_px;
@@ -57,5 +59,9 @@ struct HandEye {
 // and for a corner count that does not fit the board.
 HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const Board& board, const geometry::Camera& camera,
                            Mounting mounting, const HandEyeOptions& options = {});
+// Any planar or solid target of at least 4 known points (mm, in the target's frame), seen in each
+// view in that order (a tag's four corners, say).
+HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const std::vector<cv::Point3f>& target_mm,
+                           const geometry::Camera& camera, Mounting mounting, const HandEyeOptions& options = {});
 
 }  // namespace semtwin::calibration

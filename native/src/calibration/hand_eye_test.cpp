@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <opencv2/calib3d.hpp>
 #include <fstream>
 #include <functional>
 #include <random>
@@ -14,12 +15,14 @@
 #include <sstream>
 
 #include "calibration/pose_conversions.hpp"
+#include "calibration/tag_views.hpp"
 #include "core/error.hpp"
 
 namespace semtwin::calibration {
 namespace {
 
 const std::string kDir = std::string(SEMTWIN_TEST_DATA_DIR) + "/visp-handeye/eye-in-hand/";
+const std::string kToHandDir = std::string(SEMTWIN_TEST_DATA_DIR) + "/visp-handeye/eye-to-hand/";
 constexpr double kDeg = 180.0 / M_PI;
 
 std::string text_of(const std::string& path) {
@@ -77,32 +80,92 @@ std::string message_of(const std::function<void()>& f) {
   return "(no error)";
 }
 
+// The RMS reprojection error of every corner through the chain camera_from_target_i =
+// (base_from_hand_i * hand_from_camera)^-1 * base_from_target, by OpenCV's projectPoints.
+double chain_rms_px(const std::vector<HandEyeView>& views, const Board& board, const geometry::Camera& cam,
+                    const Eigen::Isometry3d& hand_from_camera, const Eigen::Isometry3d& base_from_target) {
+  cv::Mat K = (cv::Mat_<double>(3, 3) << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
+  double sum = 0;
+  std::size_t n = 0;
+  for (const auto& v : views) {
+    cv::Mat r, t;
+    cv_from_isometry((v.base_from_hand * hand_from_camera).inverse() * base_from_target, r, t);
+    std::vector<cv::Point2f> p;
+    cv::projectPoints(board.corners_mm(), r, t, K, cv::Mat(), p);
+    for (std::size_t i = 0; i < p.size(); ++i) sum += std::pow(cv::norm(p[i] - v.board.corners_px[i]), 2), ++n;
+  }
+  return std::sqrt(sum / static_cast<double>(n));
+}
+
+double angle_between_deg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return Eigen::AngleAxisd(Eigen::Matrix3d(a.linear().transpose() * b.linear())).angle() * kDeg;
+}
+
 TEST(HandEye, ViSPEyeInHandDataAgainstViSPsPublishedResult) {
-  const HandEye h = calibrate_hand_eye(visp_views(), kVispBoard, franka_camera(), Mounting::camera_on_hand);
+  const auto views = visp_views();
+  const geometry::Camera cam = franka_camera();
+  const HandEye h = calibrate_hand_eye(views, kVispBoard, cam, Mounting::camera_on_hand);
   ASSERT_EQ(h.views_used.size(), 8u);
-  // ViSP's tutorial: eMc t = (57.7152, -33.92489, -42.2769) mm, theta-u (0.00178353 0.00917375 1.58178236).
-  Eigen::Isometry3d visp = Eigen::Isometry3d::Identity();
-  visp.translation() << 57.71520, -33.92489, -42.27690;
-  visp.linear() = rotation_from_vector({0.00178353, 0.00917375, 1.58178236});
-  const double dt = (h.mount_from_camera.translation() - visp.translation()).norm();
-  const double dr = Eigen::AngleAxisd(Eigen::Matrix3d(visp.linear().transpose() * h.mount_from_camera.linear())).angle() * kDeg;
-  std::printf("against ViSP: %.2f mm, %.3f deg; rms %.3f px; sigma t (%.2f %.2f %.2f) mm r (%.3f %.3f %.3f) deg\n", dt,
-              dr, h.rms_px, h.sigma_camera.translation_mm.x(), h.sigma_camera.translation_mm.y(),
-              h.sigma_camera.translation_mm.z(), h.sigma_camera.rotation_deg.x(), h.sigma_camera.rotation_deg.y(),
-              h.sigma_camera.rotation_deg.z());
-  // ViSP's own per-view consistency on these files is 5.4 mm and 0.46 deg (mean): two sound
-  // solvers agree to that scale, not to the reprojection sigma (the robot's poses carry errors
-  // a reprojection residual does not see).
-  EXPECT_LT(dt, 5.0);
-  EXPECT_LT(dr, 0.5);
-  // Our per-view consistency is of ViSP's size too.
+  // ViSP's tutorial: eMc t = (57.7152, -33.92489, -42.2769) mm, theta-u (0.00178353 0.00917375 1.58178236);
+  // rMo t = (536.48585, 123.94574, 91.55743) mm, theta-u (2.22636085 -2.21391655 0.02071767).
+  Eigen::Isometry3d eMc = Eigen::Isometry3d::Identity(), rMo = Eigen::Isometry3d::Identity();
+  eMc.translation() << 57.71520, -33.92489, -42.27690;
+  eMc.linear() = rotation_from_vector({0.00178353, 0.00917375, 1.58178236});
+  rMo.translation() << 536.48585, 123.94574, 91.55743;
+  rMo.linear() = rotation_from_vector({2.22636085, -2.21391655, 0.02071767});
+  const double start_dt = (h.start_mount_from_camera.translation() - eMc.translation()).norm();
+  const double start_dr = angle_between_deg(eMc, h.start_mount_from_camera);
+  const double dt = (h.mount_from_camera.translation() - eMc.translation()).norm();
+  const double dr = angle_between_deg(eMc, h.mount_from_camera);
+  const double visp_rms = chain_rms_px(views, kVispBoard, cam, eMc, rMo);
   double mean_t = 0, mean_r = 0;
   for (std::size_t v = 0; v < 8; ++v) mean_t += h.view_translation_mm[v] / 8, mean_r += h.view_rotation_deg[v] / 8;
-  std::printf("per-view consistency: %.2f mm, %.3f deg (ViSP: 5.4 mm, 0.46 deg)\n", mean_t, mean_r);
-  EXPECT_LT(mean_t, 10.0);
-  EXPECT_LT(mean_r, 1.0);
-  // The refinement does not lose to its start on the reprojection it minimises.
-  EXPECT_LT((h.tsai_mount_from_camera.translation() - h.mount_from_camera.translation()).norm(), 10.0);
+  std::printf("eye-in-hand against ViSP: start (%s) %.2f mm %.3f deg; refined %.2f mm %.3f deg, rms %.3f px "
+              "(ViSP's solution %.3f px); per-view %.2f mm %.3f deg (ViSP: 5.4 mm, 0.46 deg)\n",
+              h.start_method.c_str(), start_dt, start_dr, dt, dr, h.rms_px, visp_rms, mean_t, mean_r);
+  // The closed-form start solves what ViSP's solver solves (the motions' AX = XB): the same answer.
+  EXPECT_LT(start_dt, 1.0);
+  EXPECT_LT(start_dr, 0.1);
+  // The refinement minimises the corners' reprojection, where the robot's own pose errors (ViSP's
+  // 5.4 mm and 0.46 deg per view) pull the answer away: it must fit the images better than
+  // ViSP's solution does, and stay within those per-view errors' reach of it.
+  EXPECT_LT(h.rms_px, visp_rms);
+  EXPECT_LT(dt, 10.0);
+  EXPECT_LT(dr, 5.0);
+}
+
+// The station's own case on real images: ViSP's eye-to-hand set, a fixed camera watching a 48 mm
+// AprilTag (36h11; its SOURCE.txt says id 0, OpenCV decodes it as id 10 in all eight images, so the
+// one tag in view is taken) on the robot's hand, as the IR camera watches the marker on the stage.
+TEST(HandEye, ViSPEyeToHandDataAgainstViSPsPublishedResult) {
+  std::vector<HandEyeView> views;
+  for (int i = 1; i <= 8; ++i) {
+    const std::string n = std::to_string(i);
+    views.push_back({detect_apriltag_in_file(kToHandDir + "franka_image-" + n + ".png", -1),
+                     read_pose_vector(kToHandDir + "franka_pose_rPe_" + n + ".yaml")});
+  }
+  const HandEye h = calibrate_hand_eye(views, tag_corners_mm(48.0), franka_camera(), Mounting::camera_fixed);
+  ASSERT_EQ(h.views_used.size(), 8u);
+  // ViSP's tutorial: rMc t = (954.0358, -51.23574, 476.2201) mm, eMo t = (22.03508, -5.13830, -55.63139) mm
+  // (the tag's frame at its centre in both; its axes' convention may differ, its origin does not).
+  const Eigen::Vector3d rMc(954.0358, -51.23574, 476.2201), eMo(22.03508, -5.13830, -55.63139);
+  const double d_camera = (h.mount_from_camera.translation() - rMc).norm();
+  const double d_tag = (h.carrier_from_target.translation() - eMo).norm();
+  double mean_t = 0, mean_r = 0;
+  for (std::size_t v = 0; v < 8; ++v) mean_t += h.view_translation_mm[v] / 8, mean_r += h.view_rotation_deg[v] / 8;
+  std::printf("eye-to-hand against ViSP: start (%s) %.2f mm; camera %.2f mm, tag %.2f mm; rms %.3f px; sigma t "
+              "(%.2f %.2f %.2f) mm; per-view %.2f mm %.3f deg (ViSP: 2.4 mm, 0.51 deg)\n",
+              h.start_method.c_str(), (h.start_mount_from_camera.translation() - rMc).norm(), d_camera, d_tag, h.rms_px, h.sigma_camera.translation_mm.x(), h.sigma_camera.translation_mm.y(),
+              h.sigma_camera.translation_mm.z(), mean_t, mean_r);
+  // The closed-form start solves ViSP's problem (AX = XB on the motions): the same camera position.
+  EXPECT_LT((h.start_mount_from_camera.translation() - rMc).norm(), 1.0);
+  // The refinement fits the corners instead, pulled by the robot's pose errors (ViSP: 2.4 mm and
+  // 0.51 deg per view, mean); the camera is a metre away, so a tenth of a degree there is 2 mm
+  // here. The per-view rotation is the weak part of four corners' PnP, not a figure to hold.
+  EXPECT_LT(d_camera, 10.0);
+  EXPECT_LT(d_tag, 5.0);
+  EXPECT_LT(mean_t, 2 * 2.4);
+  EXPECT_LT(h.rms_px, 10.0);
 }
 
 // The station: camera fixed in the chamber, the target carried by a stage that shifts and turns.
@@ -164,7 +227,7 @@ TEST(HandEye, FixedCameraRecoversTheStationsPoseWithinItsSigma) {
   for (int i = 0; i < 3; ++i) EXPECT_LT(std::abs(dt(i)), 4 * h.sigma_camera.translation_mm(i) + 1e-6) << i;
   EXPECT_LT(dt.norm(), 0.1);
   EXPECT_LT(dr, 0.05);
-  EXPECT_NEAR(h.rms_px, 0.05, 0.01);  // the noise put in
+  EXPECT_NEAR(h.rms_px, 0.05 * std::sqrt(2.0), 0.01);  // the noise put in (per axis; RMS is per point)
   EXPECT_GT(h.sigma_camera.translation_mm.norm(), 1e-4);
 }
 

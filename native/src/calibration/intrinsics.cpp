@@ -35,6 +35,7 @@ double largest_normal_angle_deg(const std::vector<Eigen::Isometry3d>& camera_fro
 Intrinsics calibrate_intrinsics(const std::vector<BoardView>& views, const Board& board,
                                 const IntrinsicsOptions& options) {
   board.check();
+  check_board_size(views, board);
   Intrinsics out;
   std::vector<std::vector<cv::Point2f>> image_points;
   for (const BoardView& v : views) {

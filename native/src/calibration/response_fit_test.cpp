@@ -65,7 +65,8 @@ TEST(ResponseFit, RecoversTheCameraModelsGammaAndBlackLevel) {
     EXPECT_GT(f.sigma_gamma, 0);
     EXPECT_LT(f.sigma_gamma, 0.02);
     EXPECT_NEAR(f.black_level, 0.02, 0.01);  // the model's black level
-    EXPECT_LT(f.rms_255, 4.0);               // a few code values: the model's noise
+    // The model's shot and read noise, added before its gamma: 6-8 code values at mid-grey.
+    EXPECT_LT(f.rms_255, 10.0);
     EXPECT_GT(f.pixels_used, 1000);
   }
 }

@@ -9,6 +9,7 @@
     semtwin follow --setup S --source SRC [--rate HZ|source|camera|fast] [--duration S] --out track.csv
     semtwin sequence --out-dir DIR [--frames N] [--samples N]   simulated captured frames + truth.csv
     semtwin demo   [--setup S] [--out-dir DIR] [--seed N] [--precise]
+    semtwin calibrate intrinsics|extrinsics|response ...   (calibrate_cli.py; docs/calibration.md)
 """
 
 import argparse
@@ -471,6 +472,10 @@ def _parser():
                         "at up to 4096 samples, the render loop): about an hour on 2 cores, a few um")
     rendering(d)
     d.set_defaults(run=cmd_demo)
+
+    from . import calibrate_cli
+
+    calibrate_cli.add_parser(sub, REFERENCE_SETUP)
     return p
 
 

@@ -151,7 +151,14 @@ Joint read_joint(const Node& n) {
 
 Camera read_camera(const Node& n) {
   n.only({"name", "body", "pose", "resolution", "focal_length_mm", "pixel_pitch_mm",
-          "principal_point_px", "distortion", "frame_rate_hz", "clip_mm", "response"});
+          "principal_point_px", "distortion", "frame_rate_hz", "clip_mm", "response", "calibration"});
+  // The record of how the camera block was measured (semtwin calibrate: date, images, residuals):
+  // for people and tools, the numbers themselves are the fields above.
+  if (n.has("calibration")) {
+    const Node record = n.at("calibration");
+    if (!record.raw().is_object()) record.fail("expected an object (the calibration's record)");
+    record.only({"intrinsics", "extrinsics", "response"});
+  }
   Camera c;
   c.name = n.has("name") ? n.at("name").name() : "ir_camera";
   c.body = n.has("body") ? n.at("body").name() : "chamber";

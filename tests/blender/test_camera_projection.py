@@ -85,12 +85,17 @@ def render_and_compare(tmp_path, setup_path, joints):
     chamber_from_marker = kin.chamber_from_frame("marker", accepted)
     world = points @ chamber_from_marker[:3, :3].T + chamber_from_marker[:3, 3]
     expected = project(setup.camera.K, camera_from_chamber, world)
+    pinhole = expected
+    if any(setup.camera.distortion):  # through the lens by OpenCV's own model, independent of ours
+        camera_points = world @ camera_from_chamber[:3, :3].T + camera_from_chamber[:3, 3]
+        expected = cv2.projectPoints(camera_points, np.zeros(3), np.zeros(3), np.asarray(setup.camera.K),
+                                     np.asarray(setup.camera.distortion, float))[0].reshape(-1, 2)
     found = dot_centroids(out)
     assert len(found) == len(expected), "every dot is seen once"
     errors = [np.min(np.linalg.norm(found - e, axis=1)) for e in expected]
     print(f"projection error over {len(errors)} dots: max {max(errors):.3f} px, mean {np.mean(errors):.3f} px")
     assert max(errors) < TOLERANCE_PX
-    return errors
+    return errors, np.linalg.norm(pinhole - expected, axis=1)
 
 
 def test_render_matches_projection_at_home(tmp_path):
@@ -113,3 +118,19 @@ def test_render_matches_projection_for_other_camera_models(tmp_path, camera_chan
     variant = tmp_path / "variant.json"
     variant.write_text(json.dumps(doc))
     render_and_compare(tmp_path, str(variant), {"stage.tilt": 10.0})
+
+
+def test_render_honours_the_lens_distortion(tmp_path):
+    """A distorted camera (a strong barrel, tangential terms) aimed beside the marker, so that the
+    lens moves the dots by pixels: the render (Cycles, then the lens remap) still puts every dot
+    where OpenCV's projectPoints does, within the same 0.1 px."""
+    with open(REFERENCE, encoding="utf-8") as f:
+        doc = json.load(f)
+    doc["camera"]["distortion"] = [-0.35, 0.15, 1.5e-3, -1e-3, 0.0]
+    mount = next(j for j in doc["joints"] if j["name"] == "chamber.camera_mount")
+    mount["origin"]["target"] = [14.0, -12.0, -15.0]  # the marker some 170 px off the axis
+    variant = tmp_path / "distorted.json"
+    variant.write_text(json.dumps(doc))
+    _, moved_by_lens = render_and_compare(tmp_path, str(variant), {})
+    print(f"the lens moves the dots by {moved_by_lens.min():.2f}-{moved_by_lens.max():.2f} px")
+    assert moved_by_lens.max() > 1.0  # a pinhole render would have failed by this much

@@ -172,6 +172,11 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
     finally:
         scene.render.use_border = False
     seconds = time.perf_counter() - started
+    # Cycles draws an ideal pinhole: the calibrated lens's distortion is put on by a per-pixel
+    # remap (semtwin.distort_image), before the sensor, as light meets the lens first.
+    lens_distorted = _lens_distorts(setup)
+    if lens_distorted:
+        _distort_file(render_path, setup, "linear")
     if sensor:
         _capture_through_sensor(render_path, out_path, bit_depth, sensor_seed)
 
@@ -182,6 +187,8 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
             written += ".exr"
         final = os.path.join(directory, f"{stem}_{name}.exr")
         os.replace(written, final)
+        if lens_distorted:  # labels and positions are not blended across an edge
+            _distort_file(final, setup, "nearest")
         pass_paths[name] = final
 
     joints = rig_module.joint_values(rig)
@@ -204,6 +211,7 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
         "render_seconds": seconds,
         "camera": scene.camera.name,
         "sensor": {"model": sensor, "seed": int(sensor_seed)} if sensor else None,
+        "lens_distortion": list(setup.camera.distortion) if lens_distorted else None,
     }
     sidecar_path = os.path.join(directory, stem + ".json")
     with open(sidecar_path, "w", encoding="utf-8") as f:
@@ -321,6 +329,29 @@ def _border(scene, region, width, height):
     r.border_min_x, r.border_max_x = x0 / width, x1 / width
     r.border_min_y, r.border_max_y = 1 - y1 / height, 1 - y0 / height
     return (x0, y0, x1, y1)
+
+
+def _lens_distorts(setup):
+    return any(v != 0 for v in setup.camera.distortion)
+
+
+def _distort_file(path, setup, resampling):
+    """Rewrites a pinhole render (PNG or EXR, any channels) as the set-up's distorting lens shows it."""
+    import cv2
+
+    from .. import _native
+
+    image = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    if image is None:
+        raise OSError(f"could not read {path} to put the lens's distortion on it")
+    K, distortion = np.asarray(setup.camera.K), list(setup.camera.distortion)
+    if image.ndim == 2:
+        out = _native.distort_image(np.ascontiguousarray(image), K, distortion, resampling)
+    else:
+        out = np.dstack([_native.distort_image(np.ascontiguousarray(image[..., c]), K, distortion, resampling)
+                         for c in range(image.shape[2])])
+    if not cv2.imwrite(path, out):
+        raise OSError(f"could not write {path}")
 
 
 def _capture_through_sensor(linear_path, out_path, bit_depth, seed):

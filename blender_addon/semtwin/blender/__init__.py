@@ -2,14 +2,16 @@
 
 
 def register():
-    from . import operators, panels
+    from . import calibration_ui, operators, panels
 
     operators.register()
     panels.register()
+    calibration_ui.register()  # after panels: its panel hangs under the main one
 
 
 def unregister():
-    from . import operators, panels
+    from . import calibration_ui, operators, panels
 
+    calibration_ui.unregister()
     panels.unregister()
     operators.unregister()

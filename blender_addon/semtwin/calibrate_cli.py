@@ -27,7 +27,7 @@ def cmd_intrinsics(args):
     if not args.square_mm > 0:
         raise ValueError(f"--square-mm must be positive, got {args.square_mm}")
     r = calibration.intrinsics(images, board, args.square_mm, fix_aspect_ratio=args.fix_aspect_ratio,
-                               min_views=args.min_views)
+                               min_views=args.min_views, corner_window=args.corner_window)
     K, s = np.asarray(r["K"]), r["sigma"]
     d = r["distortion"]
     lines = [f"views used: {len(r['views_used'])} of {len(images)}"
@@ -75,7 +75,7 @@ def cmd_extrinsics(args):
     hand = args.stage_body if args.joints else "hand"
     base = "chamber" if args.joints else "base"
     r = calibration.extrinsics(images, poses, K, distortion, board, args.square_mm, mounting=args.mounting,
-                               base=base, hand=hand)
+                               base=base, hand=hand, corner_window=args.corner_window)
     key = next(k for k in r if k.endswith("_from_camera"))
     pose = np.asarray(r[key])
     s = r["sigma_camera"]
@@ -120,6 +120,8 @@ def add_parser(sub, reference_setup):
         p.add_argument("--images", required=True, help="the chessboard images: a glob (quoted) or a list of globs")
         p.add_argument("--board", default="9x6", help="inner corners, COLUMNSxROWS (default 9x6)")
         p.add_argument("--square-mm", type=float, default=25.0, help="the board's square size in mm")
+        p.add_argument("--corner-window", type=int, default=0,
+                       help="corner refinement half-size in px (0: chosen per view; 11: OpenCV's sample's)")
 
     i = kinds.add_parser("intrinsics", help="K, distortion and their 1 sigma from chessboard images")
     common(i)

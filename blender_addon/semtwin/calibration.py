@@ -55,10 +55,12 @@ def _sigma_named(names, values):
     return {n: float(v) for n, v in zip(names, values)}
 
 
-def intrinsics(images, board=(9, 6), square_mm=25.0, fix_aspect_ratio=False, min_views=4):
-    """The intrinsics record from chessboard images (paths or grey arrays)."""
+def intrinsics(images, board=(9, 6), square_mm=25.0, fix_aspect_ratio=False, min_views=4, corner_window=0):
+    """The intrinsics record from chessboard images (paths or grey arrays). corner_window: the
+    corner refinement's half-size in px, 0 to choose it per view (docs/calibration.md)."""
     r = _native.calibrate_intrinsics(list(images), board=tuple(board), square_mm=float(square_mm),
-                                     fix_aspect_ratio=fix_aspect_ratio, min_views=min_views)
+                                     fix_aspect_ratio=fix_aspect_ratio, min_views=min_views,
+                                     corner_window=int(corner_window))
     return {
         "kind": "intrinsics",
         "date": now_utc(),
@@ -74,6 +76,7 @@ def intrinsics(images, board=(9, 6), square_mm=25.0, fix_aspect_ratio=False, min
         "sigma": {**_sigma_named(("fx", "fy", "cx", "cy"), r["sigma_K"]),
                   **_sigma_named(("k1", "k2", "p1", "p2", "k3"), r["sigma_distortion"])},
         "fix_aspect_ratio": bool(fix_aspect_ratio),
+        "corner_window_px": int(corner_window) or "adaptive",
         "detections": [{"source": d["source"], "found": bool(d["found"]),
                         "corners_px": np.asarray(d["corners"]).round(4).tolist()} for d in r["detections"]],
     }
@@ -150,12 +153,13 @@ def _pose_sigma(s):
 
 
 def extrinsics(images, base_from_hand, K, distortion, board=(9, 6), square_mm=25.0, mounting="camera_fixed",
-               base="chamber", hand="stage"):
+               base="chamber", hand="stage", corner_window=0):
     """The extrinsics record: the camera's pose in the base (camera_fixed: base_from_camera, e.g.
     chamber_from_camera) or on the hand (camera_on_hand), from the board seen with the carrier at
     the given poses (4x4, mm)."""
     r = _native.calibrate_hand_eye(list(images), [np.asarray(p, float) for p in base_from_hand], np.asarray(K, float),
-                                   list(distortion), board=tuple(board), square_mm=float(square_mm), mounting=mounting)
+                                   list(distortion), board=tuple(board), square_mm=float(square_mm), mounting=mounting,
+                                   corner_window=int(corner_window))
     mount, carrier = (base, hand) if mounting == "camera_fixed" else (hand, base)
     return {
         "kind": "extrinsics",

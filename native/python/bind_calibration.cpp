@@ -31,11 +31,11 @@ Board board_of(const std::pair<int, int>& columns_rows, double square_mm) {
 }
 
 // A path is read by the core; an array is taken as a grey frame, labelled by its place.
-BoardView detect(const py::handle& item, const Board& board, const std::string& label) {
+BoardView detect(const py::handle& item, const Board& board, const std::string& label, int window) {
   if (py::isinstance<py::str>(item)) {
     const std::string path = item.cast<std::string>();
     py::gil_scoped_release release;
-    return detect_board_in_file(path, board);
+    return detect_board_in_file(path, board, window);
   }
   const py::array a = py::array::ensure(item);
   if (!a || a.ndim() != 2)
@@ -51,12 +51,13 @@ BoardView detect(const py::handle& item, const Board& board, const std::string& 
     throw InvalidInput(label + ": expected a uint8 or uint16 grey array, got a " + describe_array(a));
   }
   py::gil_scoped_release release;
-  return detect_board(m, board, label);
+  return detect_board(m, board, label, window);
 }
 
-std::vector<BoardView> detect_all(const py::list& images, const Board& board) {
+std::vector<BoardView> detect_all(const py::list& images, const Board& board, int window) {
   std::vector<BoardView> views;
-  for (std::size_t i = 0; i < images.size(); ++i) views.push_back(detect(images[i], board, "frame " + std::to_string(i)));
+  for (std::size_t i = 0; i < images.size(); ++i)
+    views.push_back(detect(images[i], board, "frame " + std::to_string(i), window));
   return views;
 }
 
@@ -125,19 +126,20 @@ Resampling resampling_of(const std::string& s) {
 void bind_calibration(py::module_& m) {
   m.def(
       "detect_chessboard",
-      [](py::object image, std::pair<int, int> board, double square_mm, std::string label) {
-        return view_dict(detect(image, board_of(board, square_mm), label.empty() ? "frame" : label));
+      [](py::object image, std::pair<int, int> board, double square_mm, std::string label, int corner_window) {
+        return view_dict(detect(image, board_of(board, square_mm), label.empty() ? "frame" : label, corner_window));
       },
       py::arg("image"), py::arg("board") = std::make_pair(9, 6), py::arg("square_mm") = 25.0, py::arg("label") = "",
+      py::arg("corner_window") = 0,
       "The chessboard's inner corners (board = (columns, rows)) in an image path or grey array: "
       "{source, found, corners (N x 2 px, OpenCV's order), image_size (w, h)}.");
 
   m.def(
       "calibrate_intrinsics",
       [](py::list images, std::pair<int, int> board_size, double square_mm, bool fix_aspect_ratio, int min_views,
-         double min_view_spread_deg) {
+         double min_view_spread_deg, int corner_window) {
         const Board board = board_of(board_size, square_mm);
-        const std::vector<BoardView> views = detect_all(images, board);
+        const std::vector<BoardView> views = detect_all(images, board, corner_window);
         IntrinsicsOptions o;
         o.fix_aspect_ratio = fix_aspect_ratio;
         o.min_views = min_views;
@@ -168,6 +170,7 @@ void bind_calibration(py::module_& m) {
       },
       py::arg("images"), py::arg("board") = std::make_pair(9, 6), py::arg("square_mm") = 25.0,
       py::arg("fix_aspect_ratio") = false, py::arg("min_views") = 4, py::arg("min_view_spread_deg") = 10.0,
+      py::arg("corner_window") = 0,
       "K, distortion (k1 k2 p1 p2 k3), their 1 sigma, the RMS reprojection error and the views used, from "
       "chessboard images (paths or grey arrays). ValueError for too few views, views all alike, no board found.");
 
@@ -175,7 +178,7 @@ void bind_calibration(py::module_& m) {
       "calibrate_hand_eye",
       [](py::list images, const std::vector<Eigen::Matrix4d>& base_from_hand, const Eigen::Matrix3d& K,
          const std::vector<double>& distortion, std::pair<int, int> board_size, double square_mm,
-         const std::string& mounting) {
+         const std::string& mounting, int corner_window) {
         const Board board = board_of(board_size, square_mm);
         if (base_from_hand.size() != images.size())
           throw InvalidInput("calibrate_hand_eye: " + std::to_string(images.size()) + " images but " +
@@ -183,7 +186,7 @@ void bind_calibration(py::module_& m) {
         if (mounting != "camera_fixed" && mounting != "camera_on_hand")
           throw InvalidInput("mounting: expected 'camera_fixed' or 'camera_on_hand', got '" + mounting + "'");
         const geometry::Camera camera = camera_of(K, distortion);
-        const std::vector<BoardView> detected = detect_all(images, board);
+        const std::vector<BoardView> detected = detect_all(images, board, corner_window);
         std::vector<HandEyeView> views;
         for (std::size_t i = 0; i < detected.size(); ++i) {
           Eigen::Isometry3d p;
@@ -217,6 +220,7 @@ void bind_calibration(py::module_& m) {
       },
       py::arg("images"), py::arg("base_from_hand"), py::arg("K"), py::arg("distortion") = std::vector<double>{},
       py::arg("board") = std::make_pair(9, 6), py::arg("square_mm") = 25.0, py::arg("mounting") = "camera_fixed",
+      py::arg("corner_window") = 0,
       "The camera's pose from a chessboard seen at known carrier poses (4x4, mm): camera_fixed gives "
       "base_from_camera and hand_from_target, camera_on_hand hand_from_camera and base_from_target; with 1 sigma "
       "and the residuals.");

@@ -22,7 +22,8 @@ EYE_IN_HAND = os.path.join(DATA, "visp-handeye", "eye-in-hand")
 @pytest.fixture(scope="module")
 def left_record():
     images = sorted(glob.glob(os.path.join(CHESSBOARDS, "left*.jpg")))
-    return calibration.intrinsics(images, (9, 6), 25.0)
+    # OpenCV's sample's corner window, as the published figures were made (docs/calibration.md)
+    return calibration.intrinsics(images, (9, 6), 25.0, corner_window=11)
 
 
 def setup_copy(tmp_path, **camera_changes):

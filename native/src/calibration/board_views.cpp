@@ -1,5 +1,6 @@
 #include "calibration/board_views.hpp"
 
+#include <algorithm>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -89,8 +90,11 @@ void Board::check() const {
   if (!(square_mm > 0)) throw InvalidInput("board: the square size must be positive, got " + std::to_string(square_mm));
 }
 
-BoardView detect_board(const cv::Mat& image, const Board& board, const std::string& source) {
+BoardView detect_board(const cv::Mat& image, const Board& board, const std::string& source, int corner_window_px) {
   board.check();
+  if (corner_window_px < 0 || corner_window_px > 50)
+    throw InvalidInput("corner window: expected 0 (chosen per view) or a half-size of 1-50 px, got " +
+                       std::to_string(corner_window_px));
   if (image.empty()) throw InvalidInput(source + ": empty image");
   cv::Mat grey;
   if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
@@ -114,17 +118,25 @@ BoardView detect_board(const cv::Mat& image, const Board& board, const std::stri
     return view;
   }
   // The detector's corners are good to a pixel or so; the saddle-point refinement brings them to
-  // about 0.1 px, which the reprojection error (a few tenths of a pixel) needs.
-  cv::cornerSubPix(grey, view.corners_px, cv::Size(11, 11), cv::Size(-1, -1),
+  // about 0.1 px, which the reprojection error (a few tenths of a pixel) needs (window: header).
+  double spacing = 1e300;
+  for (int r = 0; r < board.rows; ++r)
+    for (int c = 0; c < board.columns; ++c) {
+      const cv::Point2f& p = view.corners_px[static_cast<std::size_t>(r * board.columns + c)];
+      if (c + 1 < board.columns) spacing = std::min(spacing, double(cv::norm(p - view.corners_px[r * board.columns + c + 1])));
+      if (r + 1 < board.rows) spacing = std::min(spacing, double(cv::norm(p - view.corners_px[(r + 1) * board.columns + c])));
+    }
+  const int half = corner_window_px > 0 ? corner_window_px : std::clamp(static_cast<int>(0.4 * spacing), 2, 11);
+  cv::cornerSubPix(grey, view.corners_px, cv::Size(half, half), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 1e-4));
   view.continues_along = continues_along(grey, view.corners_px, board.columns, board.rows);
   return view;
 }
 
-BoardView detect_board_in_file(const std::string& path, const Board& board) {
+BoardView detect_board_in_file(const std::string& path, const Board& board, int corner_window_px) {
   const cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
   if (image.empty()) throw InvalidInput(path + ": cannot be read as an image");
-  return detect_board(image, board, path);
+  return detect_board(image, board, path, corner_window_px);
 }
 
 }  // namespace semtwin::calibration

@@ -33,9 +33,13 @@ struct BoardView {
 // Throws InvalidInput naming the first view whose board continues past the stated size.
 void check_board_size(const std::vector<BoardView>& views, const Board& board);
 
-// Finds the board in a grey or colour image and refines its corners (sub-pixel).
-BoardView detect_board(const cv::Mat& image, const Board& board, const std::string& source);
+// Finds the board in a grey or colour image and refines its corners (sub-pixel). The refinement's
+// window half-size is `corner_window_px`, or with 0 chosen per view: 0.4 of the closest spacing of
+// two neighbouring corners, at most 11 (OpenCV's calibration sample's fixed 11, a 23 x 23 window,
+// reaches past the next corner of a board seen small or obliquely: on the twin's renders of a
+// known camera it left 1.15 px RMS where the adaptive window leaves 0.06 px).
+BoardView detect_board(const cv::Mat& image, const Board& board, const std::string& source, int corner_window_px = 0);
 // Reads the image first; throws InvalidInput naming the file when it cannot be read.
-BoardView detect_board_in_file(const std::string& path, const Board& board);
+BoardView detect_board_in_file(const std::string& path, const Board& board, int corner_window_px = 0);
 
 }  // namespace semtwin::calibration

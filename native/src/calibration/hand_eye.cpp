@@ -228,11 +228,15 @@ HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const std::vec
   const Eigen::Index m = r.size();
   out.rms_px = std::sqrt(cost / (static_cast<double>(m) / 2));
   const Eigen::MatrixXd J = problem.jacobian(Z, W);
-  const Eigen::FullPivLU<Eigen::MatrixXd> lu(J.transpose() * J);
+  const Eigen::MatrixXd normal = J.transpose() * J;
+  const Eigen::VectorXd scale = normal.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+  Eigen::FullPivLU<Eigen::MatrixXd> lu(scale.asDiagonal() * normal * scale.asDiagonal());  // unit diagonal
+  lu.setThreshold(1e-10);
   if (lu.rank() < 12)
     throw InvalidInput("views all alike (degenerate): the views leave the camera's pose undetermined; add "
                        "configurations turned about other axes");
-  const Eigen::MatrixXd covariance = cost / static_cast<double>(m - 12) * lu.inverse();
+  const Eigen::MatrixXd covariance =
+      cost / static_cast<double>(m - 12) * (scale.asDiagonal() * lu.inverse() * scale.asDiagonal());
   out.sigma_camera = sigma_of(covariance, 0);
   out.sigma_target = sigma_of(covariance, 6);
   const std::size_t per_view = 2 * problem.target.size();

@@ -132,11 +132,17 @@ Intrinsics calibrate_intrinsics(const std::vector<BoardView>& views, const Board
   const double dof = 2.0 * static_cast<double>(n_points) - n_params;
   if (dof <= 0) throw InvalidInput("too few views: more unknowns than measured corner coordinates");
   const double variance = squared_sum / dof;
-  const Eigen::FullPivLU<Eigen::MatrixXd> lu(normal);
+  // Scaled to a unit diagonal first: the parameters' units differ by orders of magnitude (px for f,
+  // r^6 for k3), and the rank test must see the geometry, not the units.
+  const Eigen::VectorXd scale = normal.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd scaled = scale.asDiagonal() * normal * scale.asDiagonal();
+  Eigen::FullPivLU<Eigen::MatrixXd> lu(scaled);
+  lu.setThreshold(1e-10);
   if (lu.rank() < n_params)
     throw InvalidInput("views all alike (degenerate): the views leave some intrinsics undetermined; tilt the "
                        "board by 20-40 deg about different axes and cover the image's corners");
-  const Eigen::MatrixXd covariance = variance * lu.inverse().topLeftCorner(n_intr, n_intr);
+  const Eigen::MatrixXd inverse = scale.asDiagonal() * lu.inverse() * scale.asDiagonal();
+  const Eigen::MatrixXd covariance = variance * inverse.topLeftCorner(n_intr, n_intr);
   Eigen::VectorXd sigma = covariance.diagonal().cwiseSqrt();
   if (options.fix_aspect_ratio) {  // back to fx, fy, cx, ... with fy = aspect * fx
     Eigen::VectorXd full(9);

@@ -31,15 +31,16 @@ std::vector<std::string> left_images() {
   return out;
 }
 
-std::vector<BoardView> detect_all(const std::vector<std::string>& paths, const Board& board = kBoard) {
+std::vector<BoardView> detect_all(const std::vector<std::string>& paths, const Board& board = kBoard, int window = 0) {
   std::vector<BoardView> views;
-  for (const auto& p : paths) views.push_back(detect_board_in_file(p, board));
+  for (const auto& p : paths) views.push_back(detect_board_in_file(p, board, window));
   return views;
 }
 
-// Detection is the slow part (some 0.1 s an image): once for the whole suite.
+// Detection is the slow part (some 0.05 s an image): once for the whole suite. The published
+// figures were made with OpenCV's sample's corner window (half-size 11): compared like for like.
 const std::vector<BoardView>& left_views() {
-  static const std::vector<BoardView> views = detect_all(left_images());
+  static const std::vector<BoardView> views = detect_all(left_images(), kBoard, 11);
   return views;
 }
 
@@ -75,6 +76,16 @@ TEST(Intrinsics, LeftImagesMatchViSPAndOpenCVPublishedFigures) {
   EXPECT_NEAR(c.distortion[0], d_cv.at<double>(0), 0.05);  // k1 -0.266: the strong barrel
   // The images' views turn by tens of degrees.
   EXPECT_GT(c.view_spread_deg, 30);
+}
+
+TEST(Intrinsics, TheAdaptiveCornerWindowFitsTighterThanTheSamplesFixedOne) {
+  const Intrinsics fixed = calibrate_intrinsics(left_views(), kBoard);
+  const Intrinsics adaptive = calibrate_intrinsics(detect_all(left_images()), kBoard);
+  std::printf("RMS: fixed window %.3f px, adaptive %.3f px; fx %.2f against %.2f\n", fixed.rms_px, adaptive.rms_px,
+              fixed.K(0, 0), adaptive.K(0, 0));
+  EXPECT_LT(adaptive.rms_px, 0.6 * fixed.rms_px);
+  EXPECT_NEAR(adaptive.K(0, 0), 537.0, 0.01 * 537.0);  // ViSP's, still within 1 %
+  EXPECT_NEAR(adaptive.K(1, 1), 537.4, 0.01 * 537.4);
 }
 
 TEST(Intrinsics, SigmasAgreeWithOpenCVsOwnUpToItsCountOfResiduals) {

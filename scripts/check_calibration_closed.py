@@ -125,8 +125,12 @@ def main():
     K = np.asarray(intr["K"])
     rows_used = [q for path, q in zip(images, rows) if path in intr["views_used"]]
     poses = calibration.stage_poses(setup, rows_used, "calibration_board")
+    # The intrinsics-only calibration estimates a pose per view; the stage's motions are known, so
+    # the hand-eye solve refines the intrinsics with the camera's pose over all views at once.
     extr = calibration.extrinsics(intr["views_used"], poses, K, intr["distortion"], BOARD, SQUARE_MM,
-                                  mounting="camera_fixed", base="chamber", hand="board")
+                                  mounting="camera_fixed", base="chamber", hand="board", refine_intrinsics=True)
+    K_board_only = K
+    K = np.asarray(extr["K"])
     calib_s = time.perf_counter() - started
     T = np.asarray(extr["chamber_from_camera"])
     dt = T[:3, 3] - chamber_from_camera_true[:3, 3]
@@ -135,14 +139,16 @@ def main():
 
     print(f"{len(images)} renders ({render_s:.1f} s), board found in {len(intr['views_used'])}; "
           f"calibration {calib_s:.1f} s")
-    print(f"{'parameter':10s} {'true':>12s} {'recovered':>12s} {'1 sigma':>10s} {'error':>10s}")
-    for name, true, got in (("fx", K_true[0, 0], K[0, 0]), ("fy", K_true[1, 1], K[1, 1]),
-                            ("cx", K_true[0, 2], K[0, 2]), ("cy", K_true[1, 2], K[1, 2])):
-        print(f"{name:10s} {true:12.3f} {got:12.3f} {intr['sigma'][name]:10.3f} {100 * (got - true) / true:9.3f}%")
+    print(f"{'parameter':10s} {'true':>12s} {'board only':>12s} {'error':>9s} {'with stage':>12s} {'1 sigma':>10s} "
+          f"{'error':>9s}")
+    for i, (name, r, c) in enumerate((("fx", 0, 0), ("fy", 1, 1), ("cx", 0, 2), ("cy", 1, 2))):
+        true, alone, got = K_true[r, c], K_board_only[r, c], K[r, c]
+        print(f"{name:10s} {true:12.3f} {alone:12.3f} {100 * (alone - true) / true:8.3f}% {got:12.3f} "
+              f"{extr['sigma'][name]:10.3f} {100 * (got - true) / true:8.3f}%")
     for k, name in enumerate(("k1", "k2", "p1", "p2", "k3")):
-        print(f"{name:10s} {d_true[k]:12.5f} {intr['distortion'][k]:12.5f} {intr['sigma'][name]:10.5f} "
-              f"{intr['distortion'][k] - d_true[k]:+10.5f}")
-    print(f"intrinsics RMS reprojection {intr['rms_px']:.4f} px")
+        print(f"{name:10s} {d_true[k]:12.5f} {intr['distortion'][k]:12.5f} {'':9s} {extr['distortion'][k]:12.5f} "
+              f"{extr['sigma'][name]:10.5f} {extr['distortion'][k] - d_true[k]:+9.5f}")
+    print(f"intrinsics-only RMS reprojection {intr['rms_px']:.4f} px")
     print(f"camera position error ({dt[0]:+.4f}, {dt[1]:+.4f}, {dt[2]:+.4f}) mm, |{np.linalg.norm(dt):.4f}| mm, "
           f"1 sigma ({', '.join(f'{v:.4f}' for v in extr['sigma_camera']['translation_mm'])}) mm")
     print(f"camera rotation error {dr:.4f} deg, 1 sigma ({', '.join(f'{v:.4f}' for v in extr['sigma_camera']['rotation_deg'])}) deg")

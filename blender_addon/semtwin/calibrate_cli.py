@@ -75,7 +75,8 @@ def cmd_extrinsics(args):
     hand = args.stage_body if args.joints else "hand"
     base = "chamber" if args.joints else "base"
     r = calibration.extrinsics(images, poses, K, distortion, board, args.square_mm, mounting=args.mounting,
-                               base=base, hand=hand, corner_window=args.corner_window)
+                               base=base, hand=hand, corner_window=args.corner_window,
+                               refine_intrinsics=args.refine_intrinsics)
     key = next(k for k in r if k.endswith("_from_camera"))
     pose = np.asarray(r[key])
     s = r["sigma_camera"]
@@ -141,6 +142,9 @@ def add_parser(sub, reference_setup):
     e.add_argument("--intrinsics", default=None,
                    help="the camera's intrinsics: a record of `calibrate intrinsics` or a ViSP camera XML "
                         "(default: the set-up's camera)")
+    e.add_argument("--refine-intrinsics", action="store_true",
+                   help="refine the intrinsics with the pose (the stage's known motions tie the views together); "
+                        "with --write-setup both are written")
     e.set_defaults(run=cmd_extrinsics)
 
     r = kinds.add_parser("response", help="the camera's tone response from frames at known exposures")

@@ -60,7 +60,7 @@ def intrinsics(images, board=(9, 6), square_mm=25.0, fix_aspect_ratio=False, min
     corner refinement's half-size in px, 0 to choose it per view (docs/calibration.md)."""
     r = _native.calibrate_intrinsics(list(images), board=tuple(board), square_mm=float(square_mm),
                                      fix_aspect_ratio=fix_aspect_ratio, min_views=min_views,
-                                     corner_window=int(corner_window))
+                                     corner_window=int(corner_window), refine_intrinsics=bool(refine_intrinsics))
     return {
         "kind": "intrinsics",
         "date": now_utc(),
@@ -153,25 +153,30 @@ def _pose_sigma(s):
 
 
 def extrinsics(images, base_from_hand, K, distortion, board=(9, 6), square_mm=25.0, mounting="camera_fixed",
-               base="chamber", hand="stage", corner_window=0):
+               base="chamber", hand="stage", corner_window=0, refine_intrinsics=False):
     """The extrinsics record: the camera's pose in the base (camera_fixed: base_from_camera, e.g.
     chamber_from_camera) or on the hand (camera_on_hand), from the board seen with the carrier at
     the given poses (4x4, mm)."""
     r = _native.calibrate_hand_eye(list(images), [np.asarray(p, float) for p in base_from_hand], np.asarray(K, float),
                                    list(distortion), board=tuple(board), square_mm=float(square_mm), mounting=mounting,
-                                   corner_window=int(corner_window))
+                                   corner_window=int(corner_window), refine_intrinsics=bool(refine_intrinsics))
     mount, carrier = (base, hand) if mounting == "camera_fixed" else (hand, base)
     return {
         "kind": "extrinsics",
         "date": now_utc(),
         "mounting": mounting,
         "board": {"inner_corners": list(board), "square_mm": float(square_mm)},
-        "K": np.asarray(K).tolist(),
-        "distortion": list(map(float, distortion)),
+        # The intrinsics used: as given, or refined with the poses (refine_intrinsics).
+        "K": np.asarray(r["K"]).tolist(),
+        "distortion": [float(v) for v in r["distortion"]],
+        "refine_intrinsics": bool(refine_intrinsics),
         f"{mount}_from_camera": np.asarray(r["mount_from_camera"]).tolist(),
         f"{carrier}_from_board": np.asarray(r["carrier_from_target"]).tolist(),
         "sigma_camera": _pose_sigma(r["sigma_camera"]),
         "sigma_board": _pose_sigma(r["sigma_target"]),
+        **({"sigma": {**_sigma_named(("fx", "fy", "cx", "cy"), r["sigma_K"]),
+                      **_sigma_named(("k1", "k2", "p1", "p2", "k3"), r["sigma_distortion"])}}
+           if refine_intrinsics else {}),
         "start": {"method": r["start_method"], f"{mount}_from_camera": np.asarray(r["start_mount_from_camera"]).tolist()},
         "rms_px": float(r["rms_px"]),
         "views_used": list(r["views_used"]),

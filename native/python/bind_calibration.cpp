@@ -178,7 +178,7 @@ void bind_calibration(py::module_& m) {
       "calibrate_hand_eye",
       [](py::list images, const std::vector<Eigen::Matrix4d>& base_from_hand, const Eigen::Matrix3d& K,
          const std::vector<double>& distortion, std::pair<int, int> board_size, double square_mm,
-         const std::string& mounting, int corner_window) {
+         const std::string& mounting, int corner_window, bool refine_intrinsics) {
         const Board board = board_of(board_size, square_mm);
         if (base_from_hand.size() != images.size())
           throw InvalidInput("calibrate_hand_eye: " + std::to_string(images.size()) + " images but " +
@@ -196,8 +196,10 @@ void bind_calibration(py::module_& m) {
         HandEye h;
         {
           py::gil_scoped_release release;
+          HandEyeOptions o;
+          o.refine_intrinsics = refine_intrinsics;
           h = calibrate_hand_eye(views, board, camera,
-                                 mounting == "camera_fixed" ? Mounting::camera_fixed : Mounting::camera_on_hand);
+                                 mounting == "camera_fixed" ? Mounting::camera_fixed : Mounting::camera_on_hand, o);
         }
         py::dict d;
         d["mounting"] = mounting;
@@ -208,6 +210,12 @@ void bind_calibration(py::module_& m) {
         d["sigma_camera"] = sigma_dict(h.sigma_camera);
         d["sigma_target"] = sigma_dict(h.sigma_target);
         d["rms_px"] = h.rms_px;
+        d["K"] = Eigen::Matrix3d(h.camera.matrix());
+        const auto& hd = h.camera.distortion;
+        d["distortion"] = std::vector<double>{hd.k1, hd.k2, hd.p1, hd.p2, hd.k3};
+        d["refine_intrinsics"] = refine_intrinsics;
+        d["sigma_K"] = array_of(h.sigma_K);
+        d["sigma_distortion"] = array_of(h.sigma_distortion);
         d["views_used"] = h.views_used;
         d["views_without_board"] = h.views_without_board;
         d["view_rms_px"] = h.view_rms_px;
@@ -220,7 +228,7 @@ void bind_calibration(py::module_& m) {
       },
       py::arg("images"), py::arg("base_from_hand"), py::arg("K"), py::arg("distortion") = std::vector<double>{},
       py::arg("board") = std::make_pair(9, 6), py::arg("square_mm") = 25.0, py::arg("mounting") = "camera_fixed",
-      py::arg("corner_window") = 0,
+      py::arg("corner_window") = 0, py::arg("refine_intrinsics") = false,
       "The camera's pose from a chessboard seen at known carrier poses (4x4, mm): camera_fixed gives "
       "base_from_camera and hand_from_target, camera_on_hand hand_from_camera and base_from_target; with 1 sigma "
       "and the residuals.");

@@ -26,21 +26,41 @@ Eigen::Isometry3d perturbed(const Eigen::Isometry3d& pose, const Eigen::Matrix<d
   return out;
 }
 
+// Intrinsics moved by d: fx fy cx cy (px), k1 k2 p1 p2 k3.
+geometry::Camera moved(const geometry::Camera& c, const Eigen::Matrix<double, 9, 1>& d) {
+  geometry::Camera out = c;
+  out.fx += d(0), out.fy += d(1), out.cx += d(2), out.cy += d(3);
+  out.distortion.k1 += d(4), out.distortion.k2 += d(5), out.distortion.p1 += d(6), out.distortion.p2 += d(7);
+  out.distortion.k3 += d(8);
+  return out;
+}
+
+struct State {
+  Eigen::Isometry3d Z, W;
+  geometry::Camera camera;
+};
+
 struct Problem {
-  const geometry::Camera& camera;
   std::vector<cv::Point3f> target;
   std::vector<Eigen::Isometry3d> motion;  // camera_from_target_i = Z^-1 * motion_i * W
   std::vector<const std::vector<cv::Point2f>*> corners;
+  int parameters = 12;                    // both poses; 21 with the intrinsics
 
-  Eigen::VectorXd residuals(const Eigen::Isometry3d& Z, const Eigen::Isometry3d& W) const {
+  State stepped(const State& s, const Eigen::VectorXd& d) const {
+    State out{perturbed(s.Z, d.segment<6>(0)), perturbed(s.W, d.segment<6>(6)), s.camera};
+    if (parameters == 21) out.camera = moved(s.camera, d.segment<9>(12));
+    return out;
+  }
+
+  Eigen::VectorXd residuals(const State& s) const {
     Eigen::VectorXd r(static_cast<Eigen::Index>(2 * target.size() * motion.size()));
     Eigen::Index k = 0;
-    const Eigen::Isometry3d camera_from_mount = Z.inverse();
+    const Eigen::Isometry3d camera_from_mount = s.Z.inverse();
     for (std::size_t v = 0; v < motion.size(); ++v) {
-      const Eigen::Isometry3d camera_from_target = camera_from_mount * motion[v] * W;
+      const Eigen::Isometry3d camera_from_target = camera_from_mount * motion[v] * s.W;
       for (std::size_t i = 0; i < target.size(); ++i) {
         const Eigen::Vector3d c = camera_from_target * Eigen::Vector3d(target[i].x, target[i].y, target[i].z);
-        const Eigen::Vector2d px = camera.pixel(camera.distort({c.x() / c.z(), c.y() / c.z()}));
+        const Eigen::Vector2d px = s.camera.pixel(s.camera.distort({c.x() / c.z(), c.y() / c.z()}));
         r(k++) = px.x() - (*corners[v])[i].x;
         r(k++) = px.y() - (*corners[v])[i].y;
       }
@@ -48,17 +68,15 @@ struct Problem {
     return r;
   }
 
-  Eigen::MatrixXd jacobian(const Eigen::Isometry3d& Z, const Eigen::Isometry3d& W) const {
-    Eigen::MatrixXd J(static_cast<Eigen::Index>(2 * target.size() * motion.size()), 12);
-    for (int p = 0; p < 12; ++p) {
-      // Central differences: 1e-6 rad and 1e-4 mm are far below the solution's own uncertainty.
-      const double h = p % 6 < 3 ? 1e-6 : 1e-4;
-      Eigen::Matrix<double, 6, 1> d = Eigen::Matrix<double, 6, 1>::Zero();
-      d(p % 6) = h;
-      const bool z = p < 6;
-      const Eigen::VectorXd plus = residuals(z ? perturbed(Z, d) : Z, z ? W : perturbed(W, d));
-      const Eigen::VectorXd minus = residuals(z ? perturbed(Z, -d) : Z, z ? W : perturbed(W, -d));
-      J.col(p) = (plus - minus) / (2 * h);
+  Eigen::MatrixXd jacobian(const State& s) const {
+    Eigen::MatrixXd J(static_cast<Eigen::Index>(2 * target.size() * motion.size()), parameters);
+    for (int p = 0; p < parameters; ++p) {
+      // Central differences: 1e-6 rad, 1e-4 mm, 1e-3 px and 1e-7 for the distortion terms are far
+      // below the solution's own uncertainty.
+      const double h = p < 12 ? (p % 6 < 3 ? 1e-6 : 1e-4) : (p < 16 ? 1e-3 : 1e-7);
+      Eigen::VectorXd d = Eigen::VectorXd::Zero(parameters);
+      d(p) = h;
+      J.col(p) = (residuals(stepped(s, d)) - residuals(stepped(s, -d))) / (2 * h);
     }
     return J;
   }
@@ -91,7 +109,7 @@ HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const std::vec
                        std::to_string(target_mm.size()));
   HandEye out;
   out.mounting = mounting;
-  Problem problem{camera, target_mm, {}, {}};
+  Problem problem{target_mm, {}, {}, options.refine_intrinsics ? 21 : 12};
   const cv::Mat K = [&] {
     cv::Mat k;
     cv::eigen2cv(Eigen::Matrix3d(camera.matrix()), k);
@@ -190,29 +208,29 @@ HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const std::vec
     z.linear() = Eigen::Quaterniond(Rz).normalized().toRotationMatrix();
     z.translation() = tz;
     const Eigen::Isometry3d w = target_for(z);
-    const double cost = problem.residuals(z, w).squaredNorm();
+    const double cost = problem.residuals({z, w, camera}).squaredNorm();
     if (cost < best) best = cost, Z = z, W = w, out.start_method = name;
   }
   if (!std::isfinite(best)) throw Error("calibrate_hand_eye: no closed-form solver gave a start");
   out.start_mount_from_camera = Z;
 
-  // Levenberg-Marquardt on both poses.
-  Eigen::VectorXd r = problem.residuals(Z, W);
+  // Levenberg-Marquardt on both poses (and the intrinsics, when asked).
+  State state{Z, W, camera};
+  Eigen::VectorXd r = problem.residuals(state);
   double cost = r.squaredNorm(), lambda = 1e-3;
   for (int it = 0; it < 100; ++it) {
-    const Eigen::MatrixXd J = problem.jacobian(Z, W);
+    const Eigen::MatrixXd J = problem.jacobian(state);
     const Eigen::MatrixXd A = J.transpose() * J;
     const Eigen::VectorXd g = J.transpose() * r;
     bool improved = false;
     for (int tries = 0; tries < 10 && !improved; ++tries) {
       Eigen::MatrixXd damped = A;
       damped.diagonal() += lambda * A.diagonal();
-      const Eigen::VectorXd step = -damped.ldlt().solve(g);
-      const Eigen::Isometry3d Z1 = perturbed(Z, step.head<6>()), W1 = perturbed(W, step.tail<6>());
-      const Eigen::VectorXd r1 = problem.residuals(Z1, W1);
+      const State next = problem.stepped(state, -damped.ldlt().solve(g));
+      const Eigen::VectorXd r1 = problem.residuals(next);
       if (r1.squaredNorm() < cost) {
         const double gain = cost - r1.squaredNorm();
-        Z = Z1, W = W1, r = r1, cost = r1.squaredNorm();
+        state = next, r = r1, cost = r1.squaredNorm();
         lambda = std::max(lambda / 10, 1e-9);
         improved = true;
         if (gain < 1e-12 * cost) it = 100;
@@ -222,23 +240,30 @@ HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const std::vec
     }
     if (!improved) break;
   }
+  Z = state.Z, W = state.W;
   out.mount_from_camera = Z;
   out.carrier_from_target = W;
+  out.camera = state.camera;
 
   const Eigen::Index m = r.size();
+  const int P = problem.parameters;
   out.rms_px = std::sqrt(cost / (static_cast<double>(m) / 2));
-  const Eigen::MatrixXd J = problem.jacobian(Z, W);
+  const Eigen::MatrixXd J = problem.jacobian(state);
   const Eigen::MatrixXd normal = J.transpose() * J;
   const Eigen::VectorXd scale = normal.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
   Eigen::FullPivLU<Eigen::MatrixXd> lu(scale.asDiagonal() * normal * scale.asDiagonal());  // unit diagonal
   lu.setThreshold(1e-10);
-  if (lu.rank() < 12)
-    throw InvalidInput("views all alike (degenerate): the views leave the camera's pose undetermined; add "
-                       "configurations turned about other axes");
+  if (lu.rank() < P)
+    throw InvalidInput(std::string("views all alike (degenerate): the views leave the camera's pose") +
+                       (P == 21 ? " or intrinsics" : "") + " undetermined; add configurations turned about other axes");
   const Eigen::MatrixXd covariance =
-      cost / static_cast<double>(m - 12) * (scale.asDiagonal() * lu.inverse() * scale.asDiagonal());
+      cost / static_cast<double>(m - P) * (scale.asDiagonal() * lu.inverse() * scale.asDiagonal());
   out.sigma_camera = sigma_of(covariance, 0);
   out.sigma_target = sigma_of(covariance, 6);
+  if (P == 21) {
+    for (int i = 0; i < 4; ++i) out.sigma_K[i] = std::sqrt(covariance(12 + i, 12 + i));
+    for (int i = 0; i < 5; ++i) out.sigma_distortion[i] = std::sqrt(covariance(16 + i, 16 + i));
+  }
   const std::size_t per_view = 2 * problem.target.size();
   for (std::size_t v = 0; v < n; ++v) {
     const Eigen::VectorXd rv = r.segment(static_cast<Eigen::Index>(v * per_view), static_cast<Eigen::Index>(per_view));

@@ -29,6 +29,9 @@ struct HandEyeOptions {
   int min_views = 3;
   double min_turn_deg = 5;       // a motion counts as a turn above this
   double min_axis_spread_deg = 10;  // the turns' axes must differ by this much
+  // Refine the intrinsics (fx fy cx cy, distortion) with the poses: the carrier's known motions
+  // tie every view together, where an intrinsics-only calibration estimates a pose per view.
+  bool refine_intrinsics = false;
 };
 
 struct PoseSigma {
@@ -43,6 +46,9 @@ struct HandEye {
   Eigen::Isometry3d mount_from_camera = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d carrier_from_target = Eigen::Isometry3d::Identity();
   PoseSigma sigma_camera, sigma_target;
+  geometry::Camera camera;  // the intrinsics used (refined, with refine_intrinsics)
+  std::array<double, 4> sigma_K{};          // with refine_intrinsics: fx fy cx cy (px)
+  std::array<double, 5> sigma_distortion{};  // and k1 k2 p1 p2 k3
   // The closed-form start (OpenCV's calibrateHandEye, the best of its solvers on reprojection).
   Eigen::Isometry3d start_mount_from_camera = Eigen::Isometry3d::Identity();
   std::string start_method;

@@ -231,6 +231,34 @@ TEST(HandEye, FixedCameraRecoversTheStationsPoseWithinItsSigma) {
   EXPECT_GT(h.sigma_camera.translation_mm.norm(), 1e-4);
 }
 
+TEST(HandEye, RefinedWithTheIntrinsicsFromAWrongStart) {
+  StationScene s;
+  s.board = Board{9, 6, 2.5};  // a plate over much of the view, as scripts/check_calibration_closed.py
+  std::mt19937 rng(9);
+  const Eigen::Vector3d ahead = s.base_from_camera * Eigen::Vector3d(0, 0, 101);
+  std::vector<HandEyeView> views;
+  for (double rz : {-30.0, 0.0, 30.0})
+    for (double tilt : {-5.0, 12.0, 28.0}) {
+      Eigen::Isometry3d b = s.stage(rz, tilt, Eigen::Vector3d::Zero());
+      b.translation() = ahead - b.linear() * s.hand_from_target.translation() + Eigen::Vector3d(rz / 20, tilt / 20, 0);
+      views.push_back(s.view(b, rng, 0.05));
+    }
+  geometry::Camera start = s.camera;  // an intrinsics calibration's error: 0.5 % on f, 5 px on c
+  start.fx *= 1.005, start.fy *= 0.995, start.cx += 5, start.cy -= 4, start.distortion.k1 += 0.03;
+  HandEyeOptions o;
+  o.refine_intrinsics = true;
+  const HandEye h = calibrate_hand_eye(views, s.board, start, Mounting::camera_fixed, o);
+  EXPECT_NEAR(h.camera.fx, s.camera.fx, 4 * h.sigma_K[0]);
+  EXPECT_NEAR(h.camera.cx, s.camera.cx, 4 * h.sigma_K[2]);
+  EXPECT_NEAR(h.camera.cy, s.camera.cy, 4 * h.sigma_K[3]);
+  EXPECT_LT(std::abs(h.camera.fx / s.camera.fx - 1), 0.002);
+  EXPECT_LT((h.mount_from_camera.translation() - s.base_from_camera.translation()).norm(), 0.1);
+  EXPECT_NEAR(h.rms_px, 0.05 * std::sqrt(2.0), 0.01);
+  // Without the refinement the wrong intrinsics stay and the pose takes their error.
+  const HandEye fixed = calibrate_hand_eye(views, s.board, start, Mounting::camera_fixed);
+  EXPECT_GT(fixed.rms_px, 2 * h.rms_px);
+}
+
 TEST(HandEye, TurnsAboutOneAxisOnlyAndTooFewViewsAreRefused) {
   StationScene s;
   std::mt19937 rng(5);

@@ -89,6 +89,7 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--out-dir", default=os.path.join(ROOT, "out", "calibration_closed"))
     p.add_argument("--views", type=int, default=16)
+    p.add_argument("--reuse-renders", action="store_true", help="calibrate from the renders of an earlier run")
     args = p.parse_args()
     os.makedirs(args.out_dir, exist_ok=True)
     setup_path = os.path.join(args.out_dir, "board_setup.json")
@@ -106,9 +107,10 @@ def main():
     images, rows = [], []
     for i, q in enumerate(configurations(args.views)):
         q = kin.validate(q)
-        image = renderer.render(q, full_frame)[0]
         path = os.path.join(args.out_dir, f"board_{i:02d}.png")
-        cv2.imwrite(path, np.clip(np.rint(image * 255), 0, 255).astype(np.uint8))
+        if not (args.reuse_renders and os.path.exists(path)):  # the configurations are seeded: the same
+            image = renderer.render(q, full_frame)[0]
+            cv2.imwrite(path, np.clip(np.rint(image * 255), 0, 255).astype(np.uint8))
         images.append(path)
         rows.append(q)
     render_s = time.perf_counter() - started

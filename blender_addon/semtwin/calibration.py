@@ -60,7 +60,7 @@ def intrinsics(images, board=(9, 6), square_mm=25.0, fix_aspect_ratio=False, min
     corner refinement's half-size in px, 0 to choose it per view (docs/calibration.md)."""
     r = _native.calibrate_intrinsics(list(images), board=tuple(board), square_mm=float(square_mm),
                                      fix_aspect_ratio=fix_aspect_ratio, min_views=min_views,
-                                     corner_window=int(corner_window), refine_intrinsics=bool(refine_intrinsics))
+                                     corner_window=int(corner_window))
     return {
         "kind": "intrinsics",
         "date": now_utc(),

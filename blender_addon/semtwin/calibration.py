@@ -170,6 +170,7 @@ def extrinsics(images, base_from_hand, K, distortion, board=(9, 6), square_mm=25
         "K": np.asarray(r["K"]).tolist(),
         "distortion": [float(v) for v in r["distortion"]],
         "refine_intrinsics": bool(refine_intrinsics),
+        "image_size": list(next(d["image_size"] for d in r["detections"] if d["found"])),
         f"{mount}_from_camera": np.asarray(r["mount_from_camera"]).tolist(),
         f"{carrier}_from_board": np.asarray(r["carrier_from_target"]).tolist(),
         "sigma_camera": _pose_sigma(r["sigma_camera"]),
@@ -256,9 +257,11 @@ def _apply_intrinsics(doc, record, source):
     camera["distortion"] = [float(v) for v in record["distortion"]]
 
 
-def _apply_extrinsics(doc, record, setup):
+def _apply_extrinsics(doc, record, setup, source):
     if record.get("mounting") != "camera_fixed" or "chamber_from_camera" not in record:
         raise ValueError("only a fixed camera's pose in the chamber (chamber_from_camera) can be written into a set-up")
+    if record.get("refine_intrinsics"):  # the intrinsics were solved with the pose: both go in
+        _apply_intrinsics(doc, record, source)
     chamber_from_camera = np.asarray(record["chamber_from_camera"], float)
     camera = doc["camera"]
     body = camera.get("body", "chamber")
@@ -292,7 +295,7 @@ def apply_to_setup(setup_path, record, out_path=None):
     if kind == "intrinsics":
         _apply_intrinsics(doc, record, setup_path)
     elif kind == "extrinsics":
-        _apply_extrinsics(doc, record, setup)
+        _apply_extrinsics(doc, record, setup, setup_path)
     else:
         doc["camera"]["response"] = {"gamma": float(record["gamma"])}
     doc["camera"].setdefault("calibration", {})[kind] = _summary(record)

@@ -146,3 +146,41 @@ def test_cli_wrong_board_says_what_to_do_and_leaves_the_setup_alone(tmp_path):
     assert "continues past the 8x6 inner corners given (it has more columns)" in run.stderr
     assert "--board COLUMNSxROWS" in run.stderr
     assert setup.read_bytes() == before and not out.exists()
+
+
+def test_cli_station_pose_from_twin_renders_recovers_the_true_camera(tmp_path):
+    """The closed check's renders (tests/data/twin-calibration: a known distorted camera, a board on
+    the stage at 16 configurations): intrinsics from the images, then the camera's pose with the
+    intrinsics refined through the stage's joints, written back; the written set-up's camera is the
+    true one within the issue's bounds (0.2 %, 0.1 mm, 0.05 deg)."""
+    twin = os.path.join(DATA, "twin-calibration")
+    truth = semtwin.load_setup(os.path.join(twin, "board_setup.json"))
+    kin = semtwin.Kinematics(truth)
+    true_pose = np.asarray(kin.chamber_from_camera(kin.home()))
+    images = sorted(glob.glob(os.path.join(twin, "board_*.png")))
+    camera_json = calibration.write_json(str(tmp_path / "camera.json"), calibration.intrinsics(images, (9, 6), 2.5))
+    # The set-up to calibrate: the same chamber with the reference camera's datasheet values.
+    with open(os.path.join(twin, "board_setup.json"), encoding="utf-8") as f:
+        doc = json.load(f)
+    with open(REFERENCE, encoding="utf-8") as f:
+        reference = json.load(f)
+    doc["camera"] = reference["camera"]
+    mount = next(j for j in doc["joints"] if j["name"] == "chamber.camera_mount")
+    mount["origin"] = next(j for j in reference["joints"] if j["name"] == "chamber.camera_mount")["origin"]
+    station = tmp_path / "station.json"
+    station.write_text(json.dumps(doc, indent=1))
+    run = run_semtwin("calibrate", "extrinsics", "--setup", str(station), "--images", os.path.join(twin, "board_*.png"),
+                      "--joints", os.path.join(twin, "joints.csv"), "--stage-body", "calibration_board",
+                      "--board", "9x6", "--square-mm", "2.5", "--intrinsics", camera_json, "--refine-intrinsics",
+                      "--out", str(tmp_path / "pose.json"), "--write-setup", str(tmp_path / "calibrated.json"))
+    assert run.returncode == 0, run.stdout + run.stderr
+    calibrated = semtwin.load_setup(str(tmp_path / "calibrated.json"))
+    np.testing.assert_allclose(np.asarray(calibrated.camera.K)[[0, 1, 0, 1], [0, 1, 2, 2]],
+                               np.asarray(truth.camera.K)[[0, 1, 0, 1], [0, 1, 2, 2]], rtol=0.002)
+    kin2 = semtwin.Kinematics(calibrated)
+    pose = np.asarray(kin2.chamber_from_camera(kin2.home()))
+    assert np.linalg.norm(pose[:3, 3] - true_pose[:3, 3]) < 0.1
+    turn = pose[:3, :3].T @ true_pose[:3, :3]
+    assert np.degrees(np.arccos(np.clip((np.trace(turn) - 1) / 2, -1, 1))) < 0.05
+    record = json.loads((tmp_path / "calibrated.json").read_text())["camera"]["calibration"]["extrinsics"]
+    assert len(record["sources"]) == 16 and record["rms_px"] < 0.2

@@ -40,7 +40,7 @@ function(semtwin_add_benchmark name)
   target_compile_definitions(${name} PRIVATE ${SEMTWIN_DATA_DEFINITIONS})
 endfunction()
 
-foreach(area core image features geometry setup kinematics collision sensor mapping render live)
+foreach(area core image features geometry setup kinematics collision sensor mapping render live control)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${area}/CMakeLists.txt)
     add_subdirectory(src/${area})
   endif()

@@ -282,6 +282,32 @@ CollisionSettings read_collision(const Node& n, const Setup& s) {
   return c;
 }
 
+// actuators: [{"joint": "stage.x", "drive": "stepper" | "stick_slip", "steps_per_s": 4000,
+//               "max_steps_per_command": 2000, "channel": "X"}]
+std::vector<Actuator> read_actuators(const Node& n, const Setup& s) {
+  std::vector<Actuator> out;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const Node a = n.at(i);
+    a.only({"joint", "drive", "steps_per_s", "max_steps_per_command", "channel"});
+    Actuator act;
+    act.joint = a.at("joint").name();
+    const Joint* j = s.find_joint(act.joint);
+    if (!j) a.at("joint").fail("no joint named '" + act.joint + "'");
+    if (!j->movable()) a.at("joint").fail("joint '" + act.joint + "' is fixed: nothing to actuate");
+    for (const Actuator& other : out)
+      if (other.joint == act.joint) a.at("joint").fail("joint '" + act.joint + "' is actuated twice");
+    const std::string drive = a.at("drive").string();
+    if (drive == "stepper") act.drive = DriveType::Stepper;
+    else if (drive == "stick_slip") act.drive = DriveType::StickSlip;
+    else a.at("drive").fail("unknown drive '" + drive + "' (expected stepper or stick_slip)");
+    act.steps_per_s = a.positive_or("steps_per_s", act.steps_per_s);
+    if (a.has("max_steps_per_command")) act.max_steps_per_command = a.at("max_steps_per_command").positive_int();
+    act.channel = a.has("channel") ? a.at("channel").name() : act.joint;
+    out.push_back(act);
+  }
+  return out;
+}
+
 // The marker's plate and cubes become ordinary shapes of its body, so that every consumer (the
 // rig builder, collision) sees one kind of geometry.
 void add_marker_shapes(const Marker& m, Body& body) {
@@ -428,7 +454,7 @@ Setup parse_setup(const std::string& json_text, const std::string& base_dir,
   }
   const Node root(doc, "", source_name);
   root.only({"name", "units", "materials", "bodies", "joints", "frames", "camera", "marker",
-             "lights", "collision", "description"});
+             "lights", "collision", "actuators", "description"});
   if (root.has("units")) {
     const Node units = root.at("units");
     units.only({"length", "angle"});
@@ -489,10 +515,19 @@ Setup parse_setup(const std::string& json_text, const std::string& base_dir,
   validate_references(s, root);
   validate_tree(s, root);
   if (root.has("collision")) s.collision = read_collision(root.at("collision"), s);
+  if (root.has("actuators")) s.actuators = read_actuators(root.at("actuators"), s);
   for (Body& b : s.bodies)
     if (b.name == s.marker.body) add_marker_shapes(s.marker, b);
   if (!s.find_frame("marker")) s.frames.push_back({"marker", s.marker.body, Eigen::Isometry3d::Identity()});
   return s;
+}
+
+const char* to_string(DriveType drive) { return drive == DriveType::Stepper ? "stepper" : "stick_slip"; }
+
+const Actuator* Setup::find_actuator(const std::string& joint) const {
+  for (const Actuator& a : actuators)
+    if (a.joint == joint) return &a;
+  return nullptr;
 }
 
 Setup load_setup(const std::string& path) {

@@ -134,6 +134,18 @@ struct CollisionSettings {
   std::vector<BodyPair> warnings;
 };
 
+// A motorised joint (architecture B: the twin's configuration is the real actuators' set-point).
+// Joints not listed are moved by hand. Step size and limits are the joint's own.
+enum class DriveType { Stepper, StickSlip };
+const char* to_string(DriveType drive);
+struct Actuator {
+  std::string joint;                 // a movable joint
+  DriveType drive = DriveType::Stepper;
+  double steps_per_s = 1000;         // how fast the controller makes it step
+  int max_steps_per_command = 1000;  // the largest single command the controller may send
+  std::string channel;               // the controller's own name for the axis (text protocol); default the joint's
+};
+
 struct Setup {
   std::string name;
   std::string source_path;  // file it was read from, empty if from a string
@@ -145,6 +157,9 @@ struct Setup {
   Marker marker;
   std::vector<Light> lights;
   CollisionSettings collision;
+  std::vector<Actuator> actuators;  // empty: nothing motorised
+
+  const Actuator* find_actuator(const std::string& joint) const;
 
   const Body* find_body(const std::string& name) const;
   const Joint* find_joint(const std::string& name) const;

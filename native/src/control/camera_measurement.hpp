@@ -1,0 +1,76 @@
+// The controller's eyes: camera frames mapped by the twin's mapping stack (FrameMapper against a
+// reference rendered natively by the twin), exactly the path a real station's frames take. It
+// never sees the plant's truth.
+//
+//   CameraMeasurement eyes(setup, grabber, start);  // reference at the start; registered there
+//   Measurement m = eyes.watch();                   // one frame, while moving: is it still tracked?
+//   Measurement s = eyes.settled(8);                // 8 still frames averaged, then mapped
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "control/simulated_camera.hpp"
+#include "image/static_frame_average.hpp"
+#include "mapping/frame_mapper.hpp"
+#include "render/ir_renderer.hpp"
+
+namespace semtwin::control {
+
+struct MeasurementOptions {
+  mapping::MapperOptions mapper;
+  render::IrRenderOptions renderer;          // the references'
+  double reference_hessian_threshold = 4.0;  // as the live engine's: the marker is small in the view
+  // The start is a known configuration (the controller is told where it begins): the mapping's
+  // offset there (what the frames' camera does that the twin's renders do not) is taken out of
+  // every later measurement, as `semtwin map --register` does for a batch.
+  bool register_at_start = true;
+  int register_frames = 16;
+};
+
+struct Measurement {
+  mapping::FrameStatus status = mapping::FrameStatus::lost;
+  std::string message;
+  Configuration joints;  // registered; the mapper's last good configuration when lost
+  int frames = 0;        // camera frames it took
+  double reprojection_px = 0;
+  int inliers = 0;
+};
+
+class CameraMeasurement {
+ public:
+  // Renders the first reference at `start` and, when registering, maps still frames there.
+  CameraMeasurement(const Setup& setup, FrameGrabber& grabber, const Configuration& start,
+                    const MeasurementOptions& options = {});
+
+  Measurement watch();
+  Measurement settled(int frames);
+  // A new reference rendered at q (the twin where the stage is about to be).
+  void set_reference(const Configuration& q);
+  const Configuration& reference_configuration() const { return reference_q_; }
+  // Configuration indices of the joints the camera measures (those that carry the marker).
+  const std::vector<int>& measured_joints() const { return measured_; }
+  const Eigen::VectorXd& registration_offset() const { return offset_; }
+  int frames() const { return frames_; }
+  double frame_period_s() const { return grabber_.frame_period_s(); }
+
+ private:
+  Measurement from_result(const mapping::FrameResult& r, int frames) const;
+
+  Setup setup_;
+  KinematicTree tree_;
+  FrameGrabber& grabber_;
+  MeasurementOptions options_;
+  render::IrRenderer renderer_;
+  mapping::MarkerModel marker_;
+  geometry::Camera camera_;
+  std::unique_ptr<mapping::FrameMapper> mapper_;
+  StaticFrameAverage average_;
+  Configuration reference_q_;
+  std::vector<int> measured_;
+  Eigen::VectorXd offset_;  // over the whole configuration, zero off the measured joints
+  int frames_ = 0;
+};
+
+}  // namespace semtwin::control

@@ -1,0 +1,131 @@
+// Architecture B's loop: the operator puts the twin where the stage should be (the set-point); the
+// controller plans a collision-free way there (the collision world's motion limiter), commands
+// bounded step moves, watches every camera frame while moving (lost tracking stops the motion
+// within one frame), maps still frames once the motion has ended, and corrects until the mapped
+// joints are within tolerance of the set-point or the set-point's frame budget is spent.
+// Joints the camera does not see (a manipulator's channels: the IR camera maps the stage's marker
+// only) are driven open loop, by counted steps.
+//
+//   Controller c(setup, plant, camera, start, {.log_path = "control.log"});
+//   ControlResult r = c.go_to(setpoint);   // r.status reached / refused / stopped / timeout, r.reason
+//
+// Never commands a configuration the collision world refuses; never sends more steps at once
+// than an actuator's max_steps_per_command.
+#pragma once
+
+#include <atomic>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "collision/collision_world.hpp"
+#include "control/actuators.hpp"
+#include "control/camera_measurement.hpp"
+#include "control/control_log.hpp"
+
+namespace semtwin::control {
+
+struct ControlOptions {
+  double tolerance_mm = 0.004;      // the measured error a prismatic joint must settle within...
+  double tolerance_deg = 0.02;      // ...and a revolute one
+  int max_moves = 8;                // the first move and its corrections, per set-point
+  int timeout_frames = 2000;        // camera frames per set-point
+  int settle_frames = 8;            // still frames averaged for a measurement at rest
+  int settle_delay_frames = 1;      // frames let pass after the motion ends (ringing), not mapped
+  bool watch_while_moving = true;   // map every frame while moving (needed to stop on lost tracking)
+  double max_lost_s = 0;            // lost tracking tolerated this long while moving (0: the first lost frame)
+  double max_low_confidence_s = 0.2;  // low-confidence tracking tolerated this long while moving
+  double clearance_mm = 0.05;       // the plan keeps this far from contact
+  double reference_drift_mm = 0.3;  // the reference is rendered again at the next command's end
+  double reference_drift_deg = 0.5; // when it lies this far from the last reference
+  std::string log_path;             // every command and measurement ("" : in memory only)
+  MeasurementOptions measurement;
+};
+
+enum class ControlStatus { reached, refused, stopped, timeout };
+const char* to_string(ControlStatus status);
+
+struct ControlResult {
+  ControlStatus status = ControlStatus::refused;
+  std::string reason;
+  Configuration setpoint;            // as asked, validated
+  Configuration goal;                // where it went: the set-point, or where the limiter stopped the plan
+  Configuration measured;            // camera-measured joints; counted values for the joints it does not see
+  Eigen::VectorXd error;             // goal - measured, every joint (0 where not actuated)
+  std::string blocked_a, blocked_b;  // the pair that stopped the plan, if one did
+  long long steps = 0;               // steps commanded
+  int frames = 0;                    // camera frames taken
+  int moves = 0;
+  double time_s = 0;                 // on the actuators' clock
+};
+
+// What the UI shows of the loop, safe to read from another thread.
+struct LoopState {
+  std::string phase = "idle";  // idle, planning, moving, settling, settled, stopped
+  std::string message;
+  Configuration goal, estimate;
+  Eigen::VectorXd error;
+  int frames = 0;
+  long long steps = 0;
+};
+
+class Controller {
+ public:
+  // The stage is at `start` (known: the set-up's home after homing). Renders the first reference
+  // and registers the camera there.
+  Controller(const Setup& setup, Actuators& actuators, FrameGrabber& camera, const Configuration& start,
+             const ControlOptions& options = {});
+
+  // The set-point over the whole configuration.
+  ControlResult go_to(const Configuration& setpoint);
+  // Named joints; the others keep the last set-point's values.
+  ControlResult go_to(const std::map<std::string, double>& values);
+
+  // From any thread: the motion stops at the next frame, the actuators' emergency stop is
+  // engaged and later set-points are refused until reset_emergency().
+  void emergency_stop();
+  void reset_emergency();
+  bool emergency() const { return emergency_; }
+
+  LoopState state() const;
+  const Configuration& estimate() const { return estimate_; }
+  const Configuration& last_setpoint() const { return last_setpoint_; }
+  const ControlLog& log() const { return log_; }
+  ControlLog& log() { return log_; }
+  const std::vector<int>& closed_loop_joints() const { return closed_; }
+  const std::vector<int>& open_loop_joints() const { return open_; }
+  const KinematicTree& kinematics() const { return tree_; }
+  const CollisionWorld& world() const { return world_; }
+
+ private:
+  ControlResult finish(ControlResult r, ControlStatus status, const std::string& reason);
+  bool within_tolerance(const Eigen::VectorXd& error) const;
+  Eigen::VectorXd error_to(const Configuration& goal) const;
+  void set_phase(const std::string& phase, const std::string& message = "");
+  std::string pair_names(int a, int b) const;
+  // Stops every axis and lets frames pass until nothing moves; true when it stopped in time.
+  void halt(ControlResult& r, const std::string& why);
+
+  Setup setup_;
+  KinematicTree tree_;
+  Actuators& actuators_;
+  ControlOptions options_;
+  ControlLog log_;
+  CollisionWorld world_;
+  CameraMeasurement eyes_;
+  std::vector<int> closed_, open_;  // configuration indices
+  std::vector<int> axis_of_;        // configuration index -> actuators().axes() index, -1 if not actuated
+  Configuration estimate_, last_setpoint_;
+  std::atomic<bool> emergency_{false};
+  mutable std::mutex state_mutex_;
+  LoopState state_;
+};
+
+// Open-loop dead reckoning on the same kind of plant: every actuated joint driven to the goal by
+// counted steps, in commands no larger than its actuator takes, all joints together. Returns the
+// steps commanded.
+long long dead_reckon(Actuators& actuators, const Configuration& goal);
+
+}  // namespace semtwin::control

@@ -9,6 +9,8 @@
     semtwin follow --setup S --source SRC [--rate HZ|source|camera|fast] [--duration S] --out track.csv
     semtwin sequence --out-dir DIR [--frames N] [--samples N]   simulated captured frames + truth.csv
     semtwin demo   [--setup S] [--out-dir DIR] [--seed N] [--precise]
+    semtwin control --setup S --plant sim[:SEED] --targets targets.csv --out control.csv [--log control.log]
+                                                 architecture B: the set-points driven onto the stage
 """
 
 import argparse
@@ -122,6 +124,16 @@ def cmd_follow(args):
 
     live.follow(args.setup, args.source, args.out, rate=args.rate, duration=args.duration,
                 start=parse_joint_assignments(args.start), smooth=not args.no_smooth, say=_say)
+
+
+def cmd_control(args):
+    from . import control
+
+    options = dict(tolerance_mm=args.tolerance_mm, tolerance_deg=args.tolerance_deg, settle_frames=args.settle_frames,
+                   max_moves=args.max_moves)
+    if args.camera:
+        options["camera"] = args.camera
+    control.run_control(args.setup, args.plant, args.targets, args.out, log_path=args.log, say=_say, **options)
 
 
 def _parser_defaults(command):
@@ -459,6 +471,22 @@ def _parser():
     sq.add_argument("--frames", type=int, default=100)
     sq.add_argument("--samples", type=int, default=16)
     sq.set_defaults(run=cmd_sequence)
+
+    co = sub.add_parser("control", help="architecture B: drive the stage to each set-point of targets.csv, the camera "
+                                        "closing the loop (docs/control.md)")
+    co.add_argument("--setup", default=os.path.join(ROOT, "scenes", "hitachi_s4500_motorised.json"),
+                    help="a set-up with actuators; default: the reference set-up's motorised variant")
+    co.add_argument("--plant", default="sim", help="sim, sim:SEED (the simulated plant), tcp:HOST:PORT or "
+                                                   "serial:PATH[:BAUD] (a controller speaking docs/control.md's protocol)")
+    co.add_argument("--camera", default="", help="a real station's camera (a device, a pipeline); the simulated plant has its own")
+    co.add_argument("--targets", required=True, help="CSV: a set-point per row, columns named by joint")
+    co.add_argument("--out", required=True, help="control.csv to write")
+    co.add_argument("--log", default=None, help="the command and measurement log (default: next to --out, .log)")
+    co.add_argument("--tolerance-mm", type=float, default=0.004, help="settled when every prismatic joint is this close (mm)")
+    co.add_argument("--tolerance-deg", type=float, default=0.02, help="... and every revolute joint this close (deg)")
+    co.add_argument("--settle-frames", type=int, default=32, help="still frames averaged per measurement at rest")
+    co.add_argument("--max-moves", type=int, default=8, help="moves (the first and its corrections) per set-point")
+    co.set_defaults(run=cmd_control)
 
     d = sub.add_parser("demo", help="the main job on the reference set-up")
     d.add_argument("--setup", default=REFERENCE_SETUP)

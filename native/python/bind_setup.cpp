@@ -144,6 +144,13 @@ void bind_setup(py::module_& m) {
       .def_readonly("allowed", &CollisionSettings::allowed)
       .def_readonly("warnings", &CollisionSettings::warnings);
 
+  py::class_<Actuator>(m, "Actuator", "A motorised joint: its drive, speed, largest command and controller channel.")
+      .def_readonly("joint", &Actuator::joint)
+      .def_property_readonly("drive", [](const Actuator& a) { return std::string(to_string(a.drive)); })
+      .def_readonly("steps_per_s", &Actuator::steps_per_s)
+      .def_readonly("max_steps_per_command", &Actuator::max_steps_per_command)
+      .def_readonly("channel", &Actuator::channel);
+
   py::class_<Setup>(m, "Setup", "A validated set-up description (mm, degrees).")
       .def_readonly("name", &Setup::name)
       .def_readonly("source_path", &Setup::source_path)
@@ -155,6 +162,7 @@ void bind_setup(py::module_& m) {
       .def_readonly("marker", &Setup::marker)
       .def_readonly("lights", &Setup::lights)
       .def_readonly("collision", &Setup::collision)
+      .def_readonly("actuators", &Setup::actuators, "The motorised joints (empty: everything moves by hand).")
       .def("material", [](const Setup& s, const std::string& n) {
         const Material* mat = s.find_material(n);
         if (!mat) throw py::key_error("no material named '" + n + "'");

@@ -16,5 +16,6 @@ void bind_mapping(pybind11::module_& m);
 void bind_collision(pybind11::module_& m);
 void bind_render(pybind11::module_& m);
 void bind_live(pybind11::module_& m);
+void bind_control(pybind11::module_& m);
 
 }  // namespace semtwin::python

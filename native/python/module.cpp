@@ -12,4 +12,5 @@ PYBIND11_MODULE(_native, m) {
   semtwin::python::bind_collision(m);
   semtwin::python::bind_render(m);
   semtwin::python::bind_live(m);
+  semtwin::python::bind_control(m);
 }

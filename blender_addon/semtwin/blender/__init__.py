@@ -2,14 +2,16 @@
 
 
 def register():
-    from . import operators, panels
+    from . import control_ui, operators, panels
 
     operators.register()
     panels.register()
+    control_ui.register()
 
 
 def unregister():
-    from . import operators, panels
+    from . import control_ui, operators, panels
 
+    control_ui.unregister()
     panels.unregister()
     operators.unregister()

@@ -94,7 +94,9 @@ Measurement CameraMeasurement::settled(int frames) {
     mean = &average_.push(grabber_.next_frame());
     ++frames_;
   }
-  return from_result(mapper_->process(*mean), frames);
+  Measurement m = from_result(mapper_->process(*mean), frames);
+  m.averaged = average_.count();
+  return m;
 }
 
 }  // namespace semtwin::control

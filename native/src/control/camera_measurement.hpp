@@ -34,6 +34,7 @@ struct Measurement {
   std::string message;
   Configuration joints;  // registered; the mapper's last good configuration when lost
   int frames = 0;        // camera frames it took
+  int averaged = 1;      // of which in the still average (it restarts when the scene changes)
   double reprojection_px = 0;
   int inliers = 0;
 };

@@ -49,10 +49,12 @@ Controller::Controller(const Setup& setup, Actuators& actuators, FrameGrabber& c
   if (!(options.tolerance_mm > 0) || !(options.tolerance_deg > 0) || options.max_moves < 1 ||
       options.timeout_frames < 1 || options.settle_frames < 1 || options.settle_delay_frames < 0 ||
       !(options.max_lost_s >= 0) || !(options.max_low_confidence_s >= 0) || !(options.clearance_mm >= 0) ||
-      !(options.reference_drift_mm > 0) || !(options.reference_drift_deg > 0))
+      !(options.reference_drift_mm > 0) || !(options.reference_drift_deg > 0) || !(options.segment_mm > 0) ||
+      !(options.segment_deg > 0))
     throw InvalidInput("Controller: tolerances, drifts, moves, frame counts must be positive; delays, clearance and "
                        "tracking-loss times not negative");
   estimate_ = last_setpoint_ = tree_.validated(start);
+  fused_ = 1;  // the registration's measurement
   axis_of_.assign(static_cast<std::size_t>(tree_.dof()), -1);
   for (std::size_t k = 0; k < actuators_.axes().size(); ++k) axis_of_[actuators_.axes()[k].joint_index] = static_cast<int>(k);
   const std::vector<int>& seen = eyes_.measured_joints();
@@ -227,6 +229,17 @@ ControlResult Controller::go_to(const Configuration& setpoint_in) {
           const long long cap = a.actuator.max_steps_per_command;
           steps[i] = std::max(-cap, std::min(cap, std::llround(err[i] / a.step)));
         }
+      // A long way goes in segments the camera can follow (each within the reach of the reference
+      // rendered at its end), on one straight line; only the last one is settled and measured.
+      double scale = 1.0;
+      for (int i : closed_) {
+        const double limit = tree_.joint(i).type == JointType::Revolute ? options_.segment_deg : options_.segment_mm;
+        const double travel = std::abs(static_cast<double>(steps[i]) * tree_.joint(i).step);
+        if (travel > limit) scale = std::min(scale, limit / travel);
+      }
+      const bool segment = scale < 1.0;
+      if (segment)
+        for (int i : closed_) steps[i] = static_cast<long long>(std::trunc(static_cast<double>(steps[i]) * scale));
       // The command's end, checked by the motion limiter from where the stage is measured to be.
       Configuration target = estimate_;
       for (int i = 0; i < tree_.dof(); ++i) target[i] += static_cast<double>(steps[i]) * tree_.joint(i).step;
@@ -272,10 +285,11 @@ ControlResult Controller::go_to(const Configuration& setpoint_in) {
         r.steps += std::llabs(steps[i]);
         log_.write(actuators_.now_s(), "move", tree_.joint_names()[i], std::to_string(steps[i]) + " steps");
       }
-      ++r.moves;
+      if (!segment) ++r.moves;
       // Watch every frame while anything moves.
       double lost_since = -1, low_since = -1;
-      while (actuators_.any_moving()) {
+      std::string interrupted;  // why the motion was stopped on the way
+      while (interrupted.empty() && actuators_.any_moving()) {
         if (emergency_) {
           actuators_.emergency_stop();
           log_.write(actuators_.now_s(), "estop", "", "emergency stop");
@@ -304,20 +318,11 @@ ControlResult Controller::go_to(const Configuration& setpoint_in) {
         }
         if (m.status == mapping::FrameStatus::lost) {
           if (lost_since < 0) lost_since = now;
-          if (now - lost_since >= options_.max_lost_s - 1e-12) {
-            const std::string why = "tracking lost while moving: " + m.message;
-            halt(r, why);
-            r.time_s = actuators_.now_s() - t0;
-            return finish(r, ControlStatus::stopped, why);
-          }
+          if (now - lost_since >= options_.max_lost_s - 1e-12) interrupted = "tracking lost while moving: " + m.message;
         } else {
           if (low_since < 0) low_since = now;
-          if (now - low_since >= options_.max_low_confidence_s) {
-            const std::string why = "tracking low-confidence for " + format_value(now - low_since) + " s: " + m.message;
-            halt(r, why);
-            r.time_s = actuators_.now_s() - t0;
-            return finish(r, ControlStatus::stopped, why);
-          }
+          if (now - low_since >= options_.max_low_confidence_s)
+            interrupted = "tracking low-confidence for " + format_value(now - low_since) + " s: " + m.message;
         }
       }
       for (const Axis& a : actuators_.axes()) {
@@ -327,6 +332,36 @@ ControlResult Controller::go_to(const Configuration& setpoint_in) {
           return finish(r, ControlStatus::stopped, "joint '" + a.joint + "' faulted: " + s.message);
         }
       }
+      if (!interrupted.empty()) {
+        // Stopped at once; the loop goes on only if still frames at rest are tracked again.
+        halt(r, interrupted);
+        if (++r.interruptions > options_.max_interruptions) {
+          r.time_s = actuators_.now_s() - t0;
+          return finish(r, ControlStatus::stopped, interrupted);
+        }
+        for (int k = 0; k < options_.settle_delay_frames; ++k) {
+          actuators_.wait_s(eyes_.frame_period_s());
+          ++r.frames;
+        }
+        const Measurement m = eyes_.settled(options_.settle_frames);
+        r.frames += m.frames;
+        log_.write(actuators_.now_s(), "measure", "", std::string(mapping::to_string(m.status)) + " at rest after the stop" +
+                                                     (m.message.empty() ? "" : " (" + m.message + ")") + " " +
+                                                     joints_text(tree_, m.joints, eyes_.measured_joints()));
+        if (m.status == mapping::FrameStatus::lost) {
+          r.time_s = actuators_.now_s() - t0;
+          return finish(r, ControlStatus::stopped, interrupted + "; still lost at rest: " + m.message);
+        }
+        for (int i : closed_) estimate_[i] = m.joints[i];
+        for (int i : open_) estimate_[i] = actuators_.counted_value(tree_.joint_names()[i]);
+        fused_ = 1;
+        continue;
+      }
+      if (segment) {  // on the way: where the counted steps put it; the camera corrects at the end
+        for (int i = 0; i < tree_.dof(); ++i) estimate_[i] += static_cast<double>(steps[i]) * tree_.joint(i).step;
+        estimate_ = tree_.wrapped(estimate_);
+        continue;
+      }
       // At rest: let it ring down, then map still frames.
       set_phase("settling");
       for (int k = 0; k < options_.settle_delay_frames; ++k) {
@@ -335,14 +370,31 @@ ControlResult Controller::go_to(const Configuration& setpoint_in) {
       }
       const Measurement m = eyes_.settled(options_.settle_frames);
       r.frames += m.frames;
-      log_.write(actuators_.now_s(), "measure", "", std::string(mapping::to_string(m.status)) +
+      log_.write(actuators_.now_s(), "measure", "", std::string(mapping::to_string(m.status)) + " (" +
+                                                   std::to_string(m.averaged) + " frames averaged)" +
                                                    (m.message.empty() ? "" : " (" + m.message + ")") + " " +
                                                    joints_text(tree_, m.joints, eyes_.measured_joints()));
       if (m.status == mapping::FrameStatus::lost) {
         r.time_s = actuators_.now_s() - t0;
         return finish(r, ControlStatus::stopped, "tracking lost at rest: " + m.message);
       }
-      for (int i : closed_) estimate_[i] = m.joints[i];
+      // A small correction moves the stage by about what was commanded: the measurement before it,
+      // carried by the steps, and the new one are averaged (the still-frame measurements scatter
+      // more than a small correction's error). After a larger move the new measurement alone.
+      bool small = true;
+      for (int i : closed_) {
+        const double travel = std::abs(static_cast<double>(steps[i]) * tree_.joint(i).step);
+        small = small && travel <= (tree_.joint(i).type == JointType::Revolute ? options_.fuse_below_deg : options_.fuse_below_mm);
+      }
+      fused_ = small ? std::min(fused_ + 1, options_.max_fused) : 1;
+      for (int i : closed_) {
+        const double predicted = estimate_[i] + static_cast<double>(steps[i]) * tree_.joint(i).step;
+        double d = m.joints[i] - predicted;
+        if (tree_.joint(i).wraps) d = std::remainder(d, 360.0);
+        estimate_[i] = predicted + d / fused_;
+      }
+      estimate_ = tree_.wrapped(estimate_);
+      if (fused_ > 1) log_.write(actuators_.now_s(), "estimate", "", std::to_string(fused_) + " measurements: " + joints_text(tree_, estimate_, closed_));
       for (int i : open_) estimate_[i] = actuators_.counted_value(tree_.joint_names()[i]);
       if (r.frames >= options_.timeout_frames) break;
     }

@@ -32,12 +32,24 @@ struct ControlOptions {
   double tolerance_deg = 0.02;      // ...and a revolute one
   int max_moves = 8;                // the first move and its corrections, per set-point
   int timeout_frames = 2000;        // camera frames per set-point
-  int settle_frames = 8;            // still frames averaged for a measurement at rest
+  int settle_frames = 32;           // still frames averaged for a measurement at rest
   int settle_delay_frames = 1;      // frames let pass after the motion ends (ringing), not mapped
   bool watch_while_moving = true;   // map every frame while moving (needed to stop on lost tracking)
   double max_lost_s = 0;            // lost tracking tolerated this long while moving (0: the first lost frame)
-  double max_low_confidence_s = 0.2;  // low-confidence tracking tolerated this long while moving
+  double max_low_confidence_s = 1.0;  // low-confidence tracking tolerated this long while moving
+  // After such a stop the loop goes on if still frames at rest are tracked again, this many times
+  // per set-point; else (or still lost at rest) the set-point ends stopped.
+  int max_interruptions = 2;
+  // A correction no larger than this carries the estimate forward by its steps and averages it
+  // with the new measurement, up to max_fused measurements (the rest replace it).
+  double fuse_below_mm = 0.05;
+  double fuse_below_deg = 0.1;
+  int max_fused = 8;
   double clearance_mm = 0.05;       // the plan keeps this far from contact
+  // The longest segment of a move (each within the reach of a reference rendered at its end, so
+  // that every frame on the way is tracked); only the last segment is settled and measured.
+  double segment_mm = 0.6;
+  double segment_deg = 1.0;
   double reference_drift_mm = 0.3;  // the reference is rendered again at the next command's end
   double reference_drift_deg = 0.5; // when it lies this far from the last reference
   std::string log_path;             // every command and measurement ("" : in memory only)
@@ -58,6 +70,7 @@ struct ControlResult {
   long long steps = 0;               // steps commanded
   int frames = 0;                    // camera frames taken
   int moves = 0;
+  int interruptions = 0;             // motions stopped on the way by lost tracking
   double time_s = 0;                 // on the actuators' clock
 };
 
@@ -118,6 +131,7 @@ class Controller {
   std::vector<int> closed_, open_;  // configuration indices
   std::vector<int> axis_of_;        // configuration index -> actuators().axes() index, -1 if not actuated
   Configuration estimate_, last_setpoint_;
+  int fused_ = 1;  // measurements averaged in the estimate
   std::atomic<bool> emergency_{false};
   mutable std::mutex state_mutex_;
   LoopState state_;

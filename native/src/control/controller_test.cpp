@@ -42,16 +42,20 @@ SimulatedCameraOptions cheap_camera() {
   o.painter.pixel_samples = 2;
   o.painter.light_samples = 1;
   o.painter.bounce_samples = 1;
+  o.moving_painter = o.painter;
   return o;
 }
 
 ControlOptions options(const std::string& log) {
   ControlOptions o;
   o.log_path = log;
-  o.tolerance_mm = 0.01;
-  o.tolerance_deg = 0.05;
-  o.max_moves = 4;
-  o.measurement.register_frames = 8;
+  // Loose: these tests are about the loop's decisions, on coarse renders (docs/control.md
+  // measures its precision).
+  o.tolerance_mm = 0.2;
+  o.tolerance_deg = 0.3;
+  o.max_moves = 2;
+  o.settle_frames = 4;
+  o.measurement.register_frames = 4;
   o.measurement.renderer.pixel_samples = 3;
   o.measurement.renderer.bounce_samples = 2;
   o.measurement.renderer.threads = 2;
@@ -84,7 +88,7 @@ TEST(Controller, StopsAtTheLimitersConfigurationAndNamesThePair) {
   const double goal_rz = r.goal[rz];
   EXPECT_GT(goal_rz, 357.0);
   EXPECT_LT(goal_rz, 359.5);
-  EXPECT_NEAR(plant.truth()[rz], goal_rz, 0.1) << "measured " << r.measured[rz];
+  EXPECT_NEAR(plant.truth()[rz], goal_rz, 0.4) << "measured " << r.measured[rz];
   EXPECT_TRUE(c.world().colliding_pairs(c.world().pose(plant.truth())).empty());
   EXPECT_GT(r.steps, 0);
   EXPECT_GT(r.frames, 0);

@@ -9,9 +9,9 @@
 namespace semtwin::control {
 
 SimulatedCamera::SimulatedCamera(const Setup& setup, SimulatedPlant& plant, const SimulatedCameraOptions& options)
-    : plant_(plant), options_(options), painter_(setup, options.painter) {
+    : plant_(plant), options_(options), painter_(setup, options.painter), moving_painter_(setup, options.moving_painter) {
   const double rate = options.frame_rate_hz > 0 ? options.frame_rate_hz : setup.camera.frame_rate_hz;
-  if (!(rate > 0) || !(options.margin_px >= 0) || !(options.rerender_below >= 0))
+  if (!(rate > 0) || !(options.margin_px >= 0) || !(options.rerender_below_mm >= 0) || !(options.rerender_below_deg >= 0))
     throw InvalidInput("SimulatedCamera: the frame rate must be positive, the margin and re-render threshold not negative");
   period_s_ = 1.0 / rate;
 }
@@ -19,10 +19,25 @@ SimulatedCamera::SimulatedCamera(const Setup& setup, SimulatedPlant& plant, cons
 GrayImage SimulatedCamera::next_frame() {
   plant_.wait_s(period_s_);
   const Configuration q = plant_.truth();
-  if (!rendered_q_ || ((q - *rendered_q_).cwiseAbs().maxCoeff() > options_.rerender_below)) {
-    const std::optional<render::PixelBox> box = painter_.marker_box(q, options_.margin_px);
+  const KinematicTree& tree = plant_.kinematics();
+  const auto differs = [&](const std::optional<Configuration>& other) {
+    if (!other) return true;
+    for (int i = 0; i < tree.dof(); ++i) {
+      const bool revolute = tree.joint(i).type == JointType::Revolute;
+      double d = std::abs(q[i] - (*other)[i]);
+      if (tree.joint(i).wraps) d = std::abs(std::remainder(d, 360.0));
+      if (d > (revolute ? options_.rerender_below_deg : options_.rerender_below_mm)) return true;
+    }
+    return false;
+  };
+  const bool moving = differs(previous_q_);
+  previous_q_ = q;
+  if (differs(rendered_q_) || (!moving && rendered_moving_)) {
+    const render::IrRenderer& painter = moving ? moving_painter_ : painter_;
+    const std::optional<render::PixelBox> box = painter.marker_box(q, options_.margin_px);
     if (!box) throw Error("simulated camera: the marker is out of the camera's view at the plant's configuration");
-    const render::IrRender view = painter_.render(q, *box);
+    const render::IrRender view = painter.render(q, *box);
+    rendered_moving_ = moving;
     const GrayImage& img = view.image;
     linear_ = cv::Mat(img.height(), img.width(), CV_32F);
     for (int y = 0; y < img.height(); ++y) {

@@ -33,15 +33,20 @@ struct SimulatedCameraOptions {
     o.threads = 2;
     return o;
   }();
+  // Frames taken while the plant moves may come from a cheaper painter (a simulation's economy;
+  // tests use it). The default is the painter's own: coarser ones lose the marker more often.
+  render::IrRenderOptions moving_painter = painter;
   IrCameraModel camera = [] {
     IrCameraModel m;
     m.vignetting = 0.2;
     return m;
   }();
   double margin_px = 90;  // the rendered box around the marker: the background around it shows
-  // A truth closer than this to the last render's (mm or degrees, every joint) is the same image:
-  // far below what the camera resolves (1e-4 mm is 1e-3 px at 100 mm), so still frames share one render.
-  double rerender_below = 1e-4;
+  // A truth closer than this to the last render's (every prismatic joint in mm, revolute in
+  // degrees) is the same image: far below what the camera resolves (1e-4 mm is 1e-3 px at 100 mm;
+  // 2e-3 deg turns the marker's corners by 0.25 um), so still frames share one render.
+  double rerender_below_mm = 1e-4;
+  double rerender_below_deg = 2e-3;
   double frame_rate_hz = 0;  // 0: the set-up's camera rate
 };
 
@@ -61,11 +66,13 @@ class SimulatedCamera : public FrameGrabber {
  private:
   SimulatedPlant& plant_;
   SimulatedCameraOptions options_;
-  render::IrRenderer painter_;
+  render::IrRenderer painter_, moving_painter_;
+  std::optional<Configuration> previous_q_;  // the truth at the last frame
   double period_s_ = 0.02;
   double cover_from_s_ = std::numeric_limits<double>::infinity();
   std::optional<Configuration> rendered_q_;
   cv::Mat linear_;  // the last render, linear radiance, full frame
+  bool rendered_moving_ = false;
   int frames_ = 0, renders_ = 0;
 };
 

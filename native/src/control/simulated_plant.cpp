@@ -21,7 +21,8 @@ SimulatedPlant::SimulatedPlant(const Setup& setup, const Configuration& start, c
                   options.stick_slip_jitter >= 0 && options.stick_slip_jitter < 0.5 &&
                   options.stick_slip_load_loss >= 0 && options.stick_slip_load_loss < 1 &&
                   options.stepper_pitch_error >= 0 && options.stepper_pitch_error < 0.5 &&
-                  options.stepper_backlash_steps >= 0 && options.stepper_drift_steps_per_s >= 0;
+                  options.stepper_backlash_steps >= 0 && options.stepper_drift_mm_per_s >= 0 &&
+                  options.stepper_drift_deg_per_s >= 0;
   if (!ok)
     throw InvalidInput("SimulatedPlant: latency, backlash and drift must not be negative; the direction factor, "
                        "load loss, jitter and pitch error must stay below 1 (jitter, pitch below 0.5)");
@@ -34,7 +35,8 @@ SimulatedPlant::SimulatedPlant(const Setup& setup, const Configuration& start, c
       s.backward = 1.0 + options.stick_slip_direction * unit(rng_);
     } else {
       s.pitch = 1.0 + options.stepper_pitch_error * unit(rng_);
-      s.drift = options.stepper_drift_steps_per_s * unit(rng_);
+      const double rate = std::string(a.unit) == "deg" ? options.stepper_drift_deg_per_s : options.stepper_drift_mm_per_s;
+      s.drift = rate / a.step * unit(rng_);  // steps per second
     }
     state_.push_back(s);
   }

@@ -32,10 +32,12 @@ struct PlantOptions {
   double stick_slip_direction = 0.30;   // forward / backward step factors drawn within 1 +- this
   double stick_slip_jitter = 0.10;      // relative standard deviation of one step's size
   double stick_slip_load_loss = 0.30;   // share of a step lost at full load
-  // Steppers.
-  double stepper_pitch_error = 0.004;   // relative, drawn per axis within +- this
-  double stepper_backlash_steps = 8;    // dead band taken up on a reversal
-  double stepper_drift_steps_per_s = 0.2;  // per axis, a constant rate drawn within +- this
+  // Steppers. A lead-screw stage without encoders: 10 um of backlash and 1 % of pitch error at
+  // 0.5 um a step, a thermal drift of up to 0.25 um/s (rotations: 0.0005 deg/s).
+  double stepper_pitch_error = 0.01;    // relative, drawn per axis within +- this
+  double stepper_backlash_steps = 20;   // dead band taken up on a reversal
+  double stepper_drift_mm_per_s = 2.5e-4;   // per axis, a constant rate drawn within +- this...
+  double stepper_drift_deg_per_s = 5e-4;    // ...for a revolute axis
 };
 
 class SimulatedPlant : public Actuators {

@@ -33,7 +33,7 @@ TEST(SimulatedPlant, ReadsTheActuatorsFromTheSetup) {
   EXPECT_EQ(p.axis("stage.x").actuator.drive, DriveType::Stepper);
   EXPECT_EQ(p.axis("left.a").actuator.drive, DriveType::StickSlip);
   EXPECT_DOUBLE_EQ(p.axis("stage.x").step, 0.0005);
-  EXPECT_EQ(p.axis("stage.x").actuator.max_steps_per_command, 1000);
+  EXPECT_EQ(p.axis("stage.x").actuator.max_steps_per_command, 4000);
   EXPECT_THROW(p.axis("stage.nope"), InvalidInput);
   // The manual reference set-up has nothing to actuate.
   const semtwin::Setup manual = load_setup(std::string(SEMTWIN_SOURCE_DIR) + "/scenes/hitachi_s4500.json");
@@ -48,7 +48,7 @@ TEST(SimulatedPlant, ReadsTheActuatorsFromTheSetup) {
 TEST(SimulatedPlant, RefusesOversizedCommandsAndLeavingTheLimits) {
   Plant s;
   SimulatedPlant p(s.setup);
-  EXPECT_THROW(p.move_steps("stage.x", 1001), InvalidInput);
+  EXPECT_THROW(p.move_steps("stage.x", 4001), InvalidInput);
   // stage.z: home 15 mm, upper limit 28 mm: 1000 steps of 0.5 um is fine, queued again and again
   // until the count would pass 28 mm.
   long long queued = 0;
@@ -89,18 +89,19 @@ TEST(SimulatedPlant, StepperHasBacklashPitchErrorAndDrift) {
   const double step = 0.0005;
   const double out = move(p, "stage.x", 1000, x);
   const double back = move(p, "stage.x", -1000, x);
-  // One way the carriage lags the motor by half the dead band (8 steps), coming back it loses the
-  // whole band: counted the same, the truth is not.
-  EXPECT_NEAR(out, (1000 - 4) * step, 0.01 * 1000 * step);
-  EXPECT_NEAR(out + back, 4 * step * (out / ((1000 - 4) * step)), 0.2 * step);  // ends 4 steps past its start
+  // One way the carriage lags the motor by half the dead band, coming back it loses the whole
+  // band: counted the same, the truth is not.
+  const double half = 0.5 * o.stepper_backlash_steps;
+  EXPECT_NEAR(out, (1000 - half) * step, o.stepper_pitch_error * 1000 * step + 0.5 * step);
+  EXPECT_NEAR(out + back, half * step * (out / ((1000 - half) * step)), 0.5 * step);  // ends half a band past its start
   EXPECT_EQ(p.status("stage.x").counted_steps, 0);
   EXPECT_NE(out, 1000 * step);
-  // Drift: still, the truth creeps (at most 0.2 steps/s).
+  // Drift: still, the truth creeps.
   const double still = p.truth()[x];
   p.wait_s(10);
   const double crept = p.truth()[x] - still;
   EXPECT_GT(std::abs(crept), 0);
-  EXPECT_LE(std::abs(crept), 10 * 0.2 * step + 1e-12);
+  EXPECT_LE(std::abs(crept), 10 * o.stepper_drift_mm_per_s + 1e-12);
 }
 
 TEST(SimulatedPlant, StickSlipStepsDependOnDirectionVaryAndShrinkUnderLoad) {
@@ -157,7 +158,7 @@ TEST(SimulatedPlant, StopAndEmergencyStop) {
   const Configuration frozen = p.truth();
   p.wait_s(0.5);
   EXPECT_FALSE(p.any_moving());
-  EXPECT_NEAR((p.truth() - frozen).cwiseAbs().maxCoeff(), 0.0, 0.5 * 0.2 * 0.01 + 1e-9);  // the drift only: 0.2 steps/s of at most 0.01 deg
+  EXPECT_NEAR((p.truth() - frozen).cwiseAbs().maxCoeff(), 0.0, 0.5 * PlantOptions{}.stepper_drift_deg_per_s + 1e-9);  // the drift only
   EXPECT_EQ(p.status("stage.x").message, "emergency stop");
   EXPECT_THROW(p.move_steps("stage.x", 10), Error);
   p.reset();

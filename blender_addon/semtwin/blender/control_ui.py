@@ -1,0 +1,201 @@
+"""The Control panel and its operators (architecture B): arm / disarm, Go (the rig's joints as the
+set-point), the emergency stop, reset, the loop's state, per-joint error and the log. Thin
+wrappers over control_session; a timer on the main thread moves the rig with the loop."""
+
+import bpy
+from bpy.props import FloatProperty, IntProperty, PointerProperty, StringProperty
+
+from . import control_session
+from . import rig as rig_module
+
+TICK_S = 0.1
+
+
+class SemtwinControlSettings(bpy.types.PropertyGroup):
+    plant: StringProperty(name="Plant", default="sim",
+                          description="sim or sim:SEED (the simulated plant), tcp:HOST:PORT or serial:PATH[:BAUD] "
+                                      "(a controller speaking docs/control.md's protocol)")
+    camera: StringProperty(name="Camera", default="",
+                           description="A real station's camera (a device, a pipeline); the simulated plant has its own")
+    log_path: StringProperty(name="Log", default="//control.log", subtype="FILE_PATH",
+                             description="Every command and measurement, timestamped")
+    tolerance_um: FloatProperty(name="Tolerance (um)", default=4.0, min=0.1, max=1000.0)
+    tolerance_deg: FloatProperty(name="Tolerance (deg)", default=0.02, min=0.001, max=10.0)
+    settle_frames: IntProperty(name="Still frames", default=32, min=1, max=256,
+                               description="Frames averaged for each measurement at rest")
+
+
+def _tick():
+    session = control_session.current()
+    if session is None:
+        return None  # unregisters the timer
+    session.tick()
+    for window in bpy.context.window_manager.windows:
+        for area in window.screen.areas:
+            if area.type == "VIEW_3D":
+                area.tag_redraw()
+    return TICK_S
+
+
+class SEMTWIN_OT_control_arm(bpy.types.Operator):
+    """Arm control: the station is made (the simulated plant or a real controller), its camera registered where the rig is"""
+
+    bl_idname = "semtwin.control_arm"
+    bl_label = "Arm"
+
+    @classmethod
+    def poll(cls, context):
+        return rig_module.find_rig(context.scene) is not None and control_session.current() is None
+
+    def execute(self, context):
+        s = context.scene.semtwin_control
+        options = dict(tolerance_mm=s.tolerance_um / 1000.0, tolerance_deg=s.tolerance_deg, settle_frames=s.settle_frames)
+        if s.camera:
+            options["camera"] = s.camera
+        try:
+            control_session.arm(context.scene, plant=s.plant, log_path=bpy.path.abspath(s.log_path) if s.log_path else "",
+                                **options)
+        except (ValueError, RuntimeError) as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        if not bpy.app.timers.is_registered(_tick):
+            bpy.app.timers.register(_tick, first_interval=TICK_S)
+        self.report({"INFO"}, f"control armed on {s.plant}")
+        return {"FINISHED"}
+
+
+class SEMTWIN_OT_control_disarm(bpy.types.Operator):
+    """Disarm control (a moving stage is stopped first)"""
+
+    bl_idname = "semtwin.control_disarm"
+    bl_label = "Disarm"
+
+    @classmethod
+    def poll(cls, context):
+        return control_session.current() is not None
+
+    def execute(self, context):
+        control_session.disarm()
+        self.report({"INFO"}, "control disarmed")
+        return {"FINISHED"}
+
+
+class SEMTWIN_OT_control_go(bpy.types.Operator):
+    """Drive the stage to where the rig is now: the set-point (its ghost stays there while the loop runs)"""
+
+    bl_idname = "semtwin.control_go"
+    bl_label = "Go to set-point"
+
+    @classmethod
+    def poll(cls, context):
+        session = control_session.current()
+        return session is not None and session.ready and not session.busy
+
+    def execute(self, context):
+        try:
+            control_session.current().go()
+        except (ValueError, RuntimeError) as error:
+            self.report({"ERROR"}, str(error))
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+
+class SEMTWIN_OT_control_emergency_stop(bpy.types.Operator):
+    """Emergency stop: every actuator at once; set-points are refused until reset"""
+
+    bl_idname = "semtwin.control_emergency_stop"
+    bl_label = "EMERGENCY STOP"
+
+    @classmethod
+    def poll(cls, context):
+        return control_session.current() is not None
+
+    def execute(self, context):
+        control_session.current().emergency_stop()
+        self.report({"WARNING"}, "emergency stop")
+        return {"FINISHED"}
+
+
+class SEMTWIN_OT_control_reset(bpy.types.Operator):
+    """Clear the emergency stop"""
+
+    bl_idname = "semtwin.control_reset"
+    bl_label = "Reset emergency stop"
+
+    @classmethod
+    def poll(cls, context):
+        session = control_session.current()
+        return session is not None and session.ready and session.station.emergency and not session.busy
+
+    def execute(self, context):
+        control_session.current().reset_emergency()
+        return {"FINISHED"}
+
+
+class SEMTWIN_PT_control(bpy.types.Panel):
+    bl_idname = "SEMTWIN_PT_control"
+    bl_label = "Control (architecture B)"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "semtwin"
+    bl_parent_id = "SEMTWIN_PT_main"
+
+    @classmethod
+    def poll(cls, context):
+        return rig_module.find_rig(context.scene) is not None
+
+    def draw(self, context):
+        layout = self.layout
+        s = context.scene.semtwin_control
+        session = control_session.current()
+        col = layout.column()
+        col.enabled = session is None
+        col.prop(s, "plant")
+        col.prop(s, "camera")
+        col.prop(s, "log_path")
+        row = col.row(align=True)
+        row.prop(s, "tolerance_um", text="um")
+        row.prop(s, "tolerance_deg", text="deg")
+        col.prop(s, "settle_frames")
+        row = layout.row(align=True)
+        row.scale_y = 1.3
+        if session is None:
+            row.operator("semtwin.control_arm", icon="PLAY")
+            return
+        row.operator("semtwin.control_go", icon="TRACKING_FORWARDS")
+        row.operator("semtwin.control_disarm", icon="PAUSE")
+        stop = layout.row()
+        stop.alert = True
+        stop.scale_y = 1.5
+        stop.operator("semtwin.control_emergency_stop", icon="CANCEL")
+        layout.operator("semtwin.control_reset", icon="LOOP_BACK")
+        box = layout.box()
+        col = box.column(align=True)
+        for text, icon in session.status_lines():
+            line = col.row()
+            line.alert = icon == "ERROR"
+            line.label(text=text, icon="ERROR" if icon == "ERROR" else icon)
+        log = layout.box().column(align=True)
+        log.label(text="Log", icon="TEXT")
+        for line in session.log_tail(6):
+            fields = line.split("\t")
+            log.label(text=" ".join(fields[1:])[:90])
+
+
+CLASSES = (SemtwinControlSettings, SEMTWIN_OT_control_arm, SEMTWIN_OT_control_disarm, SEMTWIN_OT_control_go,
+           SEMTWIN_OT_control_emergency_stop, SEMTWIN_OT_control_reset, SEMTWIN_PT_control)
+
+
+def register():
+    for cls in CLASSES:
+        bpy.utils.register_class(cls)
+    bpy.types.Scene.semtwin_control = PointerProperty(type=SemtwinControlSettings)
+
+
+def unregister():
+    control_session.disarm()
+    if bpy.app.timers.is_registered(_tick):
+        bpy.app.timers.unregister(_tick)
+    del bpy.types.Scene.semtwin_control
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)

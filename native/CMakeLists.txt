@@ -12,7 +12,7 @@ set(SEMTWIN_DATA_DEFINITIONS SEMTWIN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
 
 # The longest test binaries' run times in seconds (serial, on the 2 cores): `ctest -j` starts the
 # costliest first, which a fresh build has no record of. The others count as quick.
-set(SEMTWIN_TEST_SECONDS live_test=40 surf_oxford_test=12 mapping_test=8 render_test=6)
+set(SEMTWIN_TEST_SECONDS live_test=40 surf_oxford_test=12 control_test=10 mapping_test=8 render_test=6)
 
 # semtwin_add_test(<name> <source>...): a GoogleTest binary registered with CTest.
 function(semtwin_add_test name)

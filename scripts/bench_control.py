@@ -64,7 +64,12 @@ def main():
                    help="every drive's steps per second times this (2: x, y 4 mm/s, z 2 mm/s, tilt 10 deg/s, "
                         "rotation 20 deg/s): fewer frames, each a render, per move")
     p.add_argument("--out", default=os.path.join(ROOT, "out", "bench_control"))
+    p.add_argument("--summarise", metavar="CONTROL_CSV", default=None,
+                   help="only print the table and summary of an earlier (perhaps interrupted) run's control.csv")
     args = p.parse_args()
+    if args.summarise:
+        summarise_csv(args.summarise)
+        return
     os.makedirs(args.out, exist_ok=True)
     setup = _native.load_setup(SETUP)
     world = _native.CollisionWorld(setup)
@@ -113,6 +118,33 @@ def main():
     with open(os.path.join(args.out, "bench_control.json"), "w", encoding="utf-8") as f:
         json.dump({"args": vars(args), "summary": summary, "rows": rows}, f, indent=1)
     print_summary(summary)
+
+
+def summarise_csv(path):
+    import csv
+
+    setup = _native.load_setup(SETUP)
+    world = _native.CollisionWorld(setup)
+    rows = []
+    with open(path, newline="", encoding="utf-8") as f:
+        for c in csv.DictReader(f):
+            sp = {j: float(c[f"setpoint.{j}"]) for j in STAGE}
+            truth = {j: float(c[f"true.{j}"]) for j in STAGE}
+            opened = {j: float(c[f"open_loop.{j}"]) for j in STAGE}
+            full_truth = {k[5:]: float(v) for k, v in c.items() if k.startswith("true.") and v}
+            rows.append({"status": c["status"], "reason": c["reason"], "frames": int(c["frames"]),
+                         "steps": int(c["steps"]), "wall_s": float(c.get("wall_s") or 0),
+                         "closed": {j: control.joint_error(setup, j, truth[j] - sp[j]) for j in STAGE},
+                         "open": {j: control.joint_error(setup, j, opened[j] - sp[j]) for j in STAGE},
+                         "collisions": [f"{p.body_a}-{p.body_b}" for p in world.colliding_pairs(full_truth)]})
+    print("| # | status | frames | closed loop x, y, z (µm) | tilt, rz (°) | dead reckoning x, y, z (µm) | tilt, rz (°) |")
+    print("|---|---|---|---|---|---|---|")
+    for i, r in enumerate(rows):
+        def cells(e):
+            return (", ".join(f"{e[j] * 1000:+.1f}" for j in STAGE[:3]) + " | " +
+                    ", ".join(f"{e[j]:+.3f}" for j in STAGE[3:]))
+        print(f"| {i} | {r['status']} | {r['frames']} | {cells(r['closed'])} | {cells(r['open'])} |")
+    print_summary(summarise(rows))
 
 
 def summarise(rows):

@@ -3,7 +3,7 @@ set-point), the emergency stop, reset, the loop's state, per-joint error and the
 wrappers over control_session; a timer on the main thread moves the rig with the loop."""
 
 import bpy
-from bpy.props import FloatProperty, IntProperty, PointerProperty, StringProperty
+from bpy.props import BoolProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
 
 from . import control_session
 from . import rig as rig_module
@@ -23,6 +23,10 @@ class SemtwinControlSettings(bpy.types.PropertyGroup):
     tolerance_deg: FloatProperty(name="Tolerance (deg)", default=0.02, min=0.001, max=10.0)
     settle_frames: IntProperty(name="Still frames", default=32, min=1, max=256,
                                description="Frames averaged for each measurement at rest")
+    fast_renders: BoolProperty(name="Fast simulated camera", default=False,
+                               description="The simulated plant's camera renders coarser frames (quicker, less precise)")
+    speed_scale: FloatProperty(name="Drive speed x", default=1.0, min=0.1, max=100.0,
+                               description="Every actuator's steps per second multiplied by this")
 
 
 def _tick():
@@ -49,7 +53,10 @@ class SEMTWIN_OT_control_arm(bpy.types.Operator):
 
     def execute(self, context):
         s = context.scene.semtwin_control
-        options = dict(tolerance_mm=s.tolerance_um / 1000.0, tolerance_deg=s.tolerance_deg, settle_frames=s.settle_frames)
+        options = dict(tolerance_mm=s.tolerance_um / 1000.0, tolerance_deg=s.tolerance_deg, settle_frames=s.settle_frames,
+                       speed_scale=s.speed_scale)
+        if s.plant.startswith("sim"):
+            options["fast_painter"] = s.fast_renders
         if s.camera:
             options["camera"] = s.camera
         try:
@@ -157,6 +164,9 @@ class SEMTWIN_PT_control(bpy.types.Panel):
         row.prop(s, "tolerance_um", text="um")
         row.prop(s, "tolerance_deg", text="deg")
         col.prop(s, "settle_frames")
+        row = col.row(align=True)
+        row.prop(s, "fast_renders")
+        row.prop(s, "speed_scale")
         row = layout.row(align=True)
         row.scale_y = 1.3
         if session is None:

@@ -86,11 +86,17 @@ Measurement CameraMeasurement::watch() {
   return from_result(mapper_->process(frame), 1);
 }
 
-Measurement CameraMeasurement::settled(int frames) {
+Measurement CameraMeasurement::settled(int frames, const std::atomic<bool>* abort) {
   if (frames < 1) throw InvalidInput("CameraMeasurement::settled: expected at least one frame");
   average_.reset();
   const GrayImage* mean = nullptr;
   for (int k = 0; k < frames; ++k) {
+    if (abort && *abort) {
+      Measurement m;
+      m.message = "interrupted";
+      m.frames = k;
+      return m;
+    }
     mean = &average_.push(grabber_.next_frame());
     ++frames_;
   }

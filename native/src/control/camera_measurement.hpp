@@ -7,6 +7,7 @@
 //   Measurement s = eyes.settled(8);                // 8 still frames averaged, then mapped
 #pragma once
 
+#include <atomic>
 #include <memory>
 #include <string>
 #include <vector>
@@ -46,7 +47,8 @@ class CameraMeasurement {
                     const MeasurementOptions& options = {});
 
   Measurement watch();
-  Measurement settled(int frames);
+  // Stops early (lost, "interrupted") once *abort turns true.
+  Measurement settled(int frames, const std::atomic<bool>* abort = nullptr);
   // A new reference rendered at q (the twin where the stage is about to be).
   void set_reference(const Configuration& q);
   const Configuration& reference_configuration() const { return reference_q_; }

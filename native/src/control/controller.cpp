@@ -343,7 +343,12 @@ ControlResult Controller::go_to(const Configuration& setpoint_in) {
           actuators_.wait_s(eyes_.frame_period_s());
           ++r.frames;
         }
-        const Measurement m = eyes_.settled(options_.settle_frames);
+        const Measurement m = eyes_.settled(options_.settle_frames, &emergency_);
+        if (emergency_) {
+          actuators_.emergency_stop();
+          r.time_s = actuators_.now_s() - t0;
+          return finish(r, ControlStatus::stopped, "emergency stop");
+        }
         r.frames += m.frames;
         log_.write(actuators_.now_s(), "measure", "", std::string(mapping::to_string(m.status)) + " at rest after the stop" +
                                                      (m.message.empty() ? "" : " (" + m.message + ")") + " " +
@@ -360,6 +365,7 @@ ControlResult Controller::go_to(const Configuration& setpoint_in) {
       if (segment) {  // on the way: where the counted steps put it; the camera corrects at the end
         for (int i = 0; i < tree_.dof(); ++i) estimate_[i] += static_cast<double>(steps[i]) * tree_.joint(i).step;
         estimate_ = tree_.wrapped(estimate_);
+        fused_ = 0;  // counted over a long way: the next measurement replaces it
         continue;
       }
       // At rest: let it ring down, then map still frames.
@@ -368,7 +374,12 @@ ControlResult Controller::go_to(const Configuration& setpoint_in) {
         actuators_.wait_s(eyes_.frame_period_s());
         ++r.frames;
       }
-      const Measurement m = eyes_.settled(options_.settle_frames);
+      const Measurement m = eyes_.settled(options_.settle_frames, &emergency_);
+        if (emergency_) {
+          actuators_.emergency_stop();
+          r.time_s = actuators_.now_s() - t0;
+          return finish(r, ControlStatus::stopped, "emergency stop");
+        }
       r.frames += m.frames;
       log_.write(actuators_.now_s(), "measure", "", std::string(mapping::to_string(m.status)) + " (" +
                                                    std::to_string(m.averaged) + " frames averaged)" +

@@ -114,6 +114,16 @@ TEST(Controller, StopsAtTheLimitersConfigurationAndNamesThePair) {
   EXPECT_NE(text.str().find("\tmeasure\t-\t"), std::string::npos);
   EXPECT_NE(text.str().find("\tplan\t-\tblocked by"), std::string::npos);
   EXPECT_NE(text.str().find("\tresult\t-\trefused"), std::string::npos);
+
+  // The emergency stop: refused until reset, nothing moves.
+  const long long taken = plant.true_steps_taken();
+  c.emergency_stop();
+  bad = c.go_to(std::map<std::string, double>{{"stage.x", 13.0}});
+  EXPECT_EQ(bad.status, ControlStatus::refused);
+  EXPECT_NE(bad.reason.find("emergency"), std::string::npos) << bad.reason;
+  EXPECT_EQ(plant.true_steps_taken(), taken);
+  c.reset_emergency();
+  EXPECT_FALSE(c.emergency());
 }
 
 TEST(Controller, StopsWithinOneFrameWhenTheMarkerIsCovered) {
@@ -156,23 +166,6 @@ TEST(Controller, StopsWithinOneFrameWhenTheMarkerIsCovered) {
   const double moved = start[tree.joint_index("stage.x")] - plant.truth()[tree.joint_index("stage.x")];
   EXPECT_GT(moved, 0.1);
   EXPECT_LT(moved, 1.4);  // well short of the set-point
-}
-
-TEST(Controller, EmergencyStopRefusesUntilReset) {
-  const semtwin::Setup setup = setup_with_pin();
-  const KinematicTree tree(setup);
-  SimulatedPlant plant(setup);
-  SimulatedCamera camera(setup, plant, cheap_camera());
-  ControlOptions o = options("");
-  o.measurement.register_at_start = false;
-  Controller c(setup, plant, camera, tree.home(), o);
-  c.emergency_stop();
-  const ControlResult r = c.go_to(std::map<std::string, double>{{"stage.x", 13.0}});
-  EXPECT_EQ(r.status, ControlStatus::refused);
-  EXPECT_NE(r.reason.find("emergency"), std::string::npos);
-  EXPECT_EQ(plant.true_steps_taken(), 0);
-  c.reset_emergency();
-  EXPECT_FALSE(c.emergency());
 }
 
 }  // namespace

@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 #include "control/controller.hpp"
 #include "core/error.hpp"
+#include "setup/json_reader.hpp"
 
 namespace semtwin::control {
 namespace {
@@ -43,6 +46,28 @@ TEST(SimulatedPlant, ReadsTheActuatorsFromTheSetup) {
   } catch (const InvalidInput& e) {
     EXPECT_NE(std::string(e.what()).find("declares no actuators"), std::string::npos) << e.what();
   }
+}
+
+// The set-up's actuators are validated like every other field: the JSON path and what is wrong.
+TEST(SetupActuators, BadDeclarationsAreRefusedWithTheField) {
+  std::ifstream in(kMotorised);
+  const nlohmann::json good = nlohmann::json::parse(in);
+  const auto refused = [&](int index, const std::string& key, const nlohmann::json& value, const std::string& expected) {
+    nlohmann::json bad = good;
+    bad["actuators"][index][key] = value;
+    try {
+      parse_setup(bad.dump(), std::string(SEMTWIN_SOURCE_DIR) + "/scenes", "m.json");
+      FAIL() << "accepted " << key << " = " << value;
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+    }
+  };
+  refused(0, "drive", "servo", "m.json: actuators[0].drive: unknown drive 'servo'");
+  refused(0, "joint", "left.mount", "actuators[0].joint: joint 'left.mount' is fixed");
+  refused(1, "joint", "stage.x", "actuators[1].joint: joint 'stage.x' is actuated twice");
+  refused(0, "joint", "stage.q", "no joint named 'stage.q'");
+  refused(0, "max_steps_per_command", 0, "actuators[0].max_steps_per_command");
+  refused(0, "speed", 1, "unknown field 'speed'");
 }
 
 TEST(SimulatedPlant, RefusesOversizedCommandsAndLeavingTheLimits) {

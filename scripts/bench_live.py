@@ -78,7 +78,8 @@ def main():
         if n == "stage.rz":
             err = (err + 180.0) % 360.0 - 180.0
         sig = np.array([mapped[i]["sigma"][n] if i in mapped else np.nan for i in range(len(truth))])
-        ok = np.isfinite(err)
+        # The frames that registered the camera were mapped before it: not the twin's accuracy.
+        ok = np.isfinite(err) & (np.arange(len(err)) >= register_frames)
         move, rest = ok & np.array(moving), ok & (since_motion >= 1.0)
         rms = lambda e: float(np.sqrt(np.mean(e ** 2))) if len(e) else float("nan")  # noqa: E731
         report["joints"][n] = {"moving_rms": rms(err[move]), "rest_rms": rms(err[rest]),

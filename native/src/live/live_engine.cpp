@@ -20,6 +20,8 @@ namespace {
 // Hand knobs: a 0.5 mm/s (2 deg/s) turn starts and stops within a few tenths of a second.
 constexpr double kPrismaticDensity = 4.0;   // mm^2 / s^3
 constexpr double kRevoluteDensity = 64.0;   // deg^2 / s^3
+// Lost this many frames in a row, the live engine renders a reference at the last good pose.
+constexpr int kLostFramesBeforeReference = 10;
 // Without a pose covariance a frame is taken as this uncertain (mm or degrees).
 constexpr double kFallbackSigma = 0.2;
 
@@ -204,20 +206,6 @@ bool LiveEngine::needs_reference(const Configuration& q, double drift_mm, double
          geometry::rotation_angle_deg(a.linear(), b.linear()) > drift_deg;
 }
 
-Configuration LiveEngine::reference_target(double time_s) const {
-  if (!options_.filter || !filter_.started() || filter_.rest_probability() > options_.rest_probability) return shown_;
-  // Where the stage will be once the reference is rendered, if it keeps turning as it does.
-  const double lead_s = stats_.reference_ms / 1000.0;
-  const Eigen::VectorXd x = filter_.predict(time_s + lead_s);
-  Configuration q = shown_;
-  for (std::size_t k = 0; k < solved_index_.size(); ++k) {
-    const Joint& j = tree_.joint(solved_index_[k]);
-    const double v = x[static_cast<Eigen::Index>(k)];
-    q[solved_index_[k]] = j.wraps ? v : std::clamp(v, j.lower, j.upper);
-  }
-  return tree_.quantised(q);
-}
-
 void LiveEngine::mapper_loop() {
   for (;;) {
     Pending p;
@@ -261,8 +249,21 @@ void LiveEngine::mapper_loop() {
         f.message = std::string("the mapper refused the frame: ") + e.what();
       }
     }
-    if (f.status == mapping::FrameStatus::lost) f.joints = mapper_->configuration();
-    else if (registering_) collect_registration(f);
+    if (f.status == mapping::FrameStatus::lost) {
+      f.joints = mapper_->configuration();
+      // Lost for a while against a reference away from the last good pose: render one there.
+      if (++lost_in_a_row_ >= kLostFramesBeforeReference && !options_.lossless &&
+          needs_reference(shown_, options_.rest_reference_drift_mm, options_.rest_reference_drift_deg)) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (!reference_busy_ && !reference_ready_) {
+          reference_request_ = shown_;
+          reference_wanted_.notify_one();
+        }
+      }
+    } else {
+      lost_in_a_row_ = 0;
+      if (registering_) collect_registration(f);
+    }
     const Eigen::Index n = static_cast<Eigen::Index>(solved_index_.size());
     r.sigma = r.raw_sigma = Eigen::VectorXd::Zero(n);
     if (f.status != mapping::FrameStatus::lost) {
@@ -301,7 +302,7 @@ void LiveEngine::mapper_loop() {
         } else {
           std::lock_guard<std::mutex> lock(mutex_);
           if (!reference_busy_ && !reference_ready_) {
-            reference_request_ = reference_target(p.time_s);
+            reference_request_ = shown_;
             reference_wanted_.notify_one();
           }
         }

@@ -43,8 +43,9 @@ struct LiveOptions {
   double rest_reference_drift_mm = 0.03;
   double rest_reference_drift_deg = 0.05;
   double rest_probability = 0.9;
-  // While moving, the reference is rendered where the filter expects the stage to be when it is
-  // ready (the last reference's render time ahead), not where it was when asked for.
+  // (Rendering it where the filter expects the stage once the render is done was tried: with
+  // renders of a second and more beside the mapper, the prediction overshot at stops and lost
+  // the marker.) Lost for 10 frames in a row, a reference is rendered at the last good pose.
   // Replay rate of recordings, frames per second; 0 as fast as the mapper takes them (lossless
   // mode) or, live, as fast as they can be read; below 0, the recording's own rate (a video's),
   // else the set-up's camera rate.
@@ -151,7 +152,6 @@ class LiveEngine {
   mapping::ReferenceMap build_reference(const Configuration& q, double& ms) const;
   void publish(LiveResult r);
   bool needs_reference(const Configuration& q, double drift_mm, double drift_deg) const;
-  Configuration reference_target(double time_s) const;
   void launch();
   void collect_registration(mapping::FrameResult& f);
   Eigen::Isometry3d displayed_camera_from_marker(const Configuration& q) const;
@@ -168,6 +168,7 @@ class LiveEngine {
   MotionFilter filter_;
   Configuration shown_;
   Configuration reference_q_;
+  int lost_in_a_row_ = 0;  // the mapper thread's
   mapping::ReferenceMap current_reference_;  // the mapper's, kept to start a registered mapper on
   struct PendingRegistration {
     Configuration known;

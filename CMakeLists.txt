@@ -14,6 +14,14 @@ endif()
 
 option(SEMTWIN_BUILD_TESTS "Build the GoogleTest unit tests" ON)
 option(SEMTWIN_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+# ASan + UBSan over the core and its tests (scripts/check_sanitizers). The Python extension is not
+# built then: an instrumented module cannot be loaded by an uninstrumented interpreter, and it must
+# not replace the add-on's own module in the source tree.
+option(SEMTWIN_SANITIZE "Build the core and its tests with AddressSanitizer and UBSan" OFF)
+if(SEMTWIN_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 set(Python_EXECUTABLE ${SEMTWIN_PYTHON})
 find_package(Python 3.11 EXACT REQUIRED COMPONENTS Interpreter Development.Module)

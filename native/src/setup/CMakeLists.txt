@@ -1,2 +1,2 @@
 target_sources(semtwin_core PRIVATE json_reader.cpp setup.cpp)
-semtwin_add_test(setup_test setup_test.cpp)
+semtwin_add_test(setup_test setup_test.cpp setup_hostile_input_test.cpp)

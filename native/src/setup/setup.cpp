@@ -17,6 +17,19 @@ using json_reader::Node;
 namespace {
 
 constexpr double kDegToRad = M_PI / 180.0;
+// Ceilings that keep a corrupt or hostile file from exhausting memory or time; a real set-up (the
+// reference is 16 KB) is far below each.
+constexpr std::size_t kMaxDocumentBytes = 4u << 20;
+constexpr long long kMaxCameraPixels = 1LL << 25;  // as read_gray_image's
+constexpr int kMaxMarkerGrid = 100;
+
+// Name lookups in sets: the validation stays quick on a document holding thousands of items.
+template <typename T>
+std::set<std::string> names_of(const std::vector<T>& items) {
+  std::set<std::string> names;
+  for (const T& item : items) names.insert(item.name);
+  return names;
+}
 
 // A look-at origin: eye and target in the parent's frame and an up direction. The frame's z points
 // from eye to target and its y against up: OpenCV's camera axes (x right, y down, z forward).
@@ -38,11 +51,16 @@ Eigen::Isometry3d read_look_at(const Node& n) {
 
 // An origin is {"xyz": [mm], "rpy": [deg]} (both optional) or a look-at {"eye", "target", "up"}.
 Eigen::Isometry3d read_origin(const Node& n) {
-  if (n.has("eye")) return read_look_at(n);
-  n.only({"xyz", "rpy"});
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  if (n.has("rpy")) t.linear() = rotation_from_rpy_deg(n.at("rpy").vec3());
-  if (n.has("xyz")) t.translation() = n.at("xyz").vec3();
+  if (n.has("eye")) {
+    t = read_look_at(n);
+  } else {
+    n.only({"xyz", "rpy"});
+    if (n.has("rpy")) t.linear() = rotation_from_rpy_deg(n.at("rpy").vec3());
+    if (n.has("xyz")) t.translation() = n.at("xyz").vec3();
+  }
+  // Finite numbers can still overflow on the way (a look-at 1e308 mm away): refuse the pose.
+  if (!t.matrix().allFinite()) n.fail("the pose is not finite (its coordinates are too large)");
   return t;
 }
 
@@ -99,7 +117,8 @@ Shape read_shape(const Node& n, const std::string& base_dir) {
     const std::string ext = p.extension().string();
     if (ext != ".stl" && ext != ".obj" && ext != ".ply")
       file.fail("mesh files must be .stl, .obj or .ply, got '" + ext + "'");
-    if (!std::filesystem::is_regular_file(p)) file.fail("mesh file not found: " + p.string());
+    std::error_code ec;  // the non-throwing form: a name too long for the system is "not found" too
+    if (!std::filesystem::is_regular_file(p, ec)) file.fail("mesh file not found: " + p.string());
     s.mesh_file = std::filesystem::absolute(p).lexically_normal().string();
     s.mesh_scale = n.positive_or("scale", 1.0);
   } else {
@@ -132,12 +151,14 @@ Joint read_joint(const Node& n) {
   const Node axis = n.at("axis");
   j.axis = axis.vec3();
   if (j.axis.norm() < 1e-12) axis.fail("axis must not be zero");
-  j.axis.normalize();
+  j.axis.stableNormalize();  // scaled first: an axis of 1e308 mm would overflow the plain norm
+  if (!j.axis.allFinite()) axis.fail("axis is not a finite direction");
   const Node limits = n.at("limits");
   const Eigen::Vector2d lim = limits.vec2();
   j.lower = lim.x();
   j.upper = lim.y();
   if (!(j.lower < j.upper)) limits.fail("lower limit must be below the upper limit");
+  if (!std::isfinite(j.upper - j.lower)) limits.fail("the range between the limits is not finite");
   j.step = n.at("step").positive();
   if (j.step > j.upper - j.lower) n.at("step").fail("step is larger than the joint's range");
   j.home = n.number_or("home", j.lower);
@@ -160,6 +181,10 @@ Camera read_camera(const Node& n) {
   if (res.size() != 2) res.fail("expected [width, height]");
   c.width = res.at(std::size_t{0}).positive_int();
   c.height = res.at(1).positive_int();
+  // The renderer and the mapper hold whole frames: the same ceiling as an image file's.
+  if (static_cast<long long>(c.width) * c.height > kMaxCameraPixels)
+    res.fail(std::to_string(c.width) + "x" + std::to_string(c.height) + " is more than " +
+             std::to_string(kMaxCameraPixels >> 20) + " megapixels");
   c.focal_length_mm = n.at("focal_length_mm").positive();
   const Node pitch = n.at("pixel_pitch_mm");
   if (pitch.raw().is_number()) {
@@ -175,6 +200,7 @@ Camera read_camera(const Node& n) {
     if (d.size() != 5) d.fail("expected [k1, k2, p1, p2, k3]");
     for (std::size_t i = 0; i < 5; ++i) c.distortion[i] = d.at(i).number();
   }
+  if (!c.K().allFinite()) n.at("focal_length_mm").fail("focal length over pixel pitch is not finite");
   c.frame_rate_hz = n.at("frame_rate_hz").positive();
   if (n.has("response")) {
     const Node r = n.at("response");
@@ -209,6 +235,9 @@ Marker read_marker(const Node& n) {
   cubes.only({"rows", "cols", "size", "gap"});
   m.rows = cubes.at("rows").positive_int();
   m.cols = cubes.at("cols").positive_int();
+  // Every cube becomes a shape (and a box to render): a ceiling far above any real marker.
+  if (m.rows > kMaxMarkerGrid) cubes.at("rows").fail("more than " + std::to_string(kMaxMarkerGrid) + " rows");
+  if (m.cols > kMaxMarkerGrid) cubes.at("cols").fail("more than " + std::to_string(kMaxMarkerGrid) + " columns");
   m.cube_size = cubes.at("size").positive();
   m.cube_gap = cubes.number_or("gap", 0.0);
   if (m.cube_gap < 0) cubes.at("gap").fail("must not be negative");
@@ -249,14 +278,15 @@ CollisionSettings read_collision(const Node& n, const Setup& s) {
   CollisionSettings c;
   c.warning_distance_mm = n.number_or("warning_distance_mm", c.warning_distance_mm);
   if (c.warning_distance_mm < 0) n.at("warning_distance_mm").fail("must not be negative");
+  const std::set<std::string> body_names = names_of(s.bodies);
   auto read_pair = [&](const Node& item) {
     const Node bodies = item.at("bodies");
     if (bodies.size() != 2) bodies.fail("expected two body names");
     BodyPair p;
     p.a = bodies.at(std::size_t{0}).name();
     p.b = bodies.at(1).name();
-    if (!s.find_body(p.a)) bodies.at(std::size_t{0}).fail("no body named '" + p.a + "'");
-    if (!s.find_body(p.b)) bodies.at(1).fail("no body named '" + p.b + "'");
+    if (!body_names.count(p.a)) bodies.at(std::size_t{0}).fail("no body named '" + p.a + "'");
+    if (!body_names.count(p.b)) bodies.at(1).fail("no body named '" + p.b + "'");
     if (p.a == p.b) bodies.fail("a body is not paired with itself");
     return p;
   };
@@ -313,11 +343,12 @@ void require_unique(const std::vector<T>& items, const Node& list, const char* w
 // from any body reaches the chamber. Joints come out ordered parents first, as FK needs them.
 void validate_tree(Setup& s, const Node& root) {
   const Node joints = root.at("joints");
+  const std::set<std::string> body_names = names_of(s.bodies);
   std::map<std::string, std::size_t> joint_of_child;
   for (std::size_t i = 0; i < s.joints.size(); ++i) {
     const Joint& j = s.joints[i];
-    if (!s.find_body(j.parent)) joints.at(i).at("parent").fail("no body named '" + j.parent + "'");
-    if (!s.find_body(j.child)) joints.at(i).at("child").fail("no body named '" + j.child + "'");
+    if (!body_names.count(j.parent)) joints.at(i).at("parent").fail("no body named '" + j.parent + "'");
+    if (!body_names.count(j.child)) joints.at(i).at("child").fail("no body named '" + j.child + "'");
     if (j.child == "chamber") joints.at(i).at("child").fail("the chamber is the root and cannot move");
     if (!joint_of_child.emplace(j.child, i).second)
       joints.at(i).at("child").fail("body '" + j.child + "' already hangs on joint '" +
@@ -328,24 +359,35 @@ void validate_tree(Setup& s, const Node& root) {
     if (!joint_of_child.count(s.bodies[i].name))
       bodies.at(i).fail("body '" + s.bodies[i].name + "' is not carried by any joint");
 
+  // Each joint in file order, its unplaced ancestors first: a file already ordered parents first
+  // keeps its order, and the walk is linear in the joints (a long chain written backwards too).
   std::vector<Joint> ordered;
-  std::set<std::string> placed{"chamber"};
-  while (ordered.size() < s.joints.size()) {
-    bool progress = false;
-    for (const Joint& j : s.joints)
-      if (!placed.count(j.child) && placed.count(j.parent)) {
-        ordered.push_back(j);
-        placed.insert(j.child);
-        progress = true;
-      }
-    if (!progress) joints.fail("the joints form a loop that never reaches the chamber");
+  std::vector<char> state(s.joints.size(), 0);  // 0 unplaced, 1 on the current walk, 2 placed
+  for (std::size_t first = 0; first < s.joints.size(); ++first) {
+    std::vector<std::size_t> walk;
+    for (std::size_t i = first; state[i] == 0;) {
+      state[i] = 1;
+      walk.push_back(i);
+      const auto parent = joint_of_child.find(s.joints[i].parent);
+      if (parent == joint_of_child.end()) break;  // the chamber
+      if (state[parent->second] == 1)
+        joints.at(i).fail("the joints form a loop that never reaches the chamber (through joint '" +
+                          s.joints[i].name + "')");
+      i = parent->second;
+    }
+    for (auto it = walk.rbegin(); it != walk.rend(); ++it) {
+      state[*it] = 2;
+      ordered.push_back(s.joints[*it]);
+    }
   }
   s.joints = std::move(ordered);
 }
 
 void validate_references(const Setup& s, const Node& root) {
+  const std::set<std::string> materials = names_of(s.materials), bodies_named = names_of(s.bodies);
+  auto has_body = [&](const std::string& name) { return bodies_named.count(name) > 0; };
   auto check_material = [&](const std::string& name, const Node& where) {
-    if (!name.empty() && !s.find_material(name)) where.fail("no material named '" + name + "'");
+    if (!name.empty() && !materials.count(name)) where.fail("no material named '" + name + "'");
   };
   const Node bodies = root.at("bodies");
   for (std::size_t i = 0; i < s.bodies.size(); ++i) {
@@ -355,20 +397,20 @@ void validate_references(const Setup& s, const Node& root) {
       check_material(s.bodies[i].shapes[k].material, shapes.at(k));
   }
   const Node marker = root.at("marker");
-  if (!s.find_body(s.marker.body)) marker.at("body").fail("no body named '" + s.marker.body + "'");
+  if (!has_body(s.marker.body)) marker.at("body").fail("no body named '" + s.marker.body + "'");
   check_material(s.marker.plate_material, marker);
   check_material(s.marker.cube_material, marker);
-  if (!s.find_body(s.camera.body)) root.at("camera").fail("no body named '" + s.camera.body + "'");
+  if (!has_body(s.camera.body)) root.at("camera").fail("no body named '" + s.camera.body + "'");
   if (root.has("frames")) {
     const Node frames = root.at("frames");
     for (std::size_t i = 0; i < s.frames.size(); ++i)
-      if (!s.find_body(s.frames[i].body))
+      if (!has_body(s.frames[i].body))
         frames.at(i).at("body").fail("no body named '" + s.frames[i].body + "'");
   }
   if (root.has("lights")) {
     const Node lights = root.at("lights");
     for (std::size_t i = 0; i < s.lights.size(); ++i)
-      if (!s.find_body(s.lights[i].body))
+      if (!has_body(s.lights[i].body))
         lights.at(i).at("body").fail("no body named '" + s.lights[i].body + "'");
   }
 }
@@ -420,6 +462,9 @@ const Frame* Setup::find_frame(const std::string& n) const { return find_named(f
 
 Setup parse_setup(const std::string& json_text, const std::string& base_dir,
                   const std::string& source_name) {
+  if (json_text.size() > kMaxDocumentBytes)
+    throw InvalidInput(source_name + ": " + std::to_string(json_text.size()) + " bytes is more than the " +
+                       std::to_string(kMaxDocumentBytes >> 20) + " MiB a set-up description may have");
   nlohmann::json doc;
   try {
     doc = nlohmann::json::parse(json_text);
@@ -444,7 +489,8 @@ Setup parse_setup(const std::string& json_text, const std::string& base_dir,
     const Node mats = root.at("materials");
     if (!mats.raw().is_object()) mats.fail("expected an object mapping names to materials");
     for (auto it = mats.raw().begin(); it != mats.raw().end(); ++it)
-      s.materials.push_back(read_material(it.key(), mats.at(it.key().c_str())));
+      // Not mats.at(key): a key holding "\u0000" would be cut short there and find another member.
+      s.materials.push_back(read_material(it.key(), Node(it.value(), mats.path() + "." + it.key(), source_name)));
   }
 
   const Node bodies = root.at("bodies");
@@ -496,6 +542,8 @@ Setup parse_setup(const std::string& json_text, const std::string& base_dir,
 }
 
 Setup load_setup(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InvalidInput(path + ": is a folder, not a set-up file");
   std::ifstream in(path);
   if (!in) throw InvalidInput(path + ": cannot read the set-up file");
   std::stringstream text;

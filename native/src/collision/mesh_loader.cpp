@@ -195,7 +195,9 @@ TriangleMesh read_ply(const std::string& data, const std::string& path) {
       words >> format;
     } else if (word == "element") {
       PlyElement e;
-      if (!(words >> e.name >> e.count)) fail(path, "bad element line '" + line + "'");
+      long long count = -1;  // read signed: an unsigned read takes "-1" for 2^64 - 1
+      if (!(words >> e.name >> count) || count < 0) fail(path, "bad element line '" + line + "'");
+      e.count = static_cast<std::size_t>(count);
       elements.push_back(e);
     } else if (word == "property") {
       if (elements.empty()) fail(path, "property before any element");
@@ -217,8 +219,17 @@ TriangleMesh read_ply(const std::string& data, const std::string& path) {
   if (!ascii && format != "binary_little_endian")
     fail(path, "PLY format '" + format + "' is not supported (ascii or binary_little_endian)");
 
+  // A header that ends the file leaves the stream at its end, where tellg reports -1: no data.
+  const std::streamoff header_end = header.tellg();
+  std::size_t pos = header_end < 0 ? data.size() : static_cast<std::size_t>(header_end);
+  for (const PlyElement& e : elements) {
+    // Each instance takes at least a byte (binary) or a word (ASCII): a count beyond the data is a
+    // corrupt header, and an element without properties would loop over nothing.
+    if (e.count > 0 && e.properties.empty()) fail(path, "element '" + e.name + "' has no properties");
+    if (e.count > data.size() - pos)
+      fail(path, "element '" + e.name + "' claims " + std::to_string(e.count) + " entries, more than the data holds");
+  }
   TriangleMesh mesh;
-  std::size_t pos = static_cast<std::size_t>(header.tellg());
   std::istringstream body(ascii ? data.substr(pos) : std::string());
   auto next = [&](const std::string& type) {
     if (!ascii) return ply_binary_value(data, pos, type, path);
@@ -238,9 +249,15 @@ TriangleMesh read_ply(const std::string& data, const std::string& path) {
           continue;
         }
         const double n = next(prop.count_type);
-        if (n < 0 || n > 1e6) fail(path, e.name + " " + std::to_string(i) + ": bad list length");
+        if (!(n >= 0 && n <= 1e6)) fail(path, e.name + " " + std::to_string(i) + ": bad list length");
         std::vector<int> corners;
-        for (int k = 0; k < static_cast<int>(n); ++k) corners.push_back(static_cast<int>(next(prop.type)));
+        for (int k = 0; k < static_cast<int>(n); ++k) {
+          // Checked before the cast: a float or huge index converted to int is undefined.
+          const double index = next(prop.type);
+          if (!(index >= 0 && index <= 2147483647.0 && index == std::floor(index)))
+            fail(path, e.name + " " + std::to_string(i) + ": index " + std::to_string(index) + " is not a vertex index");
+          corners.push_back(static_cast<int>(index));
+        }
         if (e.name != "face" || (prop.name != "vertex_indices" && prop.name != "vertex_index")) continue;
         if (corners.size() < 3) fail(path, "face " + std::to_string(i) + ": needs at least three corners");
         for (std::size_t k = 1; k + 1 < corners.size(); ++k) mesh.triangles.push_back({corners[0], corners[k], corners[k + 1]});
@@ -262,8 +279,15 @@ TriangleMesh load_mesh(const std::string& path, double scale) {
   const std::string ext = lower(std::filesystem::path(path).extension().string());
   if (ext != ".stl" && ext != ".obj" && ext != ".ply")
     fail(path, "mesh files must be .stl, .obj or .ply, got '" + ext + "'");
-  const std::string data = read_all(path);
-  TriangleMesh mesh = ext == ".stl" ? read_stl(data, path) : ext == ".obj" ? read_obj(data, path) : read_ply(data, path);
+  return parse_mesh(read_all(path), ext.substr(1), path, scale);
+}
+
+TriangleMesh parse_mesh(const std::string& data, const std::string& format, const std::string& name, double scale) {
+  if (!(scale > 0) || !std::isfinite(scale)) fail(name, "mesh scale must be a positive number");
+  if (format != "stl" && format != "obj" && format != "ply")
+    fail(name, "mesh format must be stl, obj or ply, got '" + format + "'");
+  const std::string& path = name;
+  TriangleMesh mesh = format == "stl" ? read_stl(data, path) : format == "obj" ? read_obj(data, path) : read_ply(data, path);
   if (mesh.triangles.empty()) fail(path, "the mesh has no triangles");
   for (Eigen::Vector3d& v : mesh.vertices) {
     if (!v.allFinite()) fail(path, "the mesh has a vertex with a non-finite coordinate");

@@ -18,5 +18,9 @@ struct TriangleMesh {
 // read, is malformed, has indices out of range, non-finite coordinates or no triangles at all.
 // Polygons with more than three corners are split into a fan of triangles.
 TriangleMesh load_mesh(const std::string& path, double scale = 1.0);
+// The same from a file's bytes in memory: `format` is "stl", "obj" or "ply", `name` the name errors
+// give it.
+TriangleMesh parse_mesh(const std::string& data, const std::string& format, const std::string& name,
+                        double scale = 1.0);
 
 }  // namespace semtwin

@@ -67,21 +67,37 @@ GrayImage GrayImage::from_float32(const float* pixels, int width, int height, in
                  [](float v) { return 255.0f * std::min(1.0f, std::max(0.0f, v)); });
 }
 
+// The largest frame a file may hold: far above any chamber camera, well below what would exhaust
+// memory when a corrupt header claims an absurd size.
+constexpr long long kMaxImagePixels = 1LL << 25;  // 32 megapixels
+
 GrayImage read_gray_image(const std::string& path) {
   auto input = OIIO::ImageInput::open(path);
   if (!input) throw Error("cannot read image '" + path + "': " + OIIO::geterror());
   const OIIO::ImageSpec& spec = input->spec();
-  const int channels = spec.nchannels;
-  std::vector<float> pixels(static_cast<std::size_t>(spec.width) * spec.height * channels);
-  // Ask for float: OIIO scales integer formats to [0, 1].
-  if (!input->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, pixels.data())) {
+  const std::string size = std::to_string(spec.width) + "x" + std::to_string(spec.height);
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
+    throw InvalidInput("image '" + path + "': empty (" + size + ", " + std::to_string(spec.nchannels) + " channels)");
+  if (static_cast<long long>(spec.width) * spec.height > kMaxImagePixels)
+    throw InvalidInput("image '" + path + "': " + size + " is larger than the " +
+                       std::to_string(kMaxImagePixels >> 20) + " megapixels a frame may have");
+  if (spec.depth > 1) throw InvalidInput("image '" + path + "': a volume image (depth " + std::to_string(spec.depth) + ")");
+  // Grey needs the first channel, or the first three: ask for no more (OIIO scales integers to [0, 1]).
+  const int channels = spec.nchannels >= 3 ? 3 : 1;
+  // Left uninitialised: a corrupt header's size is then only paid for as far as the data decodes.
+  const std::unique_ptr<float[]> pixels(new float[static_cast<std::size_t>(spec.width) * spec.height * channels]);
+  if (!input->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, pixels.get())) {
     throw Error("cannot read pixels of '" + path + "': " + input->geterror());
   }
   GrayImage image(spec.width, spec.height);
   for (int y = 0; y < spec.height; ++y) {
     for (int x = 0; x < spec.width; ++x) {
       const float* p = &pixels[(static_cast<std::size_t>(y) * spec.width + x) * channels];
-      float v = channels >= 3 ? 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2] : p[0];
+      const float v = channels == 3 ? 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2] : p[0];
+      // A float file's NaN or infinity is refused, as from_float32 refuses it.
+      if (!std::isfinite(v))
+        throw InvalidInput("image '" + path + "': pixel (x=" + std::to_string(x) + ", y=" + std::to_string(y) +
+                           ") is not finite (NaN or infinity)");
       image.at(x, y) = 255.0f * std::min(1.0f, std::max(0.0f, v));
     }
   }

@@ -41,7 +41,8 @@ class GrayImage {
 };
 
 // Reads a file through OpenImageIO (any format it knows); colour is reduced to grey with Rec. 601
-// luma weights, as OpenCV does. Throws Error when the file cannot be read.
+// luma weights, as OpenCV does. Throws Error when the file cannot be read, InvalidInput when it
+// holds no usable frame (empty, over 32 megapixels, a volume, a NaN or infinite pixel).
 GrayImage read_gray_image(const std::string& path);
 
 }  // namespace semtwin

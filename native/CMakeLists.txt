@@ -45,4 +45,29 @@ foreach(area core image features geometry setup kinematics collision sensor mapp
     add_subdirectory(src/${area})
   endif()
 endforeach()
-add_subdirectory(python)
+if(NOT SEMTWIN_SANITIZE)
+  add_subdirectory(python)
+endif()
+
+# The libFuzzer targets (native/fuzz) need clang: when it is there, the build makes them in a
+# project of their own (build/fuzz) and CTest replays each corpus and fuzzes a few seconds.
+find_program(SEMTWIN_CLANGXX NAMES clang++ clang++-14)
+set(SEMTWIN_FUZZ_SECONDS 5 CACHE STRING "Seconds each fuzz target fuzzes in CTest after its corpus")
+if(SEMTWIN_BUILD_TESTS AND SEMTWIN_CLANGXX AND NOT SEMTWIN_SANITIZE)
+  include(ExternalProject)
+  ExternalProject_Add(semtwin_fuzzers
+    SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/fuzz
+    BINARY_DIR ${CMAKE_BINARY_DIR}/fuzz
+    CMAKE_ARGS -DCMAKE_CXX_COMPILER=${SEMTWIN_CLANGXX} -DCMAKE_BUILD_TYPE=RelWithDebInfo
+    BUILD_ALWAYS ON
+    INSTALL_COMMAND "")
+  foreach(corpus setup_json image mesh)
+    add_test(NAME fuzz_${corpus}
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz_test ${CMAKE_BINARY_DIR}/fuzz/fuzz_${corpus}
+                     ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${corpus} ${SEMTWIN_FUZZ_SECONDS}
+                     ${CMAKE_BINARY_DIR}/fuzz_findings)
+    set_tests_properties(fuzz_${corpus} PROPERTIES COST 7)
+  endforeach()
+elseif(SEMTWIN_BUILD_TESTS AND NOT SEMTWIN_SANITIZE)
+  message(STATUS "semtwin: no clang++, the fuzz targets are not built (apt-get install clang libclang-rt-14-dev)")
+endif()

@@ -6,6 +6,21 @@
 
 namespace semtwin::json_reader {
 
+std::string printable(const std::string& text) {
+  std::string out;
+  for (unsigned char c : text) {
+    if (c < 0x20 || c == 0x7f) {
+      const char* hex = "0123456789abcdef";
+      out += "\\u00";
+      out += hex[c >> 4];
+      out += hex[c & 15];
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out;
+}
+
 void Node::fail(const std::string& what) const {
   throw InvalidInput(*source_ + ": " + (path_.empty() ? std::string("<top>") : path_) + ": " + what);
 }
@@ -49,7 +64,7 @@ void Node::only(std::initializer_list<const char*> allowed) const {
     if (!known) {
       std::string list;
       for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
-      fail("unknown field '" + it.key() + "' (expected one of: " + list + ")");
+      fail("unknown field '" + printable(it.key()) + "' (expected one of: " + list + ")");
     }
   }
 }
@@ -89,7 +104,7 @@ std::string Node::name() const {
   if (s.empty()) fail("expected a non-empty name");
   for (char c : s) {
     bool ok = std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '-';
-    if (!ok) fail("name '" + s + "' may hold only letters, digits, '_', '.' and '-'");
+    if (!ok) fail("name '" + printable(s) + "' may hold only letters, digits, '_', '.' and '-'");
   }
   return s;
 }

@@ -10,6 +10,10 @@
 
 namespace semtwin::json_reader {
 
+// `text` with control characters written as \u00XX: a key or name from the file can go into an
+// error message (whose what() would end at a NUL) and onto a terminal.
+std::string printable(const std::string& text);
+
 class Node {
  public:
   Node(const nlohmann::json& value, std::string path, const std::string& source)

@@ -468,7 +468,8 @@ Setup parse_setup(const std::string& json_text, const std::string& base_dir,
   nlohmann::json doc;
   try {
     doc = nlohmann::json::parse(json_text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {
+    // parse_error, and out_of_range for a number beyond double's range ("1e999").
     throw InvalidInput(source_name + ": not valid JSON: " + e.what());
   }
   const Node root(doc, "", source_name);
@@ -490,7 +491,7 @@ Setup parse_setup(const std::string& json_text, const std::string& base_dir,
     if (!mats.raw().is_object()) mats.fail("expected an object mapping names to materials");
     for (auto it = mats.raw().begin(); it != mats.raw().end(); ++it)
       // Not mats.at(key): a key holding "\u0000" would be cut short there and find another member.
-      s.materials.push_back(read_material(it.key(), Node(it.value(), mats.path() + "." + it.key(), source_name)));
+      s.materials.push_back(read_material(it.key(), Node(it.value(), mats.path() + "." + json_reader::printable(it.key()), source_name)));
   }
 
   const Node bodies = root.at("bodies");

@@ -61,7 +61,7 @@ TEST(SetupHostileInput, PosesThatOverflowAreRefused) {
   EXPECT_EQ(error_of(doc), "");
   doc["joints"][z]["axis"] = {1e308, 1e308, 1e308};
   EXPECT_EQ(error_of(doc), "");
-  const Setup s = parse_setup(doc.dump(), ".", "big_axis.json");
+  const semtwin::Setup s = parse_setup(doc.dump(), ".", "big_axis.json");
   EXPECT_NEAR(s.find_joint("stage.z")->axis.norm(), 1.0, 1e-12);
   doc = reference_json();
   doc["joints"][z]["limits"] = {-1e308, 1e308};
@@ -96,11 +96,27 @@ TEST(SetupHostileInput, DeepNestingIsRefusedWithoutExhaustingTheStack) {
   EXPECT_NE(error_of(unclosed).find("not valid JSON"), std::string::npos);
 }
 
+TEST(SetupHostileInput, NumbersBeyondDoubleAreInvalidJsonNotAnEscapingLibraryError) {
+  // nlohmann throws out_of_range (not parse_error) for them: it escaped as a bare std::exception.
+  std::string text = reference_json().dump();
+  const std::string focal = "\"focal_length_mm\":8.5";
+  ASSERT_NE(text.find(focal), std::string::npos);
+  text.replace(text.find(focal), focal.size(), "\"focal_length_mm\":1e999");
+  EXPECT_NE(error_of(text).find("hostile.json: not valid JSON: [json.exception.out_of_range.406] number overflow"),
+            std::string::npos)
+      << error_of(text);
+}
+
 TEST(SetupHostileInput, MaterialNamesHoldingNulAreReadAsThemselves) {
   nlohmann::json doc = reference_json();
   // "column\u0000x" was looked up as "column" and read the other material's fields.
   doc["materials"][std::string("column\0x", 8)] = {{"roughness", 2}};
-  EXPECT_NE(error_of(doc).find("roughness: must lie in [0, 1]"), std::string::npos) << error_of(doc);
+  EXPECT_NE(error_of(doc).find("materials.column\\u0000x.roughness: must lie in [0, 1]"), std::string::npos)
+      << error_of(doc);
+  // Control characters in names and unknown keys are written out, not passed through.
+  doc = reference_json();
+  doc["colour\n\x01"] = 1;
+  EXPECT_NE(error_of(doc).find("unknown field 'colour\\u000a\\u0001'"), std::string::npos) << error_of(doc);
 }
 
 TEST(SetupHostileInput, LongChainWrittenBackwardsComesOutParentsFirst) {
@@ -113,7 +129,7 @@ TEST(SetupHostileInput, LongChainWrittenBackwardsComesOutParentsFirst) {
                              {"type", "fixed"},
                              {"parent", i == 0 ? std::string("chamber") : "link" + std::to_string(i - 1)},
                              {"child", "link" + std::to_string(i)}});
-  const Setup s = parse_setup(doc.dump(), ".", "chain.json");
+  const semtwin::Setup s = parse_setup(doc.dump(), ".", "chain.json");
   std::set<std::string> placed{"chamber"};
   for (const Joint& j : s.joints) {
     ASSERT_TRUE(placed.count(j.parent)) << j.name;

@@ -68,10 +68,16 @@ LiveEngine::LiveEngine(const Setup& setup, const Configuration& start, const Liv
       marker_(mapping::MarkerModel::from_setup(setup_)),
       camera_(camera_of(setup_)),
       filter_(MotionFilterOptions{Eigen::VectorXd::Ones(1)}) {
-  if (!(options.reference_drift_mm > 0) || !(options.reference_drift_deg > 0) || !(options.replay_rate_hz >= 0) ||
-      !(options.covariance_scale > 0) || options.keep_results == 0)
-    throw InvalidInput("LiveEngine: drift thresholds and the covariance scale must be positive, the replay rate "
-                       "0 or more, keep_results at least 1");
+  // Each option named with the value given: the caller sees which one to correct.
+  auto require = [](bool ok, const char* option, double value, const char* rule) {
+    if (!ok) throw InvalidInput(std::string("LiveEngine: ") + option + " = " + std::to_string(value) + ": must be " + rule);
+  };
+  require(options.reference_drift_mm > 0, "reference_drift_mm", options.reference_drift_mm, "positive");
+  require(options.reference_drift_deg > 0, "reference_drift_deg", options.reference_drift_deg, "positive");
+  require(std::isfinite(options.replay_rate_hz), "replay_rate_hz", options.replay_rate_hz,
+          "a finite number (below 0: the recording's own rate)");
+  require(options.covariance_scale > 0, "covariance_scale", options.covariance_scale, "positive");
+  require(options.keep_results > 0, "keep_results", static_cast<double>(options.keep_results), "at least 1");
   reference_q_ = shown_ = tree_.validated(start);
   solved_ = tree_.joints_moving("marker");
   for (const std::string& j : solved_) solved_index_.push_back(tree_.joint_index(j));
@@ -310,7 +316,11 @@ void LiveEngine::publish(LiveResult r) {
        r.frame.message.find("image") != std::string::npos))
     ++stats_.unreadable;
   stats_.last_message = r.frame.message;
+  // A shift is hundreds of thousands of frames: percentiles over the newest window keep stats()
+  // (polled by the UI, under this mutex) as quick and as small at the end as at the start.
   latencies_ms_.push_back(r.latency_ms);
+  if (latencies_ms_.size() > kLatencyWindow) latencies_ms_.pop_front();
+  latency_max_ms_ = std::max(latency_max_ms_, r.latency_ms);
   mapped_times_.push_back(now);
   while (!mapped_times_.empty() && mapped_times_.front() < now - 2.0) mapped_times_.pop_front();
   newest_ = r;
@@ -393,9 +403,10 @@ LiveStats LiveEngine::stats() const {
   std::lock_guard<std::mutex> lock(mutex_);
   LiveStats s = stats_;
   s.running = running_;
-  s.latency_p50_ms = percentile(latencies_ms_, 0.5);
-  s.latency_p99_ms = percentile(latencies_ms_, 0.99);
-  s.latency_max_ms = latencies_ms_.empty() ? 0 : *std::max_element(latencies_ms_.begin(), latencies_ms_.end());
+  const std::vector<double> window(latencies_ms_.begin(), latencies_ms_.end());
+  s.latency_p50_ms = percentile(window, 0.5);
+  s.latency_p99_ms = percentile(window, 0.99);
+  s.latency_max_ms = latency_max_ms_;
   s.rate_hz = mapped_times_.size() > 1 ? (mapped_times_.size() - 1) / std::max(1e-9, mapped_times_.back() - mapped_times_.front()) : 0;
   return s;
 }

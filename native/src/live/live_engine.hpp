@@ -67,6 +67,7 @@ struct LiveStats {
   std::uint64_t received = 0, mapped = 0, dropped = 0, tracked = 0, low_confidence = 0, lost = 0, unreadable = 0;
   int references = 0;                  // rendered so far (the first included)
   double rate_hz = 0;                  // mapped frames per second over the last two seconds
+  // p50 and p99 over the newest LiveEngine::kLatencyWindow frames; the max over the whole run.
   double latency_p50_ms = 0, latency_p99_ms = 0, latency_max_ms = 0;
   double reference_ms = 0;             // the last reference's render and map time
   bool running = false, source_ended = false;
@@ -76,6 +77,7 @@ struct LiveStats {
 
 class LiveEngine {
  public:
+  static constexpr std::size_t kLatencyWindow = 10000;
   // Renders the first reference at `start` (validated; throws InvalidInput out of range).
   LiveEngine(const Setup& setup, const Configuration& start, const LiveOptions& options = {});
   ~LiveEngine();
@@ -155,7 +157,8 @@ class LiveEngine {
   GrayImage newest_frame_;
   std::uint64_t sequence_ = 0;
   LiveStats stats_;
-  std::vector<double> latencies_ms_;
+  std::deque<double> latencies_ms_;  // the newest kLatencyWindow
+  double latency_max_ms_ = 0;
   std::deque<double> mapped_times_;
   std::thread capture_thread_, mapper_thread_, reference_thread_;
 };

@@ -17,6 +17,7 @@ import sys
 
 import numpy as np
 
+from .cli_checks import check_arguments
 from .joint_args import parse_joint_assignments
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -102,7 +103,7 @@ def cmd_map(args):
             raise ValueError("--" + chosen[0].replace("_", "-") + " needs Cycles references: add --reference cycles")
         track_run.run_map_live(args.setup, args.frames, args.out, save_blend=args.save_blend,
                                start=parse_joint_assignments(args.start), register=args.register, smooth=args.smooth,
-                               say=_say)
+                               say=_say, keep_results=False)
         return
     if args.smooth:
         raise ValueError("--smooth is the live engine's motion filter: it needs --reference native")
@@ -121,7 +122,7 @@ def cmd_follow(args):
     from . import live
 
     live.follow(args.setup, args.source, args.out, rate=args.rate, duration=args.duration,
-                start=parse_joint_assignments(args.start), smooth=not args.no_smooth, say=_say)
+                start=parse_joint_assignments(args.start), smooth=not args.no_smooth, say=_say, keep_results=False)
 
 
 def _parser_defaults(command):
@@ -489,6 +490,7 @@ def main(argv=None):
             if block.users == 0:
                 store.remove(block)
     try:
+        check_arguments(args)
         args.run(args)
     except ValueError as error:  # bad input: say what was wrong, no traceback
         print(f"semtwin: error: {error}", file=sys.stderr, flush=True)

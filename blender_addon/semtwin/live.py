@@ -38,15 +38,17 @@ def open_engine(setup, start=None, rate=None, lossless=False, smooth=True):
 
 
 def follow(setup_path, source, out_csv, rate=None, duration=None, start=None, smooth=True, lossless=False,
-           on_result=None, say=print, progress=True):
+           on_result=None, say=print, progress=True, keep_results=True):
     """Follows `source` (a device, /dev/videoN, a video, an image folder or a pipeline) and writes
     every mapped frame to out_csv. Stops at the source's end or after `duration` seconds. Returns
-    (results, stats). Bad sources raise ValueError before anything is written."""
+    (results, stats). Bad sources raise ValueError before anything is written. keep_results=False
+    for a whole shift: each result is some kB, so the list is left empty (the CSV has them all)."""
     if duration is not None and not duration > 0:
         raise ValueError(f"duration {duration!r}: must be a positive number of seconds")
     setup = _native.load_setup(setup_path)
     replay_rate(rate, setup)
     _native.frame_source_info(source)  # a bad source is refused before the first reference is rendered
+    _native.Kinematics(setup).check(start or {})  # and a bad start before the track is created
     writer = track.TrackWriter(out_csv, _native.Kinematics(setup).joints_moving("marker"))
     try:
         engine = open_engine(setup, start, rate, lossless, smooth)
@@ -55,6 +57,7 @@ def follow(setup_path, source, out_csv, rate=None, duration=None, start=None, sm
         raise
     bar = track.Progress() if progress else None
     results = []
+    tally = track.Tally()
     try:
         engine.start(source)
         began = time.perf_counter()
@@ -62,11 +65,13 @@ def follow(setup_path, source, out_csv, rate=None, duration=None, start=None, sm
             done = not engine.running
             for r in engine.drain():
                 writer.write(r["frame"], r)
-                results.append(r)
+                tally.add(r)
+                if keep_results:
+                    results.append(r)
                 if on_result:
                     on_result(r)
                 if bar:
-                    bar.update(len(results), r["status"])
+                    bar.update(tally.frames, r["status"])
             if done or (duration is not None and time.perf_counter() - began >= duration):
                 break
             time.sleep(0.01)
@@ -74,19 +79,23 @@ def follow(setup_path, source, out_csv, rate=None, duration=None, start=None, sm
         engine.stop()
         for r in engine.drain():
             writer.write(r["frame"], r)
-            results.append(r)
+            tally.add(r)
+            if keep_results:
+                results.append(r)
         writer.close()
         if bar:
             bar.close()
     stats = engine.stats()
     if stats["source_error"]:
         say(f"source: {stats['source_error']}")
-    say(summary(results, stats))
+    say(summary(tally, stats))
     say(f"track: {os.path.abspath(out_csv)}")
     return results, stats
 
 
-def summary(results, stats):
-    return (track.summary_line(results) + f"; {stats['received']} received, {stats['dropped']} dropped, "
+def summary(tally, stats):
+    """The closing line: a track.Tally of the results (or the results themselves) and the engine's stats."""
+    line = tally.line() if isinstance(tally, track.Tally) else track.summary_line(tally)
+    return (line + f"; {stats['received']} received, {stats['dropped']} dropped, "
             f"{stats['references']} references rendered natively, latency p50 {stats['latency_p50_ms']:.1f} ms, "
             f"p99 {stats['latency_p99_ms']:.1f} ms")

@@ -138,12 +138,31 @@ def lost_result(message):
 
 
 def summary_line(results):
-    n = len(results)
-    counts = {s: sum(1 for r in results if r["status"] == s) for s in ("tracked", "low_confidence", "lost")}
-    mapped = [r["reprojection_px"] for r in results if r["status"] != "lost"]
-    mean = f"{np.mean(mapped):.3f} px" if mapped else "n/a"
-    return (f"{n} frames: {counts['tracked']} tracked, {counts['low_confidence']} low-confidence, "
-            f"{counts['lost']} lost; mean reprojection {mean}")
+    tally = Tally()
+    for r in results:
+        tally.add(r)
+    return tally.line()
+
+
+class Tally:
+    """What the summary line says, counted as results go by, so a whole shift needs no list of them."""
+
+    def __init__(self):
+        self.frames = 0
+        self.counts = {"tracked": 0, "low_confidence": 0, "lost": 0}
+        self.reprojection_sum = 0.0
+
+    def add(self, r):
+        self.frames += 1
+        self.counts[r["status"]] = self.counts.get(r["status"], 0) + 1
+        if r["status"] != "lost":
+            self.reprojection_sum += r["reprojection_px"]
+
+    def line(self):
+        mapped = self.frames - self.counts["lost"]
+        mean = f"{self.reprojection_sum / mapped:.3f} px" if mapped else "n/a"
+        return (f"{self.frames} frames: {self.counts['tracked']} tracked, {self.counts['low_confidence']} "
+                f"low-confidence, {self.counts['lost']} lost; mean reprojection {mean}")
 
 
 def map_frames(mapper, source, on_result=None, render=None, max_renders=2, average=1, setup=None, settled_takes=0):

@@ -92,10 +92,12 @@ def _drift(kin, a, b):
     return np.linalg.norm(pa[:3, 3] - pb[:3, 3]), angle
 
 
-def run_map_live(setup_path, source, out_csv, save_blend=None, start=None, register=False, smooth=False, say=print):
+def run_map_live(setup_path, source, out_csv, save_blend=None, start=None, register=False, smooth=False, say=print,
+                 keep_results=True):
     """`semtwin map` on the live engine: every frame mapped in order (lossless), references
     rendered natively where the twin has moved (no Cycles), the rig written and keyframed as
-    run_map does. smooth: the motion filter, taking the frames as the camera's rate delivers them."""
+    run_map does. smooth: the motion filter, taking the frames as the camera's rate delivers them.
+    keep_results=False returns no list (long runs: the CSV holds every frame)."""
     rig = rig_module.build_rig(setup_path)
     if start:
         rig_module.set_joints(rig, start)
@@ -124,10 +126,10 @@ def run_map_live(setup_path, source, out_csv, save_blend=None, start=None, regis
             say(f"frame {index} ({r['name']}): lost: {r['message']}")
 
     results, stats = live.follow(setup_path, source, out_csv, rate="fast", start=start_joints, smooth=smooth,
-                                 lossless=True, on_result=on_result, say=say)
+                                 lossless=True, on_result=on_result, say=say, keep_results=keep_results)
     if save_blend:
         scene = bpy.context.scene
-        scene.frame_start, scene.frame_end = 1, max(1, len(results))
+        scene.frame_start, scene.frame_end = 1, max(1, stats["mapped"])
         bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(save_blend), check_existing=False)
         say(f"scene with keyframes: {os.path.abspath(save_blend)}")
     return results

@@ -287,9 +287,10 @@ def build_rig(setup_path, scene=None):
     """Builds the rigged chamber of a set-up file into `scene` (replacing an earlier rig) and
     returns the rig root. The joints start at home."""
     scene = scene or bpy.context.scene
+    # Validated first: a missing or non-UTF-8 file is then a ValueError naming it, not a traceback.
+    setup = _native.load_setup(setup_path)  # validates; ValueError names the bad field
     with open(setup_path, encoding="utf-8") as f:
         text = f.read()
-    setup = _native.load_setup(setup_path)  # validates; ValueError names the bad field
     clear(scene)
     _configure_units(scene)
     collection = bpy.data.collections.new(COLLECTION)

@@ -312,3 +312,16 @@ def test_a_negative_replay_rate_means_the_recordings_own_rate():
     # The options are checked before the start (whose refusal costs no reference render).
     with pytest.raises(ValueError, match=r"stage\.x"):
         semtwin.LiveEngine(SETUP, {"stage.x": 99.0}, replay_rate_hz=live.replay_rate("source", SETUP))
+
+
+def test_broken_links_in_a_frame_folder_are_frames_that_say_why(tmp_path):
+    # Regression (found by the soak): entries that were not regular files were skipped silently,
+    # so a folder of 10 000 frames gave 9 000 rows and no word about the rest.
+    os.symlink(os.path.join(REPLAY, "frame_0000.png"), tmp_path / "a.png")
+    os.symlink(tmp_path / "gone.png", tmp_path / "b.png")
+    (tmp_path / "c.png").mkdir()  # a folder named like an image is no frame
+    assert semtwin._native.frame_source_info(str(tmp_path))["count"] == 2
+    results, stats = live.follow(REFERENCE, str(tmp_path), str(tmp_path / "track.csv"), rate="fast", lossless=True,
+                                 progress=False, say=lambda *a: None)
+    assert [r["name"] for r in results] == ["a.png", "b.png"]
+    assert results[1]["status"] == "lost" and "b.png" in results[1]["message"], results[1]["message"]

@@ -147,8 +147,12 @@ std::unique_ptr<FrameSource> open_frame_source(const std::string& spec) {
   std::error_code ec;
   if (fs::is_directory(spec, ec)) {
     std::vector<fs::path> files;
-    for (const auto& entry : fs::directory_iterator(spec, ec))
-      if (entry.is_regular_file() && is_image_path(entry.path())) files.push_back(entry.path());
+    // Every image-named entry but a folder is a frame: one that cannot be read (a broken link, a
+    // file vanished) comes back as an unreadable frame saying why, never silently skipped.
+    for (const auto& entry : fs::directory_iterator(spec, ec)) {
+      std::error_code kind_error;
+      if (is_image_path(entry.path()) && !entry.is_directory(kind_error)) files.push_back(entry.path());
+    }
     if (files.empty()) throw InvalidInput("frame source '" + spec + "': the folder holds no images (png, tif, jpg, bmp, pgm, ppm, exr)");
     std::sort(files.begin(), files.end());
     return std::make_unique<ImageFiles>(std::move(files), SourceKind::image_folder);

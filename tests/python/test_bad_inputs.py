@@ -113,13 +113,17 @@ def test_setup_files(tmp_path):
         semtwin.load_setup(None)
 
 
-def test_error_messages_holding_bytes_that_are_not_utf8_still_reach_python():
+def test_error_messages_holding_bytes_that_are_not_utf8_still_reach_python(tmp_path):
     # The parser quotes the bytes it stopped at: those must not turn the ValueError into a
-    # UnicodeDecodeError on the way to Python.
-    with pytest.raises(ValueError, match=r"not valid JSON"):
-        semtwin.parse_setup('{"name": \udcff}'.encode("utf-8", "surrogateescape").decode("latin-1"), ".", "x.json")
-    with pytest.raises(ValueError, match=r"not valid JSON"):
-        semtwin.parse_setup("\u00ff\u00fe", ".", "x.json")
+    # UnicodeDecodeError on the way to Python (regression: they did).
+    for name, data in [("ff.json", b'{"name": \xff\xfe}'), ("cut.json", b'{"name": "\xe2\x82'),
+                       ("latin1.json", '{"name": "Caf\u00e9", "x": }'.encode("latin-1"))]:
+        path = tmp_path / name
+        path.write_bytes(data)
+        with pytest.raises(ValueError, match=name + r": not valid JSON") as refused:
+            semtwin.load_setup(str(path))
+        if name == "ff.json":  # the quoted byte 0xFF arrives as U+FFFD
+            assert "\ufffd" in str(refused.value)
 
 
 # ---- joints: names and values -----------------------------------------------------------------------

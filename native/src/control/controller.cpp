@@ -114,6 +114,18 @@ void Controller::reset_emergency() {
   set_phase("idle", "emergency stop cleared");
 }
 
+Measurement Controller::ring_down_and_measure(ControlResult& r) {
+  // Let the stage ring down, then map still frames (an emergency stop cuts it short).
+  for (int k = 0; k < options_.settle_delay_frames; ++k) {
+    actuators_.wait_s(eyes_.frame_period_s());
+    ++r.frames;
+  }
+  const Measurement m = eyes_.settled(options_.settle_frames, &emergency_);
+  if (emergency_) actuators_.emergency_stop();
+  else r.frames += m.frames;
+  return m;
+}
+
 void Controller::halt(ControlResult& r, const std::string& why) {
   log_.write(actuators_.now_s(), "stop", "", why);
   try {
@@ -339,17 +351,11 @@ ControlResult Controller::go_to(const Configuration& setpoint_in) {
           r.time_s = actuators_.now_s() - t0;
           return finish(r, ControlStatus::stopped, interrupted);
         }
-        for (int k = 0; k < options_.settle_delay_frames; ++k) {
-          actuators_.wait_s(eyes_.frame_period_s());
-          ++r.frames;
-        }
-        const Measurement m = eyes_.settled(options_.settle_frames, &emergency_);
+        const Measurement m = ring_down_and_measure(r);
         if (emergency_) {
-          actuators_.emergency_stop();
           r.time_s = actuators_.now_s() - t0;
           return finish(r, ControlStatus::stopped, "emergency stop");
         }
-        r.frames += m.frames;
         log_.write(actuators_.now_s(), "measure", "", std::string(mapping::to_string(m.status)) + " at rest after the stop" +
                                                      (m.message.empty() ? "" : " (" + m.message + ")") + " " +
                                                      joints_text(tree_, m.joints, eyes_.measured_joints()));
@@ -370,17 +376,11 @@ ControlResult Controller::go_to(const Configuration& setpoint_in) {
       }
       // At rest: let it ring down, then map still frames.
       set_phase("settling");
-      for (int k = 0; k < options_.settle_delay_frames; ++k) {
-        actuators_.wait_s(eyes_.frame_period_s());
-        ++r.frames;
+      const Measurement m = ring_down_and_measure(r);
+      if (emergency_) {
+        r.time_s = actuators_.now_s() - t0;
+        return finish(r, ControlStatus::stopped, "emergency stop");
       }
-      const Measurement m = eyes_.settled(options_.settle_frames, &emergency_);
-        if (emergency_) {
-          actuators_.emergency_stop();
-          r.time_s = actuators_.now_s() - t0;
-          return finish(r, ControlStatus::stopped, "emergency stop");
-        }
-      r.frames += m.frames;
       log_.write(actuators_.now_s(), "measure", "", std::string(mapping::to_string(m.status)) + " (" +
                                                    std::to_string(m.averaged) + " frames averaged)" +
                                                    (m.message.empty() ? "" : " (" + m.message + ")") + " " +

@@ -120,6 +120,7 @@ class Controller {
   std::string pair_names(int a, int b) const;
   // Stops every axis and lets frames pass until nothing moves; true when it stopped in time.
   void halt(ControlResult& r, const std::string& why);
+  Measurement ring_down_and_measure(ControlResult& r);
 
   Setup setup_;
   KinematicTree tree_;

@@ -84,6 +84,7 @@ py::dict result_dict(const KinematicTree& tree, const mapping::FrameResult& r) {
   d["photometric_message"] = r.photometric_message;
   d["frame_blur_px"] = r.frame_blur_px;
   d["frame_blur_anisotropy_px2"] = r.frame_blur_anisotropy_px2;
+  d["frame_response_exponent"] = r.frame_response_exponent;
   d["roi"] = py::make_tuple(r.roi.x, r.roi.y, r.roi.width, r.roi.height);
   d["frame_px"] = rows_of(r.frame_px);
   d["marker_xyz"] = rows_of(r.marker_xyz);

@@ -12,7 +12,9 @@ from semtwin.blender import track_run
 
 from conftest import REFERENCE
 
-FRAMES = 10
+# Six frames (of the 100): every joint moves from the first, and the pair of mappings below,
+# one waiting on a Cycles reference per frame, costs most of this suite's time.
+FRAMES = 6
 
 
 def test_a_trajectory_through_every_stage_joint_is_followed(tmp_path):

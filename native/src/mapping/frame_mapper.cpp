@@ -93,7 +93,7 @@ geometry::Pose FrameMapper::kinematic_pose(const Configuration& q) const {
 
 FrameMapper::State FrameMapper::state() const {
   return {joints_, pose_, radius_px_, lost_streak_, previous_, measured_, jump_candidate_, jump_votes_,
-          blur_px_, blur_anisotropy_px2_};
+          blur_px_, blur_anisotropy_px2_, response_exponent_};
 }
 
 void FrameMapper::restore(const State& s) {
@@ -107,6 +107,7 @@ void FrameMapper::restore(const State& s) {
   jump_votes_ = s.jump_votes;
   blur_px_ = s.blur_px;
   blur_anisotropy_px2_ = s.blur_anisotropy_px2;
+  response_exponent_ = s.response_exponent;
 }
 
 std::vector<Eigen::Vector2d> FrameMapper::predicted_outline() const {
@@ -398,8 +399,24 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
       photometric.initial_blur_px = blur_px_;
       photometric.initial_anisotropy_px2 = blur_anisotropy_px2_;
     }
-    const PhotometricAlignment dense = align_marker_surface(map_.surface, frame, camera_, refined.pose, photometric);
+    photometric.initial_response_exponent = response_exponent_;
+    // The exponent is the camera's: fitted on every frame until the estimate has settled, then on
+    // one frame in response_refit_every (each fit costs ~50 % more iterations), held on the others.
+    photometric.response_exponent = photometric.response_exponent &&
+                                    (response_fits_ < options_.response_learning_frames ||
+                                     frames_since_response_fit_ + 1 >= options_.response_refit_every);
+    PhotometricAlignment dense = align_marker_surface(map_.surface, frame, camera_, refined.pose, photometric);
+    // A curve far from the camera's took up something else (faces that look different from a far
+    // render), or the fit did not settle with it free: the frame is aligned again with the
+    // camera's curve held.
+    if (photometric.response_exponent &&
+        (!dense.ok || std::abs(dense.response_exponent - response_exponent_) > options_.response_stray)) {
+      photometric.response_exponent = false;
+      dense = align_marker_surface(map_.surface, frame, camera_, refined.pose, photometric);
+    }
     if (dense.ok) {
+      r.frame_response_exponent = dense.response_exponent;
+      r.response_fitted = photometric.response_exponent;
       r.camera_from_marker = refined.pose = dense.pose;
       r.covariance = dense.covariance;
       r.surface_pixels = dense.pixels;
@@ -477,6 +494,15 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
   if (r.surface_pixels > 0) {
     blur_px_ = r.frame_blur_px;
     blur_anisotropy_px2_ = r.frame_blur_anisotropy_px2;
+    if (r.response_fitted) {
+      // A running mean over the first fits, then a moving one (the camera may warm up).
+      const double share = std::max(options_.response_learning, 1.0 / (response_fits_ + 1));
+      response_exponent_ += share * (r.frame_response_exponent - response_exponent_);
+      ++response_fits_;
+      frames_since_response_fit_ = 0;
+    } else {
+      ++frames_since_response_fit_;
+    }
   }
   previous_ = {};
   previous_.features.descriptors.resize(static_cast<Eigen::Index>(alive.size()), current.descriptors.cols());

@@ -74,6 +74,12 @@ struct MapperOptions {
   // settles within max_shift_px of the corners' pose.
   bool photometric = true;
   PhotometricOptions photometric_alignment;
+  // The photometric step's exponent: how far a frame's may stray from the camera's before it is
+  // held there, and the share of each frame's that the camera's estimate takes in.
+  double response_stray = 0.35;
+  double response_learning = 0.2;
+  int response_learning_frames = 10;  // fitted on every frame until this many fits...
+  int response_refit_every = 10;      // ...then on one frame in this many
 };
 
 struct FrameResult {
@@ -94,6 +100,8 @@ struct FrameResult {
   std::string photometric_message;       // why it was not used, when it was tried
   double frame_blur_px = 0;              // the photometric step's blur of the frame over the render's
   double frame_blur_anisotropy_px2 = 0;  // and its anisotropy, (var_x - var_y) / 2
+  double frame_response_exponent = 1;    // the power that undid the camera's curve beyond the set-up's
+  bool response_fitted = false;          // that power was fitted on this frame (not held)
   Region roi;
   // For debugging images: every correspondence considered (frame pixel, marker mm, plane, source:
   // 0 map, 1 previous frame) and the stage at which each was dropped (0 kept to the end,
@@ -159,6 +167,10 @@ class FrameMapper {
   // The camera's blur as the last good frame's photometric step found it (sigma < 0: none yet):
   // the optics' and electronics' property, so the next frame starts there (fewer iterations).
   double blur_px_ = -1, blur_anisotropy_px2_ = 0;
+  // The camera's response beyond the set-up's, learnt from the frames' photometric steps (a
+  // running mean): the prior and start of the next frame's. Kept through reset (the camera's).
+  double response_exponent_ = 1;
+  int response_fits_ = 0, frames_since_response_fit_ = 0;
 
  public:
   struct State {
@@ -171,6 +183,7 @@ class FrameMapper {
     std::optional<geometry::Pose> jump_candidate;
     int jump_votes = 0;
     double blur_px = -1, blur_anisotropy_px2 = 0;
+    double response_exponent = 1;
   };
 };
 

@@ -20,6 +20,13 @@ constexpr double kPi = 3.14159265358979323846;
 // A group's share of a pixel below this (linear radiance) is left out of the model: the far tail
 // of the smoothing, which would only cost time.
 constexpr float kNegligible = 1e-5f;
+// The frame's response correction is fitted as an exponent within 1 -+ this (down to a linear
+// camera read through the set-up's gamma 0.45); values below kDarkest are taken as that (the
+// logarithm's floor).
+constexpr double kMaxResponse = 0.6;
+constexpr double kMaxResponseStep = 0.05;
+constexpr double kResponseTolerance = 3e-3;  // a fifth of one frame's scatter in the exponent
+constexpr float kDarkest = 1e-6f;
 
 // The measured pixel of a camera-frame point (distortion applied), nullopt-like via z <= 0.
 Eigen::Vector2d project(const geometry::Camera& camera, const Eigen::Vector3d& c) {
@@ -94,6 +101,27 @@ cv::Mat smoothed(const cv::Mat& linear, double sigma) {
   cv::Mat out;
   cv::GaussianBlur(linear, out, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
   return out;
+}
+
+// The frame's values raised to 1 + e, then smoothed, and the derivative of that in e: the response
+// is corrected pixel by pixel before any smoothing, as the camera bent each pixel's radiance after
+// its optics blurred it (bending the smoothed picture instead would bend the edges' profiles the
+// wrong way round, and read that as depth). Not rescaled (Box and Cox's geometric mean): that
+// seeks the power that makes the noise even, which for shot noise is not the camera's curve.
+void corrected_frame(const cv::Mat& linear, double e, double sigma, cv::Mat& image, cv::Mat& slope) {
+  cv::Mat corrected(linear.size(), CV_32F), derivative(linear.size(), CV_32F);
+  for (int y = 0; y < linear.rows; ++y) {
+    const float* v = linear.ptr<float>(y);
+    float* c = corrected.ptr<float>(y);
+    float* d = derivative.ptr<float>(y);
+    for (int x = 0; x < linear.cols; ++x) {
+      const float value = std::max(v[x], kDarkest), log_value = std::log(value);
+      c[x] = e == 0 ? value : std::exp(static_cast<float>(1 + e) * log_value);
+      d[x] = c[x] * log_value;
+    }
+  }
+  image = smoothed(corrected, sigma);
+  slope = smoothed(derivative, sigma);
 }
 
 }  // namespace
@@ -260,7 +288,20 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
     out.message = "the marker is out of the frame";
     return out;
   }
-  const cv::Mat image = smoothed(linearised(frame, options.frame_response, rx0, ry0, rx1, ry1), surface.smoothing_sigma_px);
+  const cv::Mat frame_linear = linearised(frame, options.frame_response, rx0, ry0, rx1, ry1);
+  // The response's exponent beyond the set-up's (the frame's values to the power 1 + response):
+  // a wrong gamma leaves the faces' levels to their gains but bends every edge's profile, and
+  // bent profiles move the bright cubes' edges in or out together, a change of scale, i.e. of
+  // depth (gamma 0.5 where the set-up says 0.45: 0.06 mm along the line of sight).
+  const double prior_response = std::clamp(options.initial_response_exponent - 1, -kMaxResponse, kMaxResponse);
+  double response = prior_response;
+  // A flat frame (black, covered) has no curve to read; it is refused below for its lack of the marker.
+  cv::Scalar frame_mean, frame_spread;
+  cv::meanStdDev(frame_linear, frame_mean, frame_spread);
+  const bool fit_response = options.response_exponent && frame_spread[0] > 1e-4 && options.response_prior_sigma > 0;
+  cv::Mat image, image_slope;
+  if (fit_response || response != 0) corrected_frame(frame_linear, response, surface.smoothing_sigma_px, image, image_slope);
+  else image = smoothed(frame_linear, surface.smoothing_sigma_px);
 
   double variance = std::clamp(options.initial_blur_px * options.initial_blur_px, 0.0, max_variance);
   const double max_anisotropy = anisotropic ? std::max(options.max_anisotropy_px2, 0.0) : 0.0;
@@ -300,7 +341,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   // kSlopeScalePx):  offset + (1 + slope_x xi + slope_y eta + falloff rho^2) S,
   // S = sum_g gain_g C_g. The fall-off is vignetting's leading term: about the image's centre, a
   // marker there sees no slope, only a curvature, which reads as a change of scale just the same.
-  constexpr int kBlur = 6, kAnisotropy = 7, kOffset = 8, kSlopeX = 9, kSlopeY = 10, kFalloff = 11;
+  constexpr int kBlur = 6, kAnisotropy = 7, kOffset = 8, kSlopeX = 9, kSlopeY = 10, kFalloff = 11, kResponse = 12;
   constexpr int kDense = kPhotometricDense;
   constexpr double kSlopeScalePx = 100;
   const Eigen::Vector2d centre(0.5 * (ux0 + ux1), 0.5 * (uy0 + uy1));
@@ -366,6 +407,8 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       for (int e = components.first(i); e < components.first(i + 1); ++e) component[e] *= spread;
       blur_slope *= spread;
       anisotropy_slope *= spread;
+      float response_slope = 0;
+      if (fit_response) sample(image_slope, x, y, response_slope);
       PixelLinearisation& row = rows[i];
       row.residual = f - model;
       brightness[i] = model;
@@ -389,6 +432,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
       j[kSlopeX] = -across[i].x() * shade;
       j[kSlopeY] = -across[i].y() * shade;
       j[kFalloff] = -radial[i] * shade;
+      j[kResponse] = response_slope;
       used[i] = 1;
       ++count;
     }
@@ -423,6 +467,12 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
     }
     // The gain's slopes and fall-off are pulled weakly to zero, so that a marker too small or
     // too flat to show them leaves them there.
+    if (fit_response) {
+      // The prior, in the residuals' own units.
+      const double weight = sigma * sigma / (options.response_prior_sigma * options.response_prior_sigma);
+      normal(kResponse, kResponse) += weight;
+      gradient(kResponse) += weight * (response - prior_response);
+    }
     for (int index : {kSlopeX, kSlopeY, kFalloff}) {
       const double damping = 1e-6 * normal.diagonal().head<6>().maxCoeff() + 1e-12;
       normal(index, index) += damping;
@@ -448,13 +498,17 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
     };
     if (!anisotropic) hold(kAnisotropy);
     if (!options.gain_gradient) hold(kSlopeX), hold(kSlopeY), hold(kFalloff);
+    if (!fit_response) hold(kResponse);
     Eigen::VectorXd step = normal.ldlt().solve(-gradient);
     const bool blur_bound = (variance <= 0 && step(kBlur) < 0) || (variance >= max_variance && step(kBlur) > 0);
     const bool anisotropy_bound = (anisotropy <= -max_anisotropy && step(kAnisotropy) < 0) ||
                                   (anisotropy >= max_anisotropy && step(kAnisotropy) > 0);
-    if (blur_bound || anisotropy_bound) {
+    const bool response_bound = (response <= -kMaxResponse && step(kResponse) < 0) ||
+                                (response >= kMaxResponse && step(kResponse) > 0);
+    if (blur_bound || anisotropy_bound || response_bound) {
       if (blur_bound) hold(kBlur);
       if (anisotropy_bound) hold(kAnisotropy);
+      if (response_bound) hold(kResponse);
       step = normal.ldlt().solve(-gradient);
     }
     if (!step.allFinite()) {
@@ -475,9 +529,18 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
     slope_x += step(kSlopeX);
     slope_y += step(kSlopeY);
     falloff += step(kFalloff);
+    // The exponent changes the frame itself, and Gauss-Newton's curvature leaves out how the
+    // frame's noise changes with it: on noisy frames long steps swung between the bounds. Kept
+    // short; on far noisier frames than a camera's it may still not settle, and the mapper then
+    // aligns them with the camera's exponent held.
+    const double response_step = std::clamp(step(kResponse), -kMaxResponseStep, kMaxResponseStep);
+    const double next_response = std::clamp(response + response_step, -kMaxResponse, kMaxResponse);
     gain += step.tail(groups);
     converged = moved < options.tolerance_px && std::abs(next_variance - variance) < 1e-3 &&
-                std::abs(next_anisotropy - anisotropy) < 1e-3;
+                std::abs(next_anisotropy - anisotropy) < 1e-3 && std::abs(next_response - response) < kResponseTolerance;
+    if (fit_response && next_response != response)
+      corrected_frame(frame_linear, next_response, surface.smoothing_sigma_px, image, image_slope);
+    response = next_response;
     variance = next_variance;
     anisotropy = next_anisotropy;
   }
@@ -537,6 +600,7 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   out.offset = offset;
   out.gain_slope = Eigen::Vector2d(slope_x, slope_y);
   out.gain_falloff = falloff;
+  out.response_exponent = 1 + response;
   out.ok = true;
   return out;
 }

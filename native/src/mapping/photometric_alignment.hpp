@@ -85,6 +85,15 @@ struct PhotometricOptions {
   // principal point (vignetting). Left out, either reads as a change of scale, i.e. of depth:
   // the IR camera model's 25 % at the corners moved the reference marker 6 um.
   bool gain_gradient = true;
+  // The camera's response beyond frame_response: the linearised frame raised to a power fitted
+  // with the rest (a camera of gamma 0.5 read through the set-up's 0.45 needs 0.9). Left out, a
+  // wrong gamma reads as depth (0.06 mm at 0.5 and 0.15 mm at 0.38 along the line of sight).
+  bool response_exponent = true;
+  // Where the exponent starts, and is held when not fitted: the camera's, as far as it is known.
+  double initial_response_exponent = 1;
+  // A prior on the exponent about its start (1 sigma): a frame whose render was taken far from its
+  // pose must not bend the curve to make up for faces that look different.
+  double response_prior_sigma = 0.1;
   // Each pixel weighted by the residual's spread at its brightness (mapping/noise_bands.hpp) rather
   // than one noise level for all; bands = 1 for the unweighted fit.
   NoiseBandsOptions noise_bands;
@@ -101,6 +110,7 @@ struct PhotometricAlignment {
   double rms = 0;       // residual RMS, linear radiance (0..1)
   double gain = 1, offset = 0;  // the brightest group's gain; the offset
   Eigen::Vector2d gain_slope = Eigen::Vector2d::Zero();  // relative gain change per 100 px in x, y
+  double response_exponent = 1;  // the power the linearised frame was raised to (1: the set-up's curve)
   double gain_falloff = 0;  // relative gain change per (100 px)^2 of squared distance from the principal point
   double blur_px = 0;   // the frame's blur over the render's (Gaussian sigma)
   double anisotropy_px2 = 0;  // (var_x - var_y) / 2 of that blur, px^2

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
@@ -34,11 +36,11 @@ struct Scene {
     return sample_marker_surface(testing::to_gray(d.image), std::vector<std::uint8_t>(d.mask.datastart, d.mask.dataend),
                                  marker, camera, reference, options);
   }
-  // What a camera with more blur, another gain and black level and a gamma of 0.45 records.
+  // What a camera with more blur, another gain and black level and a gamma (0.45 unless said) records.
   // blur_y < 0: as blur (isotropic); else the blur across the lines differs from along them.
   // gain_per_100px: the gain grows by this share every 100 px to the right (vignetting's slope).
   GrayImage capture(const geometry::Pose& pose, double blur, double noise, unsigned seed = 3,
-                    double blur_y = -1, double gain_per_100px = 0) const {
+                    double blur_y = -1, double gain_per_100px = 0, double gamma = 0.45) const {
     cv::Mat linear = draw(pose).image / 255.0;
     if (blur > 0) cv::GaussianBlur(linear, linear, cv::Size(0, 0), blur, blur_y < 0 ? blur : blur_y);
     linear = 0.8 * linear + 0.03;
@@ -49,7 +51,7 @@ struct Scene {
     cv::RNG rng(seed);
     rng.fill(noisy, cv::RNG::NORMAL, 0, noise);
     cv::Mat encoded;
-    cv::pow(cv::max(linear, 0.0), 0.45, encoded);
+    cv::pow(cv::max(linear, 0.0), gamma, encoded);
     encoded = cv::min(cv::max((encoded + noisy) * 255.0, 0.0), 255.0);
     cv::Mat quantised;  // 8 bits, as the camera's digitiser gives
     encoded.convertTo(quantised, CV_8U);
@@ -143,6 +145,7 @@ TEST(PhotometricAlignment, ModelsAGainThatChangesAcrossTheFrame) {
   // with brightness) is weighed down too, and this test is of the brightness model alone.
   PhotometricOptions full = gamma_camera();
   full.noise_bands.bands = 1;
+  full.response_exponent = false;
   PhotometricOptions faces_only = full;
   faces_only.gain_gradient = false;
   const PhotometricAlignment with = align_marker_surface(surface, frame, s.camera, s.reference, full);
@@ -160,15 +163,50 @@ TEST(PhotometricAlignment, ModelsAGainThatChangesAcrossTheFrame) {
   EXPECT_LT(depth_with, 0.06);  // the drawing's own limit, as above
 }
 
+TEST(PhotometricAlignment, ACameraWhoseGammaIsNotTheSetUpsStillGivesTheDepth) {
+  // The set-up says 0.45; the cameras record with 0.35 .. 0.6. Read through the wrong curve, every
+  // edge's profile is bent, and the bright cubes' edges move in or out together: depth.
+  const Scene s;
+  const MarkerSurface surface = s.surface();
+  const geometry::Pose truth = s.moved(0.05, 0.1);
+  PhotometricOptions fixed = gamma_camera();
+  fixed.response_exponent = false;
+  std::vector<double> depth_with, depth_without;
+  for (const double gamma : {0.35, 0.45, 0.6}) {
+    const GrayImage frame = s.capture(truth, 0.7, 0.002, 3, -1, 0, gamma);
+    const PhotometricAlignment with = align_marker_surface(surface, frame, s.camera, s.reference, gamma_camera());
+    const PhotometricAlignment without = align_marker_surface(surface, frame, s.camera, s.reference, fixed);
+    ASSERT_TRUE(with.ok) << with.message;
+    ASSERT_TRUE(without.ok) << without.message;
+    EXPECT_EQ(without.response_exponent, 1.0);
+    // The frame's values read through a curve 0.45 / gamma too steep, undone by about that power.
+    EXPECT_NEAR(with.response_exponent, 0.45 / gamma, 0.1) << "gamma " << gamma;
+    depth_with.push_back(with.pose.t.z() - truth.t.z());
+    depth_without.push_back(without.pose.t.z() - truth.t.z());
+    std::printf("gamma %.2f: depth error with the exponent %+.1f um (exponent %.3f), without %+.1f um\n", gamma,
+                1000 * depth_with.back(), with.response_exponent, 1000 * depth_without.back());
+    EXPECT_LT(std::abs(depth_with.back()), 0.06);  // the drawing's own limit, as above
+    EXPECT_LT((with.pose.t - truth.t).head<2>().norm(), 0.003);
+  }
+  // What matters is that the depth no longer depends on the camera's curve.
+  auto range = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()) - *std::min_element(v.begin(), v.end()); };
+  EXPECT_LT(range(depth_with), 0.015);
+  EXPECT_GT(range(depth_without), 3 * range(depth_with));
+}
+
 TEST(PhotometricAlignment, NoisierFramesScatterAsTheCovarianceSays) {
   const Scene s;
   const MarkerSurface surface = s.surface();
   const geometry::Pose truth = s.moved(0.2, 0.3);
   double sum_sq = 0, predicted = 0;
   const int trials = 8;
+  // Seven times a camera's noise, on the encoded values: the response's exponent does not settle
+  // there (the mapper holds it at the camera's then), and this test is of the covariance.
+  PhotometricOptions options = gamma_camera();
+  options.response_exponent = false;
   for (int k = 0; k < trials; ++k) {
     const PhotometricAlignment a = align_marker_surface(surface, s.capture(truth, 0.7, 0.03, 10 + k), s.camera,
-                                                        s.reference, gamma_camera());
+                                                        s.reference, options);
     ASSERT_TRUE(a.ok) << a.message;
     sum_sq += (a.pose.t - truth.t).squaredNorm();
     predicted += a.covariance.bottomRightCorner<3, 3>().trace();

@@ -19,10 +19,10 @@ __attribute__((target_clones("avx2", "default"))) void add_pixels(PhotometricNor
     const double* __restrict j = pixels[i].jacobian;
     const double r = pixels[i].residual, a = std::abs(r);
     const double weight = a <= huber_k ? 1.0 : huber_k / a;
-    // Whole rows of twelve, so that they vectorise; only the lower triangle is read.
+    // Whole padded rows, so that they vectorise; only the lower triangle is read.
     for (int b = 0; b < kDense; ++b) {
       const double wj = weight * j[b];
-      for (int k = 0; k < 12; ++k) s.dense_[b][k] += wj * j[k];
+      for (int k = 0; k < kPhotometricLanes; ++k) s.dense_[b][k] += wj * j[k];
     }
     const double wr = weight * r;
     for (int k = 0; k < kDense; ++k) s.gradient_[k] += wr * j[k];

@@ -15,14 +15,15 @@
 namespace semtwin::mapping {
 
 // rotation 3, translation 3, blur, anisotropy, offset, the gain's slope across the frame in x and
-// in y, its fall-off from the principal point
-constexpr int kPhotometricDense = 12;
+// in y, its fall-off from the principal point, the response's exponent
+constexpr int kPhotometricDense = 13;
+constexpr int kPhotometricLanes = 16;  // a dense row padded to whole vectors of four
 constexpr int kPhotometricMaxGroups = 16;  // brightness groups: at most 12 face kinds and the rest
 
 // One pixel's linearisation: the residual (frame - model) and its derivatives in the dense
 // parameters, padded with zeros to whole vectors of four.
 struct PixelLinearisation {
-  double jacobian[12];
+  double jacobian[kPhotometricLanes];
   double residual;
 };
 
@@ -49,7 +50,7 @@ class PhotometricNormalEquations {
   static constexpr int kDense = kPhotometricDense, kMaxGroups = kPhotometricMaxGroups;
   friend void add_pixels(PhotometricNormalEquations&, const PixelLinearisation*, const char*, std::size_t,
                          const PixelGroups&, double);
-  double dense_[kDense][12] = {};              // [column][row]: the lower triangle, row >= column
+  double dense_[kDense][kPhotometricLanes] = {};              // [column][row]: the lower triangle, row >= column
   double cross_[kMaxGroups][kDense] = {};      // [gain][dense parameter]
   double gains_[kMaxGroups][kMaxGroups] = {};  // [column][row]
   double gradient_[kDense + kMaxGroups] = {};

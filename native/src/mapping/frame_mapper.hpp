@@ -56,7 +56,10 @@ struct MapperOptions {
   // Below or above these a tracked frame is reported low-confidence.
   int confident_inliers = 15;
   double confident_rms_px = 1.0;
-  double confident_sigma_mm = 0.05;   // largest standard deviation of the marker's position
+  // Largest standard deviation of the marker's position: about three times a good single frame's
+  // at the reference set-up (0.06-0.15 mm, mostly along the line of sight), so that only frames
+  // the photometric step found weak are doubted (at 0.05 every good frame was).
+  double confident_sigma_mm = 0.3;
   double confident_ik_error_mm = 0.05;
   double max_ik_error_mm = 0.5;       // the stage cannot reach the measured pose: lost
   double max_jump_mm = 3.0;           // a larger move in one frame is a jump...

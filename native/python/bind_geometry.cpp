@@ -103,6 +103,9 @@ void bind_geometry(py::module_& m) {
       "Plain normalised DLT (SVD) through all N >= 4 correspondences: 3x3 H with dst ~ H src, "
       "H[2,2] = 1. ValueError for fewer than 4, NaN, repeated, collinear or degenerate points.");
 
+  m.def("rotation_angle_deg", &rotation_angle_deg, py::arg("Ra"), py::arg("Rb"),
+        "The angle (degrees) of the rotation between two 3x3 rotation matrices, Ra^T Rb.");
+
   m.def(
       "find_homography",
       [](const Array& src, const Array& dst, double threshold_px, double confidence, int max_iters,

@@ -84,6 +84,22 @@ void bind_kinematics(py::module_& m) {
           py::arg("joints") = Values{}, py::arg("base") = std::nullopt,
           "The camera's pose, OpenCV camera axes (x right, y down, z forward).")
       .def(
+          "camera_from_frame",
+          [](const KinematicTree& t, const std::string& frame, const Values& v, const std::optional<Values>& base) {
+            return t.camera_from_frame(frame, configuration(t, v, base)).matrix();
+          },
+          py::arg("frame"), py::arg("joints") = Values{}, py::arg("base") = std::nullopt,
+          "A frame's pose in the camera's (4x4, mm; for the marker: camera_from_marker).")
+      .def(
+          "displacement",
+          [](const KinematicTree& t, const std::string& frame, const Values& a, const Values& b) {
+            const KinematicTree::Displacement d =
+                t.displacement(frame, configuration(t, a, std::nullopt), configuration(t, b, std::nullopt));
+            return py::make_tuple(d.mm, d.deg);
+          },
+          py::arg("frame"), py::arg("a"), py::arg("b"),
+          "How far the frame moves from configuration a to b: (mm of its origin, degrees of its turn).")
+      .def(
           "solve_inverse_kinematics",
           [](const KinematicTree& t, const std::string& frame, const Eigen::Matrix4d& target,
              const std::vector<std::string>& joints, const Values& seed, double length_scale_mm, bool quantise) {

@@ -50,7 +50,7 @@ mapping::ReferenceMap reference_from(const Setup& setup, const KinematicTree& tr
                                      const py::object& mask, const Values& joints, double hessian_threshold) {
   const GrayImage gray = to_gray(image);
   const Configuration q = tree.validated(configuration(tree, joints));
-  const Eigen::Isometry3d t = tree.chamber_from_camera(q).inverse() * tree.chamber_from_frame("marker", q);
+  const Eigen::Isometry3d t = tree.camera_from_frame("marker", q);
   mapping::ReferenceMapOptions options;
   options.surf.hessian_threshold = hessian_threshold;
   const auto& d = setup.camera.distortion;
@@ -99,6 +99,14 @@ py::dict result_dict(const KinematicTree& tree, const mapping::FrameResult& r) {
 }
 
 void bind_mapping(py::module_& m) {
+  py::enum_<mapping::Dropped>(m, "Dropped", "The stage that dropped a correspondence (result['dropped_at']).")
+      .value("kept", mapping::Dropped::kept)
+      .value("static_point", mapping::Dropped::static_point)
+      .value("outside_marker", mapping::Dropped::outside_marker)
+      .value("off_plane", mapping::Dropped::off_plane)
+      .value("reprojection", mapping::Dropped::reprojection)
+      .def_property_readonly("description", [](mapping::Dropped d) { return mapping::to_string(d); });
+
   py::class_<mapping::ReferenceMap>(m, "ReferenceMap",
                                     "SURF features of a virtual photograph of the marker, each with its exact 3D "
                                     "position in the marker frame (mm).")

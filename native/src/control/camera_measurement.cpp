@@ -17,7 +17,7 @@ mapping::ReferenceMap reference_at(const render::IrRenderer& renderer, const Kin
                                    const mapping::MarkerModel& marker, const geometry::Camera& camera,
                                    const Configuration& q, double hessian_threshold) {
   const render::IrRender view = renderer.render_marker_box(q);
-  const Eigen::Isometry3d camera_from_marker = tree.chamber_from_camera(q).inverse() * tree.chamber_from_frame("marker", q);
+  const Eigen::Isometry3d camera_from_marker = tree.camera_from_frame("marker", q);
   mapping::ReferenceMapOptions o;
   o.surf.hessian_threshold = hessian_threshold;
   return mapping::build_reference_map(view.image, view.marker_mask, marker, camera,

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "geometry/pose.hpp"
 
 namespace semtwin {
 
@@ -148,6 +149,16 @@ Eigen::Isometry3d KinematicTree::chamber_from_frame(const std::string& frame, co
 
 Eigen::Isometry3d KinematicTree::chamber_from_camera(const Configuration& q) const {
   return chamber_from_body(camera_.body, q) * camera_.body_from_camera;
+}
+
+Eigen::Isometry3d KinematicTree::camera_from_frame(const std::string& frame, const Configuration& q) const {
+  return chamber_from_camera(q).inverse() * chamber_from_frame(frame, q);
+}
+
+KinematicTree::Displacement KinematicTree::displacement(const std::string& frame, const Configuration& a,
+                                                        const Configuration& b) const {
+  const Eigen::Isometry3d pa = chamber_from_frame(frame, a), pb = chamber_from_frame(frame, b);
+  return {(pb.translation() - pa.translation()).norm(), geometry::rotation_angle_deg(pa.linear(), pb.linear())};
 }
 
 std::vector<std::string> KinematicTree::joints_moving(const std::string& frame) const {

@@ -46,6 +46,14 @@ class KinematicTree {
   Eigen::Isometry3d chamber_from_frame(const std::string& frame, const Configuration& q) const;
   // The camera's pose in OpenCV's camera frame (x right, y down, z forward).
   Eigen::Isometry3d chamber_from_camera(const Configuration& q) const;
+  // A frame in the camera's (for the marker: camera_from_marker, what the mapping measures).
+  Eigen::Isometry3d camera_from_frame(const std::string& frame, const Configuration& q) const;
+
+  // How far a frame moves between two configurations: its origin (mm) and its turn (degrees).
+  struct Displacement {
+    double mm, deg;
+  };
+  Displacement displacement(const std::string& frame, const Configuration& a, const Configuration& b) const;
 
   // Names of the movable joints between the chamber and a frame, root first: the joints whose
   // values move it (for the marker: the stage's).

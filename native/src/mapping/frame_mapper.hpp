@@ -21,8 +21,11 @@
 #include "geometry/camera.hpp"
 #include "geometry/estimate_pose.hpp"
 #include "kinematics/kinematic_tree.hpp"
+#include "mapping/correspondences.hpp"
 #include "mapping/guided_matching.hpp"
+#include "mapping/jump_gate.hpp"
 #include "mapping/marker_model.hpp"
+#include "mapping/marker_pose.hpp"
 #include "mapping/patch_alignment.hpp"
 #include "mapping/reference_map.hpp"
 
@@ -96,13 +99,12 @@ struct FrameResult {
   double frame_blur_anisotropy_px2 = 0;  // and its anisotropy, (var_x - var_y) / 2
   Region roi;
   // For debugging images: every correspondence considered (frame pixel, marker mm, plane, source:
-  // 0 map, 1 previous frame) and the stage at which each was dropped (0 kept to the end,
-  // 1 static, 2 outside the marker, 3 off its plane's homography, 4 reprojection).
+  // a CorrespondenceSource) and the stage at which each was dropped (a Dropped: 0 kept to the end).
   Eigen::Matrix2Xd frame_px;
   Eigen::Matrix3Xd marker_xyz;
   std::vector<int> plane, source, dropped_at;
   std::vector<Eigen::Vector2d> predicted_outline;  // empty without a prediction
-  Eigen::Matrix2Xd corner_px;            // aligned corners in the frame, and their marker mm
+  Eigen::Matrix2Xd corner_px;            // aligned corners in the frame (pixels as measured), and their marker mm
   Eigen::Matrix3Xd corner_xyz;
 };
 
@@ -119,15 +121,26 @@ class FrameMapper {
 
   FrameResult process(const GrayImage& frame);
 
-  // The tracking state, so that a frame can be processed again from where it started.
-  struct State;
-  State state() const;
-  void restore(const State& state);
+  // Everything a frame changes, so that a frame can be processed again from where it started.
+  struct State {
+    Configuration joints;                // the last good configuration
+    std::optional<geometry::Pose> pose;  // where the marker is expected: camera_from_marker (none: anywhere)
+    double radius_px = 0;                // how far from its prediction a feature may be
+    int lost_streak = 0;
+    TrackedFeatures previous;            // the last good frame's inliers, for t -> t+1 matching
+    bool measured = false;               // a frame has been mapped since the last reset
+    JumpGate jump;
+    // The camera's blur as the last good frame's photometric step found it (sigma < 0: none yet):
+    // the optics' and electronics' property, so the next frame starts there (fewer iterations).
+    double blur_px = -1, blur_anisotropy_px2 = 0;
+  };
+  State state() const { return state_; }
+  void restore(const State& state) { state_ = state; }
 
   // camera_from_marker as the kinematics put it at a configuration.
   geometry::Pose kinematic_pose(const Configuration& q) const;
 
-  const Configuration& configuration() const { return joints_; }
+  const Configuration& configuration() const { return state_.joints; }
   const std::vector<std::string>& solved_joints() const { return solved_; }
   const KinematicTree& kinematics() const { return tree_; }
   const geometry::Camera& camera() const { return camera_; }
@@ -135,12 +148,18 @@ class FrameMapper {
   const ReferenceMap& reference() const { return map_; }
 
  private:
-  struct Tracked {  // the last good frame's inlier features, with their marker coordinates
-    SurfFeatures features;
-    std::vector<MapPoint> points;
-  };
-  std::vector<Eigen::Vector2d> predicted_outline() const;
+  // The stages of process(), in its order.
+  SurfFeatures detect(const GrayImage& frame, const Region& roi, const Eigen::Matrix2Xd& map_predicted,
+                      const Eigen::Matrix2Xd& previous_predicted) const;
+  std::vector<Match> match(const SurfFeatures& frame, const SurfFeatures& known, const Eigen::Matrix2Xd& predicted) const;
+  void align_photometrically(const GrayImage& frame, const PosePoints& support, geometry::RefinedPose& refined,
+                             FrameResult& r) const;
+  double kinematic_reprojection_px(const Configuration& q, const PosePoints& support) const;
+  FrameResult lose(FrameResult& r, std::string why);
+  void keep_as_previous(const SurfFeatures& frame, const std::vector<Correspondence>& list,
+                        const std::vector<int>& inliers);
 
+  // Fixed by the set-up and the map.
   KinematicTree tree_;
   geometry::Camera camera_;
   int width_, height_;
@@ -148,30 +167,8 @@ class FrameMapper {
   ReferenceMap map_;
   MapperOptions options_;
   std::vector<std::string> solved_;
-  Configuration joints_;
-  std::optional<geometry::Pose> pose_;  // where the marker is expected: camera_from_marker
-  double radius_px_ = 0;                // how far from its prediction a feature may be
-  int lost_streak_ = 0;
-  Tracked previous_;
-  bool measured_ = false;  // a frame has been mapped since the last reset
-  std::optional<geometry::Pose> jump_candidate_;
-  int jump_votes_ = 0;
-  // The camera's blur as the last good frame's photometric step found it (sigma < 0: none yet):
-  // the optics' and electronics' property, so the next frame starts there (fewer iterations).
-  double blur_px_ = -1, blur_anisotropy_px2_ = 0;
-
- public:
-  struct State {
-    Configuration joints;
-    std::optional<geometry::Pose> pose;
-    double radius_px = 0;
-    int lost_streak = 0;
-    Tracked previous;
-    bool measured = false;
-    std::optional<geometry::Pose> jump_candidate;
-    int jump_votes = 0;
-    double blur_px = -1, blur_anisotropy_px2 = 0;
-  };
+  // Changed by every frame.
+  State state_;
 };
 
 }  // namespace semtwin::mapping

@@ -7,35 +7,7 @@
 namespace semtwin::mapping {
 namespace {
 
-const std::string kReference = std::string(SEMTWIN_SOURCE_DIR) + "/scenes/hitachi_s4500.json";
-
-// The drawings hold one encoding for the reference and the frames: the camera's is set to it.
-Setup drawn(Setup setup) {
-  setup.camera.response = ToneResponse::srgb();
-  return setup;
-}
-
-struct Rig {
-  Setup setup = drawn(load_setup(kReference));
-  KinematicTree tree{setup};
-  MarkerModel marker = MarkerModel::from_setup(setup);
-  geometry::Camera camera = geometry::Camera::from_matrix(setup.camera.K());
-
-  geometry::Pose camera_from_marker(const Configuration& q) const {
-    const Eigen::Isometry3d t = tree.chamber_from_camera(q).inverse() * tree.chamber_from_frame("marker", q);
-    return {t.linear(), t.translation()};
-  }
-  testing::Drawing picture(const Configuration& q, double noise, unsigned seed = 1) const {
-    return testing::draw_marker(marker, camera, camera_from_marker(q), setup.camera.width, setup.camera.height, noise,
-                                seed, 8);  // fine enough for the photometric step's sub-pixel accuracy
-  }
-  ReferenceMap map_at(const Configuration& q) const {
-    const testing::Drawing d = picture(q, 0.0);
-    return build_reference_map(testing::to_gray(d.image), std::vector<std::uint8_t>(d.mask.datastart, d.mask.dataend),
-                               marker, camera, camera_from_marker(q));
-  }
-  Configuration at(const std::map<std::string, double>& v) const { return tree.quantised(tree.with(tree.home(), v)); }
-};
+using Rig = testing::DrawnRig;
 
 TEST(ReferenceMap, FeaturesLieOnTheMarkerWithExact3D) {
   const Rig rig;
@@ -117,6 +89,26 @@ TEST(FrameMapper, ASuddenJumpWaitsForConfirmation) {
   EXPECT_TRUE(told);
   ASSERT_NE(r.status, FrameStatus::lost) << r.message;
   EXPECT_NEAR(r.joints[rig.tree.joint_index("stage.x")], 8.0, 0.15);
+}
+
+// The state is all a frame changes: restored, the same frame maps to the same result.
+TEST(FrameMapper, RestoredStateMapsAFrameAgainAlike) {
+  const Rig rig;
+  const Configuration home = rig.tree.home();
+  FrameMapper mapper(rig.setup, rig.map_at(home), home);
+  ASSERT_NE(mapper.process(rig.frame(rig.at({{"stage.x", 12.52}}), 2.0, 1)).status, FrameStatus::lost);
+  const FrameMapper::State saved = mapper.state();
+  const GrayImage next = rig.frame(rig.at({{"stage.x", 12.56}}), 2.0, 2);
+  const FrameResult first = mapper.process(next);
+  ASSERT_NE(first.status, FrameStatus::lost) << first.message;
+  mapper.process(rig.frame(rig.at({{"stage.x", 12.9}}), 2.0, 3));  // moves the state on
+  mapper.restore(saved);
+  const FrameResult again = mapper.process(next);
+  EXPECT_EQ(again.status, first.status);
+  EXPECT_EQ(again.joints, first.joints);
+  EXPECT_EQ(again.inliers, first.inliers);
+  EXPECT_EQ(again.dropped_at, first.dropped_at);
+  EXPECT_EQ(mapper.configuration(), first.joints);
 }
 
 }  // namespace

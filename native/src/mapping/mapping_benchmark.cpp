@@ -10,33 +10,17 @@
 namespace semtwin::mapping {
 namespace {
 
-// The drawings hold one encoding for the reference and the frames: the camera's is set to it.
-Setup drawn_setup() {
-  Setup setup = load_setup(std::string(SEMTWIN_SOURCE_DIR) + "/scenes/hitachi_s4500.json");
-  setup.camera.response = ToneResponse::srgb();
-  return setup;
-}
-
+// The reference set-up as the tests draw it; frames and map at 2 grey levels of noise, drawn on a
+// 4x finer grid.
 struct Scene {
-  Setup setup = drawn_setup();
-  KinematicTree tree{setup};
-  MarkerModel marker = MarkerModel::from_setup(setup);
-  geometry::Camera camera = geometry::Camera::from_matrix(setup.camera.K());
-  geometry::Pose pose(const Configuration& q) const {
-    const Eigen::Isometry3d t = tree.chamber_from_camera(q).inverse() * tree.chamber_from_frame("marker", q);
-    return {t.linear(), t.translation()};
-  }
-  GrayImage frame(const Configuration& q, unsigned seed, cv::Mat* mask = nullptr) const {
-    testing::Drawing d = testing::draw_marker(marker, camera, pose(q), 604, 576, 2.0, seed);
-    if (mask) *mask = d.mask;
-    return testing::to_gray(d.image);
-  }
-  ReferenceMap map() const {
-    cv::Mat mask;
-    const GrayImage image = frame(tree.home(), 99, &mask);
-    return build_reference_map(image, std::vector<std::uint8_t>(mask.datastart, mask.dataend), marker, camera,
-                               pose(tree.home()));
-  }
+  testing::DrawnRig rig;
+  const Setup& setup = rig.setup;
+  const KinematicTree& tree = rig.tree;
+  const MarkerModel& marker = rig.marker;
+  const geometry::Camera& camera = rig.camera;
+  geometry::Pose pose(const Configuration& q) const { return rig.camera_from_marker(q); }
+  GrayImage frame(const Configuration& q, unsigned seed) const { return rig.frame(q, 2.0, seed, 4); }
+  ReferenceMap map() const { return rig.map_at(tree.home(), 2.0, 99, 4); }
 };
 
 const Scene& scene() {

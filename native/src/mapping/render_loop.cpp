@@ -31,10 +31,8 @@ double disparity(const FrameResult& r) {
 
 bool has_settled(const KinematicTree& tree, const Configuration& rendered, const Configuration& estimate,
                  const RenderLoopOptions& options) {
-  const Eigen::Isometry3d a = tree.chamber_from_frame("marker", rendered);
-  const Eigen::Isometry3d b = tree.chamber_from_frame("marker", estimate);
-  return (a.translation() - b.translation()).norm() < options.settled_mm &&
-         geometry::rotation_angle_deg(a.linear(), b.linear()) < options.settled_deg;
+  const KinematicTree::Displacement d = tree.displacement("marker", rendered, estimate);
+  return d.mm < options.settled_mm && d.deg < options.settled_deg;
 }
 
 RenderLoopResult map_with_render_loop(FrameMapper& mapper, const GrayImage& frame, const Renderer& render,

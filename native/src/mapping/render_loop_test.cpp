@@ -10,8 +10,6 @@
 namespace semtwin::mapping {
 namespace {
 
-const std::string kReference = std::string(SEMTWIN_SOURCE_DIR) + "/scenes/hitachi_s4500.json";
-
 // The loop's mechanics on drawn pictures, whose edges step by ~1/8 px: the corners' accuracy is
 // what they can show; the photometric step is tested on its own (photometric_alignment_test) and
 // on Cycles renders (tests/blender/test_mapping.py).
@@ -22,15 +20,12 @@ MapperOptions corners_only() {
 }
 
 TEST(RenderLoop, RendersAtTheEstimateUntilThePoseSettles) {
-  semtwin::Setup setup = load_setup(kReference);
-  setup.camera.response = ToneResponse::srgb();  // the drawings: one encoding for render and frame
-  const KinematicTree tree(setup);
-  const MarkerModel marker = MarkerModel::from_setup(setup);
-  const geometry::Camera camera = geometry::Camera::from_matrix(setup.camera.K());
-  auto pose_at = [&](const Configuration& q) {
-    const Eigen::Isometry3d t = tree.chamber_from_camera(q).inverse() * tree.chamber_from_frame("marker", q);
-    return geometry::Pose{t.linear(), t.translation()};
-  };
+  const testing::DrawnRig rig;  // the drawings: one encoding for render and frame
+  const semtwin::Setup& setup = rig.setup;
+  const KinematicTree& tree = rig.tree;
+  const MarkerModel& marker = rig.marker;
+  const geometry::Camera& camera = rig.camera;
+  auto pose_at = [&](const Configuration& q) { return rig.camera_from_marker(q); };
   const int w = setup.camera.width, h = setup.camera.height;
   const Renderer draw = [&](const Configuration& q, int) {
     const testing::Drawing d = testing::draw_marker(marker, camera, pose_at(q), w, h, 0.0, 1, 8);
@@ -62,15 +57,12 @@ TEST(RenderLoop, RendersAtTheEstimateUntilThePoseSettles) {
 // With the photometric step, passes are judged by its residual (the disparity between frame and
 // render), and the pass against the render at the estimate beats the one against the map at home.
 TEST(RenderLoop, KeepsThePassOfLeastPhotometricDisparity) {
-  semtwin::Setup setup = load_setup(kReference);
-  setup.camera.response = ToneResponse::srgb();
-  const KinematicTree tree(setup);
-  const MarkerModel marker = MarkerModel::from_setup(setup);
-  const geometry::Camera camera = geometry::Camera::from_matrix(setup.camera.K());
-  auto pose_at = [&](const Configuration& q) {
-    const Eigen::Isometry3d t = tree.chamber_from_camera(q).inverse() * tree.chamber_from_frame("marker", q);
-    return geometry::Pose{t.linear(), t.translation()};
-  };
+  const testing::DrawnRig rig;  // the drawings: one encoding for render and frame
+  const semtwin::Setup& setup = rig.setup;
+  const KinematicTree& tree = rig.tree;
+  const MarkerModel& marker = rig.marker;
+  const geometry::Camera& camera = rig.camera;
+  auto pose_at = [&](const Configuration& q) { return rig.camera_from_marker(q); };
   const int w = setup.camera.width, h = setup.camera.height;
   const Renderer draw = [&](const Configuration& q, int) {
     const testing::Drawing d = testing::draw_marker(marker, camera, pose_at(q), w, h, 0.0, 1, 8);
@@ -97,8 +89,7 @@ TEST(RenderLoop, KeepsThePassOfLeastPhotometricDisparity) {
 // Settled means the marker's pose, not just its origin: a tilt step barely moves the origin but
 // turns the faces against the illuminator, so the twin must be rendered again.
 TEST(RenderLoop, SettlesOnTheMarkersPoseNotItsOriginAlone) {
-  semtwin::Setup setup = load_setup(kReference);
-  const KinematicTree tree(setup);
+  const KinematicTree tree(load_setup(std::string(SEMTWIN_SOURCE_DIR) + "/scenes/hitachi_s4500.json"));
   const RenderLoopOptions options;
   const Configuration home = tree.home();
   EXPECT_TRUE(has_settled(tree, home, home, options));
@@ -118,15 +109,12 @@ TEST(RenderLoop, SettlesOnTheMarkersPoseNotItsOriginAlone) {
 // drawn as the twin draws (this tests the loop's bookkeeping, not accuracy): once the estimate is
 // the truth, the render is the frame and the estimate stays.
 TEST(RenderLoop, StopsWhenTheEstimateReturnsToARenderedConfiguration) {
-  semtwin::Setup setup = load_setup(kReference);
-  setup.camera.response = ToneResponse::srgb();
-  const KinematicTree tree(setup);
-  const MarkerModel marker = MarkerModel::from_setup(setup);
-  const geometry::Camera camera = geometry::Camera::from_matrix(setup.camera.K());
-  auto pose_at = [&](const Configuration& q) {
-    const Eigen::Isometry3d t = tree.chamber_from_camera(q).inverse() * tree.chamber_from_frame("marker", q);
-    return geometry::Pose{t.linear(), t.translation()};
-  };
+  const testing::DrawnRig rig;  // the drawings: one encoding for render and frame
+  const semtwin::Setup& setup = rig.setup;
+  const KinematicTree& tree = rig.tree;
+  const MarkerModel& marker = rig.marker;
+  const geometry::Camera& camera = rig.camera;
+  auto pose_at = [&](const Configuration& q) { return rig.camera_from_marker(q); };
   const int w = setup.camera.width, h = setup.camera.height;
   std::vector<Configuration> asked;
   const Renderer draw = [&](const Configuration& q, int) {
@@ -157,15 +145,12 @@ TEST(RenderLoop, StopsWhenTheEstimateReturnsToARenderedConfiguration) {
 // frame matched against their mean: a render's own noise is what the photometric step fits
 // last, so the residual falls and the estimate comes from the refined view.
 TEST(RenderLoop, RefinesTheBestViewWithMoreTakesOfItsNoise) {
-  semtwin::Setup setup = load_setup(kReference);
-  setup.camera.response = ToneResponse::srgb();
-  const KinematicTree tree(setup);
-  const MarkerModel marker = MarkerModel::from_setup(setup);
-  const geometry::Camera camera = geometry::Camera::from_matrix(setup.camera.K());
-  auto pose_at = [&](const Configuration& q) {
-    const Eigen::Isometry3d t = tree.chamber_from_camera(q).inverse() * tree.chamber_from_frame("marker", q);
-    return geometry::Pose{t.linear(), t.translation()};
-  };
+  const testing::DrawnRig rig;  // the drawings: one encoding for render and frame
+  const semtwin::Setup& setup = rig.setup;
+  const KinematicTree& tree = rig.tree;
+  const MarkerModel& marker = rig.marker;
+  const geometry::Camera& camera = rig.camera;
+  auto pose_at = [&](const Configuration& q) { return rig.camera_from_marker(q); };
   const int w = setup.camera.width, h = setup.camera.height;
   std::vector<std::pair<Configuration, int>> asked;
   const Renderer noisy = [&](const Configuration& q, int take) {  // a render's noise: its own per take

@@ -95,4 +95,42 @@ GrayImage to_gray(const cv::Mat& image) {
   return g;
 }
 
+namespace {
+Setup drawn_setup() {
+  Setup setup = load_setup(std::string(SEMTWIN_SOURCE_DIR) + "/scenes/hitachi_s4500.json");
+  setup.camera.response = ToneResponse::srgb();
+  return setup;
+}
+}  // namespace
+
+DrawnRig::DrawnRig()
+    : setup(drawn_setup()),
+      tree(setup),
+      marker(MarkerModel::from_setup(setup)),
+      camera(geometry::Camera::from_matrix(setup.camera.K())) {}
+
+geometry::Pose DrawnRig::camera_from_marker(const Configuration& q) const {
+  const Eigen::Isometry3d t = tree.camera_from_frame("marker", q);
+  return {t.linear(), t.translation()};
+}
+
+Drawing DrawnRig::picture(const Configuration& q, double noise, unsigned seed, int supersampling) const {
+  return draw_marker(marker, camera, camera_from_marker(q), setup.camera.width, setup.camera.height, noise, seed,
+                     supersampling);
+}
+
+GrayImage DrawnRig::frame(const Configuration& q, double noise, unsigned seed, int supersampling) const {
+  return to_gray(picture(q, noise, seed, supersampling).image);
+}
+
+ReferenceMap DrawnRig::map_at(const Configuration& q, double noise, unsigned seed, int supersampling) const {
+  const Drawing d = picture(q, noise, seed, supersampling);
+  return build_reference_map(to_gray(d.image), std::vector<std::uint8_t>(d.mask.datastart, d.mask.dataend), marker,
+                             camera, camera_from_marker(q));
+}
+
+Configuration DrawnRig::at(const std::map<std::string, double>& values) const {
+  return tree.quantised(tree.with(tree.home(), values));
+}
+
 }  // namespace semtwin::mapping::testing

@@ -3,12 +3,18 @@
 // their direction, so each plane has its own grey, as under the IR illuminator.
 #pragma once
 
+#include <map>
+#include <string>
+
 #include <opencv2/core.hpp>
 
 #include "geometry/camera.hpp"
 #include "geometry/pose.hpp"
 #include "image/gray_image.hpp"
+#include "kinematics/kinematic_tree.hpp"
 #include "mapping/marker_model.hpp"
+#include "mapping/reference_map.hpp"
+#include "setup/setup.hpp"
 
 namespace semtwin::mapping::testing {
 
@@ -24,5 +30,23 @@ Drawing draw_marker(const MarkerModel& marker, const geometry::Camera& camera, c
                     int width, int height, double noise_sigma = 0.0, unsigned seed = 1, int supersampling = 4);
 
 GrayImage to_gray(const cv::Mat& image);
+
+// The reference set-up as the mapping tests and benchmark draw it: one encoding (sRGB) for the
+// reference and the frames, the camera without distortion, and what they need of the kinematics.
+struct DrawnRig {
+  Setup setup;
+  KinematicTree tree;
+  MarkerModel marker;
+  geometry::Camera camera;
+
+  DrawnRig();
+  geometry::Pose camera_from_marker(const Configuration& q) const;
+  Drawing picture(const Configuration& q, double noise, unsigned seed = 1, int supersampling = 8) const;
+  GrayImage frame(const Configuration& q, double noise, unsigned seed = 1, int supersampling = 8) const;
+  // The map of a drawing at `q` (noise-free unless told), the marker's mask as its occlusion mask.
+  ReferenceMap map_at(const Configuration& q, double noise = 0.0, unsigned seed = 1, int supersampling = 8) const;
+  // Home with the named joints moved, quantised to the stage's steps.
+  Configuration at(const std::map<std::string, double>& values) const;
+};
 
 }  // namespace semtwin::mapping::testing

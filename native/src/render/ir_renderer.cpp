@@ -169,8 +169,7 @@ IrRenderer::IrRenderer(const Setup& setup, const IrRenderOptions& options)
 }
 
 std::optional<PixelBox> IrRenderer::marker_box(const Configuration& q, double margin_px) const {
-  const Eigen::Isometry3d camera_from_marker =
-      tree_.chamber_from_camera(q).inverse() * tree_.chamber_from_frame("marker", q);
+  const Eigen::Isometry3d camera_from_marker = tree_.camera_from_frame("marker", q);
   const Marker& m = setup_.marker;
   double lo_x = 1e300, lo_y = 1e300, hi_x = -1e300, hi_y = -1e300;
   for (double x : {-m.plate.x() / 2, m.plate.x() / 2})

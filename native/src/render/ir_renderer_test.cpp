@@ -18,7 +18,7 @@ const std::string kCyclesHome = std::string(SEMTWIN_SOURCE_DIR) + "/tests/data/m
 double srgb_to_linear(double v) { return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4); }
 
 geometry::Pose camera_from_marker(const KinematicTree& tree, const Configuration& q) {
-  const Eigen::Isometry3d t = tree.chamber_from_camera(q).inverse() * tree.chamber_from_frame("marker", q);
+  const Eigen::Isometry3d t = tree.camera_from_frame("marker", q);
   return {t.linear(), t.translation()};
 }
 

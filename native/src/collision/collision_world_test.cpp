@@ -15,15 +15,11 @@ namespace semtwin {
 namespace {
 
 using test::add_body;
+using test::at;
+using test::kDeg;
+using test::kReference;
 using test::json;
 using test::shape;
-
-const std::string kReference = std::string(SEMTWIN_SOURCE_DIR) + "/scenes/hitachi_s4500.json";
-constexpr double kDeg = M_PI / 180;
-
-Configuration at(const CollisionWorld& w, const std::map<std::string, double>& values) {
-  return w.kinematics().with(w.kinematics().home(), values);
-}
 
 std::set<std::pair<std::string, std::string>> colliding(const CollisionWorld& w, const std::map<std::string, double>& q) {
   std::set<std::pair<std::string, std::string>> out;

@@ -12,15 +12,11 @@ namespace semtwin {
 namespace {
 
 using test::add_body;
+using test::at;
+using test::kDeg;
+using test::kReference;
 using test::json;
 using test::shape;
-
-const std::string kReference = std::string(SEMTWIN_SOURCE_DIR) + "/scenes/hitachi_s4500.json";
-constexpr double kDeg = M_PI / 180;
-
-Configuration at(const CollisionWorld& w, const std::map<std::string, double>& values) {
-  return w.kinematics().with(w.kinematics().home(), values);
-}
 
 double value(const CollisionWorld& w, const Configuration& q, const std::string& joint) {
   return q[w.kinematics().joint_index(joint)];

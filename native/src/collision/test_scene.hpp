@@ -3,8 +3,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
+#include <map>
 #include <string>
 
+#include "collision/collision_world.hpp"
 #include "setup/setup.hpp"
 
 namespace semtwin::test {
@@ -50,5 +53,14 @@ inline void add_body(json& s, const std::string& name, const json& shapes, const
 }
 
 inline Setup parse(const json& s) { return parse_setup(s.dump(), "/", "test.json"); }
+
+// The reference set-up, for tests on the real chamber's meshes.
+inline const std::string kReference = std::string(SEMTWIN_SOURCE_DIR) + "/scenes/hitachi_s4500.json";
+constexpr double kDeg = M_PI / 180;
+
+// Home with the named joints moved.
+inline Configuration at(const CollisionWorld& w, const std::map<std::string, double>& values) {
+  return w.kinematics().with(w.kinematics().home(), values);
+}
 
 }  // namespace semtwin::test

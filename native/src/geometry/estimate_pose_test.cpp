@@ -171,14 +171,9 @@ TEST(EstimatePose, DegenerateDataGivesAStatusNotAPose) {
 TEST(EstimatePose, PointsBehindTheCameraAreReported) {
   // Half of a box behind the camera: no pose may be reported as ok.
   const Camera cam = paper_camera();
-  Eigen::Matrix3Xd X(3, 8);
-  for (int i = 0; i < 8; ++i) X.col(i) << (i & 1 ? 5 : -5), (i & 2 ? 5 : -5), (i & 4 ? 50 : -50);
-  const Pose truth = make_pose(0, 0, 0, {0.5, 0.3, 0});
-  Eigen::Matrix2Xd x(2, 8);
-  for (int i = 0; i < 8; ++i) {
-    const Eigen::Vector3d p = truth * Eigen::Vector3d(X.col(i));
-    x.col(i) = cam.pixel(p.head<2>() / p.z());
-  }
+  const testing::Views box = testing::box_straddling_the_camera(cam);
+  const Eigen::Matrix3Xd& X = box.object;
+  const Eigen::Matrix2Xd& x = box.image;
   const PoseEstimate e = estimate_pose(X, x, cam);
   EXPECT_NE(e.status, PoseStatus::ok) << e.rms_px;
 }

@@ -172,14 +172,9 @@ TEST(Posit, PointsBehindTheCameraGiveNoValidBranch) {
   // POSIT tries cannot reproduce the views with every point in front, so no branch may claim
   // a small error with all points in front.
   const Camera cam = paper_camera();
-  Eigen::Matrix3Xd X(3, 8);
-  for (int i = 0; i < 8; ++i) X.col(i) << (i & 1 ? 5 : -5), (i & 2 ? 5 : -5), (i & 4 ? 50 : -50);
-  const Pose truth = make_pose(0, 0, 0, {0.5, 0.3, 0});
-  Eigen::Matrix2Xd x(2, 8);
-  for (int i = 0; i < 8; ++i) {
-    const Eigen::Vector3d p = truth * Eigen::Vector3d(X.col(i));
-    x.col(i) = cam.pixel(p.head<2>() / p.z());
-  }
+  const testing::Views box = testing::box_straddling_the_camera(cam);
+  const Eigen::Matrix3Xd& X = box.object;
+  const Eigen::Matrix2Xd& x = box.image;
   const PositResult r = posit(X, x, cam);
   EXPECT_TRUE(!r.best().valid || r.best().error_px > 1.0);
 }

@@ -81,4 +81,21 @@ inline bool flipped(const Pose& truth, const Pose& estimate, double min_error_de
   return e.dot(mirrored) > e.dot(n) && rotation_angle_deg(truth.R, estimate.R) > min_error_deg;
 }
 
+// A box 100 mm deep straddling the camera (half its corners behind it), and the pinhole views of
+// its corners: what no pose with every point in front can reproduce.
+struct Views {
+  Eigen::Matrix3Xd object;
+  Eigen::Matrix2Xd image;
+};
+inline Views box_straddling_the_camera(const Camera& cam) {
+  Views v{Eigen::Matrix3Xd(3, 8), Eigen::Matrix2Xd(2, 8)};
+  for (int i = 0; i < 8; ++i) v.object.col(i) << (i & 1 ? 5 : -5), (i & 2 ? 5 : -5), (i & 4 ? 50 : -50);
+  const Pose truth = make_pose(0, 0, 0, {0.5, 0.3, 0});
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3d p = truth * Eigen::Vector3d(v.object.col(i));
+    v.image.col(i) = cam.pixel(p.head<2>() / p.z());
+  }
+  return v;
+}
+
 }  // namespace semtwin::geometry::testing

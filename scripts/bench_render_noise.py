@@ -25,7 +25,7 @@ import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
 import semtwin  # noqa: E402
-from semtwin import cli, track  # noqa: E402
+from semtwin import paper_experiment, track  # noqa: E402
 from semtwin.blender import render, rig as rig_module  # noqa: E402
 from semtwin.blender.track_run import HESSIAN_THRESHOLD  # noqa: E402
 
@@ -35,9 +35,9 @@ POSITIONS = {"home": {}, "stage.z +0.5 mm": {"stage.z": 15.5}}
 
 def twin_view(rig, setup, kin, path, seed, samples):
     """A twin render as the demo's TwinCamera makes one (one repeat), with its own seed."""
-    box = track.marker_pixel_box(setup, kin, rig_module.joint_values(rig))
+    box = track.marker_pixel_box(setup, rig_module.joint_values(rig))
     out = render.render_ir(path, passes=("index",), samples=samples, region=box, bit_depth=16,
-                           noise_threshold=cli.NOISE_THRESHOLD, per_light=True, seed=seed)
+                           noise_threshold=paper_experiment.NOISE_THRESHOLD, per_light=True, seed=seed)
     with open(out["sidecar"], encoding="utf-8") as f:
         sidecar = json.load(f)
     return cv2.imread(out["image"], cv2.IMREAD_UNCHANGED), track.marker_mask_from_index_pass(out["passes"]["index"], sidecar)
@@ -55,11 +55,11 @@ def main():
     parser = argparse.ArgumentParser(prog="bench_render_noise.py")
     parser.add_argument("--seeds", type=int, default=4)
     parser.add_argument("--frames", type=int, default=512, help="camera frames averaged per measurement")
-    parser.add_argument("--samples", type=int, default=cli.TWIN_SAMPLES,
+    parser.add_argument("--samples", type=int, default=paper_experiment.TWIN_SAMPLES,
                         help="each pixel's maximum, adaptive at the demo's noise threshold (the demo's: 4096)")
     parser.add_argument("--out", default=None, help="keep the renders here (default: a temporary folder)")
     args = parser.parse_args(argv)
-    cli.MARKER_SAMPLES = args.samples  # the simulated scene's marker box
+    paper_experiment.MARKER_SAMPLES = args.samples  # the simulated scene's marker box
     out = args.out or tempfile.mkdtemp(prefix="semtwin_render_noise_")
     os.makedirs(out, exist_ok=True)
     for obj in list(bpy.data.objects):
@@ -71,7 +71,7 @@ def main():
         rig_module.set_joints(rig, joints, limit_motion=False)
         truth = np.linalg.inv(kin.chamber_from_camera(joints)) @ kin.chamber_from_frame("marker", joints)
         stem = label.split()[0].replace(".", "_")
-        scenes = [cli.clean_radiance(rig, os.path.join(out, f"{stem}_scene_{s}.exr"), 32, 100 + s)
+        scenes = [paper_experiment.clean_radiance(rig, os.path.join(out, f"{stem}_scene_{s}.exr"), 32, 100 + s)
                   for s in range(args.seeds)]
         views = [twin_view(rig, setup, kin, os.path.join(out, f"{stem}_twin_{s}.png"), s, args.samples) for s in range(args.seeds)]
         scene_frames = [averaged_frame(setup, radiance, 100 + s, args.frames) for s, radiance in enumerate(scenes)]

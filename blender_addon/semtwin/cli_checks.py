@@ -4,7 +4,7 @@ written. A refused command has rendered nothing and written nothing (docs/reliab
 import os
 
 # Options that count something and the least each may be.
-MINIMUM = {"frames": 1, "samples": 1, "repeats": 1, "average": 1, "render_loop": 0, "settled_takes": 0}
+MINIMUM = {"count": 1, "samples": 1, "repeats": 1, "average": 1, "render_loop": 0, "settled_takes": 0}
 # Outputs: files, then folders.
 FILES = ("out", "save_blend")
 FOLDERS = ("out_dir", "debug_dir")
@@ -40,6 +40,9 @@ def check_output(path, option, folder=False):
 
 
 def check_arguments(args):
+    if getattr(args, "frames_count", None) is not None:
+        raise ValueError(f"--frames {args.frames_count}: --frames is where `map` reads frames from; "
+                         "`sequence` takes the number of frames as --count N")
     for option, least in MINIMUM.items():
         value = getattr(args, option, None)
         if isinstance(value, int) and value < least:

@@ -7,11 +7,15 @@ import os
 import cv2
 import numpy as np
 
+from . import _native
 from .conventions import project
 
-# BGR per stage: kept, static, outside the marker, off the plane homography, reprojection.
-STAGE_COLOURS = {0: (0, 220, 0), 1: (160, 160, 160), 2: (0, 140, 255), 3: (0, 0, 255), 4: (255, 0, 255)}
-STAGE_NAMES = {0: "inlier", 1: "static", 2: "outside marker", 3: "off plane H", 4: "reprojection"}
+# BGR per stage that dropped a correspondence (result["dropped_at"] holds _native.Dropped values).
+_D = _native.Dropped
+STAGE_COLOURS = {int(_D.kept): (0, 220, 0), int(_D.static_point): (160, 160, 160),
+                 int(_D.outside_marker): (0, 140, 255), int(_D.off_plane): (0, 0, 255),
+                 int(_D.reprojection): (255, 0, 255)}
+STAGE_NAMES = {int(d): d.description for d in _D.__members__.values()}
 
 
 def _colour(image):

@@ -1,5 +1,5 @@
 """`semtwin demo`: the twin doing its job in a few minutes (scripts/demo --precise runs the hour-long
-precision protocol instead, cli.paper_experiment).
+precision protocol instead, paper_experiment.py).
 
 1. The rig: the chamber built from the set-up, saved as chamber.blend; an overview picture.
 2. The IR view at home (Cycles), with its passes and K.
@@ -21,6 +21,7 @@ import time
 import numpy as np
 
 from . import _native, live, trajectories, track
+from .paper_experiment import PAPER_MOVES
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 RECORDING = os.path.join(ROOT, "tests", "data", "live_replay")  # seed 3's trajectory, rendered
@@ -31,9 +32,6 @@ FRAMES = 64           # still frames averaged per position of the paper's experi
 REGISTER_FRAMES = 10  # the trajectory's frames at home, before its first turn, that register the camera
 SCENE_SAMPLES = 8     # Cycles samples of a position's whole frame...
 MARKER_SAMPLES = 48   # ...and of its marker's box, pasted in (the mapping looks there)
-PAPER_MOVES = (("stage.x +0.5 mm", {"stage.x": 13.0}), ("stage.y +0.5 mm", {"stage.y": 13.0}),
-               ("stage.z +0.5 mm", {"stage.z": 15.5}), ("stage.rz +2 deg", {"stage.rz": 2.0}),
-               ("stage.tilt +2 deg", {"stage.tilt": 2.0}))
 
 
 class Stages:
@@ -193,7 +191,7 @@ def captured_still(rig, joints, out_dir, name, seed):
     path = os.path.join(out_dir, f"captured_{name}_radiance.exr")
     render.render_ir(path, samples=SCENE_SAMPLES, seed=seed)
     frame = grey_from_colour(cv2.imread(path, cv2.IMREAD_UNCHANGED), "BGR")
-    box = track.marker_pixel_box(setup, kin, rig_module.joint_values(rig))
+    box = track.marker_pixel_box(setup, rig_module.joint_values(rig))
     box_path = path.replace(".exr", "_marker.exr")
     render.render_ir(box_path, samples=MARKER_SAMPLES, seed=seed + 1, region=box)
     x0, y0, x1, y1 = box

@@ -12,10 +12,6 @@ joint rounds to its step (the stage's Z step is 20 um)."""
 import numpy as np
 
 
-def _camera_from_marker(kin, joints):
-    return np.linalg.inv(kin.chamber_from_camera(joints)) @ kin.chamber_from_frame("marker", joints)
-
-
 class CameraRegistration:
     """correction (4x4, camera frame): corrected camera_from_marker = correction @ measured."""
 
@@ -35,7 +31,7 @@ class CameraRegistration:
         r = measured[:3, :3]
         if not np.allclose(r.T @ r, np.eye(3), atol=1e-6) or abs(np.linalg.det(r) - 1) > 1e-6:
             raise ValueError("the measured camera_from_marker is not a rigid transform")
-        kinematic = _camera_from_marker(kin, known)
+        kinematic = kin.camera_from_frame("marker", known)
         return cls(kin, kinematic @ np.linalg.inv(measured), kinematic[:3, 3] - measured[:3, 3])
 
     @property

@@ -36,29 +36,12 @@ def marker_mask_from_index_pass(index_path, sidecar):
     return np.rint(index).astype(np.int32) == marker_body
 
 
-def marker_pixel_box(setup, kin, joints, margin_px=40):
+def marker_pixel_box(setup, joints, margin_px=40):
     """The pixel box (x0, y0, x1, y1; x1, y1 exclusive) holding the marker's plate and cubes in the
     IR camera at `joints`, grown by margin_px (the SURF descriptors' and the photometric step's
     neighbourhoods reach that far beyond the marker), clamped to the frame; None when part of the
     marker is behind the camera."""
-    camera_from_marker = np.linalg.inv(kin.chamber_from_camera(joints)) @ kin.chamber_from_frame("marker", joints)
-    w, h, thickness = setup.marker.plate
-    top = setup.marker.cube_size
-    box = np.array([[x, y, z] for x in (-w / 2, w / 2) for y in (-h / 2, h / 2) for z in (-thickness, top)])
-    c = box @ camera_from_marker[:3, :3].T + camera_from_marker[:3, 3]
-    if np.any(c[:, 2] <= 0):
-        return None
-    u, _ = cv2.projectPoints(c.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), np.asarray(setup.camera.K, float),
-                             np.asarray(setup.camera.distortion, float))
-    u = u.reshape(-1, 2)
-    x0, y0 = np.floor(u.min(axis=0) - margin_px).astype(int)
-    x1, y1 = np.ceil(u.max(axis=0) + margin_px).astype(int) + 1
-    width, height = setup.camera.width, setup.camera.height
-    x0, x1 = max(0, min(int(x0), width)), max(0, min(int(x1), width))
-    y0, y1 = max(0, min(int(y0), height)), max(0, min(int(y1), height))
-    if x1 <= x0 or y1 <= y0:
-        return None
-    return (x0, y0, x1, y1)
+    return _native.IrRenderer(setup).marker_box(joints, margin_px)
 
 
 def reference_from_render(setup, sidecar_path, hessian_threshold=16.0):

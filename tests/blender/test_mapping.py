@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pytest
 
-from semtwin import cli
+from semtwin import cli, sequences
 from semtwin.blender import rig as rig_module
 from semtwin.blender import track_run
 
@@ -26,7 +26,7 @@ def mapped(tmp_path_factory):
     def capture(name, joints, seed, hide_marker=False):
         marker = bpy.data.objects["body:marker"]
         marker.hide_render = hide_marker
-        cli.render_captured(rig, kin.validate(joints), str(frames / name), 16, seed)
+        sequences.render_captured(rig, kin.validate(joints), str(frames / name), 16, seed)
         marker.hide_render = False
         rig_module.set_joints(rig, kin.home(), limit_motion=False)
 

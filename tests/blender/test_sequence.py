@@ -6,7 +6,7 @@ import csv
 import bpy
 import numpy as np
 
-from semtwin import cli
+from semtwin import sequences
 from semtwin.blender import rig as rig_module
 from semtwin.blender import track_run
 
@@ -21,11 +21,11 @@ def test_a_trajectory_through_every_stage_joint_is_followed(tmp_path):
     _, kin = rig_module.setup_of(rig)
     names = kin.joints_moving("marker")
     # The first frames of `semtwin sequence`'s 100-frame trajectory: the same moves per frame.
-    trajectory = cli.stage_trajectory(100, kin)[:FRAMES]
+    trajectory = sequences.stage_trajectory(100, kin)[:FRAMES]
     frames = tmp_path / "frames"
     for i, q in enumerate(trajectory):
-        cli.render_captured(rig, q, str(frames / f"frame_{i:04d}.png"), 16, seed=3000 + i)
-    cli.write_truth(str(frames / "truth.csv"), names, trajectory)
+        sequences.render_captured(rig, q, str(frames / f"frame_{i:04d}.png"), 16, seed=3000 + i)
+    sequences.write_truth(str(frames / "truth.csv"), names, trajectory)
     # The moves cover every joint: the test would mean little if one stood still.
     spans = {n: max(q[n] for q in trajectory) - min(q[n] for q in trajectory) for n in names}
     assert all(span > 0 for span in spans.values()), spans

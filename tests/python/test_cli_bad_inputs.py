@@ -42,8 +42,9 @@ def outcomes(tmp_path_factory):
         (["follow", "--source", "", "--out", out + ".csv"], r"frame source: empty"),
         (["follow", "--source", REPLAY, "--rate", "-1", "--out", out + ".csv"], r"rate"),
         (["follow", "--source", REPLAY, "--duration", "-5", "--out", out + ".csv"], r"duration -5"),
-        (["sequence", "--out-dir", str(a_file), "--frames", "2"], r"--out-dir .*a_file: is a file, not a folder"),
-        (["sequence", "--out-dir", out, "--frames", "0"], r"--frames must be 1 or more, got 0"),
+        (["sequence", "--out-dir", str(a_file), "--count", "2"], r"--out-dir .*a_file: is a file, not a folder"),
+        (["sequence", "--out-dir", out, "--count", "0"], r"--count must be 1 or more, got 0"),
+        (["sequence", "--out-dir", out, "--frames", "2"], r"--frames 2: .*`sequence` takes the number of frames as --count"),
         (["demo", "--seed", "-1", "--out-dir", out], r"--seed must be 0 or more"),
     ]
     cases = tmp / "cases.json"

@@ -21,7 +21,7 @@ def kin():
 
 
 def _camera_from_marker(kin, joints):
-    return np.linalg.inv(kin.chamber_from_camera(joints)) @ kin.chamber_from_frame("marker", joints)
+    return kin.camera_from_frame("marker", joints)
 
 
 def _bias():

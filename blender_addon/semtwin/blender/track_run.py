@@ -60,8 +60,8 @@ class TwinCamera:
             path = os.path.join(self.directory, f"virtual_{self.count:05d}.png")
             region = None
             if self.marker_only:
-                setup, kin = rig_module.setup_of(self.rig)
-                region = track.marker_pixel_box(setup, kin, rig_module.joint_values(self.rig))
+                setup, _ = rig_module.setup_of(self.rig)
+                region = track.marker_pixel_box(setup, rig_module.joint_values(self.rig))
             # 16 bits: 8-bit sRGB steps are ~0.004 of radiance on the cubes' faces, as much as the
             # Monte Carlo noise left at 1024 samples.
             out = render_module.render_ir(path, passes=("index",), samples=self.samples, region=region, bit_depth=16,
@@ -83,13 +83,6 @@ HESSIAN_THRESHOLD = 4.0  # the marker is small in the IR view: take its weaker b
 # the view's own shadows and shading (against a reference 2 degrees away, 0.4 degrees are lost).
 REFERENCE_DRIFT_MM = 0.3
 REFERENCE_DRIFT_DEG = 0.5
-
-
-def _drift(kin, a, b):
-    pa, pb = kin.chamber_from_frame("marker", a), kin.chamber_from_frame("marker", b)
-    r = pa[:3, :3].T @ pb[:3, :3]
-    angle = np.degrees(np.arccos(np.clip((np.trace(r) - 1) / 2, -1, 1)))
-    return np.linalg.norm(pa[:3, 3] - pb[:3, 3]), angle
 
 
 def run_map_live(setup_path, source, out_csv, save_blend=None, start=None, register=0, smooth=False, say=print,
@@ -172,7 +165,7 @@ def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=
             rig_module.set_joints(rig, {j: result["joints"][j] for j in solved}, limit_motion=False)
             for a, b, depth in rig_module.collisions(rig):
                 say(f"frame {index} ({name}): flagged: the mapped configuration puts {a} {depth:.3f} mm into {b}")
-            moved_mm, moved_deg = _drift(kin, state["reference_joints"], result["joints"])
+            moved_mm, moved_deg = kin.displacement("marker", state["reference_joints"], result["joints"])
             if moved_mm > REFERENCE_DRIFT_MM or moved_deg > REFERENCE_DRIFT_DEG:
                 here = rig_module.joint_values(rig)
                 view, view_mask = camera(here)

@@ -21,22 +21,13 @@ MapperOptions corners_only() {
 
 TEST(RenderLoop, RendersAtTheEstimateUntilThePoseSettles) {
   const testing::DrawnRig rig;  // the drawings: one encoding for render and frame
-  const semtwin::Setup& setup = rig.setup;
   const KinematicTree& tree = rig.tree;
-  const MarkerModel& marker = rig.marker;
-  const geometry::Camera& camera = rig.camera;
-  auto pose_at = [&](const Configuration& q) { return rig.camera_from_marker(q); };
-  const int w = setup.camera.width, h = setup.camera.height;
-  const Renderer draw = [&](const Configuration& q, int) {
-    const testing::Drawing d = testing::draw_marker(marker, camera, pose_at(q), w, h, 0.0, 1, 8);
-    return VirtualView{testing::to_gray(d.image), std::vector<std::uint8_t>(d.mask.datastart, d.mask.dataend)};
-  };
+  const Renderer draw = [&](const Configuration& q, int) { return rig.view(q, 0.0, 1); };
   const Configuration home = tree.home();
   const VirtualView reference = draw(home, 0);
-  FrameMapper mapper(setup, build_reference_map(reference.image, reference.marker_mask, marker, camera, pose_at(home)),
-                     home, corners_only());
+  FrameMapper mapper(rig.setup, rig.map_of(reference, home), home, corners_only());
   const Configuration truth = tree.quantised(tree.with(home, {{"stage.x", 13.0}, {"stage.y", 12.2}, {"stage.rz", 4.5}}));
-  const GrayImage frame = testing::to_gray(testing::draw_marker(marker, camera, pose_at(truth), w, h, 3.0, 7, 8).image);
+  const GrayImage frame = rig.frame(truth, 3.0, 7);
   const RenderLoopResult r = map_with_render_loop(mapper, frame, draw);
   ASSERT_NE(r.frame.status, FrameStatus::lost) << r.frame.message;
   EXPECT_GE(r.renders, 1);
@@ -46,7 +37,7 @@ TEST(RenderLoop, RendersAtTheEstimateUntilThePoseSettles) {
   for (double p : r.reprojection_px) std::cerr << " " << p;
   std::cerr << " px, marker position error " << error_mm * 1000 << " um; joints - truth:";
   for (int j = 0; j < tree.dof(); ++j) std::cerr << " " << tree.joint(j).name << " " << r.frame.joints[j] - truth[j];
-  std::cerr << "\n  camera-frame error " << (r.frame.camera_from_marker.t - pose_at(truth).t).transpose() * 1000 << " um, " << geometry::rotation_angle_deg(r.frame.camera_from_marker.R, pose_at(truth).R) << " deg, sigma xyz " << r.frame.covariance.diagonal().tail<3>().cwiseSqrt().transpose() * 1000 << " um, surface px " << r.frame.surface_pixels << " " << r.frame.photometric_message << "\n";
+  std::cerr << "\n  camera-frame error " << (r.frame.camera_from_marker.t - rig.camera_from_marker(truth).t).transpose() * 1000 << " um, " << geometry::rotation_angle_deg(r.frame.camera_from_marker.R, rig.camera_from_marker(truth).R) << " deg, sigma xyz " << r.frame.covariance.diagonal().tail<3>().cwiseSqrt().transpose() * 1000 << " um, surface px " << r.frame.surface_pixels << " " << r.frame.photometric_message << "\n";
   // 14-80 um here depending on the drawing and on the first pose (drawings at 4x and 8x, LM
   // tolerances); one pass against the map at home is 0.1-0.25 mm off.
   EXPECT_LT(error_mm, 0.12);
@@ -58,22 +49,13 @@ TEST(RenderLoop, RendersAtTheEstimateUntilThePoseSettles) {
 // render), and the pass against the render at the estimate beats the one against the map at home.
 TEST(RenderLoop, KeepsThePassOfLeastPhotometricDisparity) {
   const testing::DrawnRig rig;  // the drawings: one encoding for render and frame
-  const semtwin::Setup& setup = rig.setup;
   const KinematicTree& tree = rig.tree;
-  const MarkerModel& marker = rig.marker;
-  const geometry::Camera& camera = rig.camera;
-  auto pose_at = [&](const Configuration& q) { return rig.camera_from_marker(q); };
-  const int w = setup.camera.width, h = setup.camera.height;
-  const Renderer draw = [&](const Configuration& q, int) {
-    const testing::Drawing d = testing::draw_marker(marker, camera, pose_at(q), w, h, 0.0, 1, 8);
-    return VirtualView{testing::to_gray(d.image), std::vector<std::uint8_t>(d.mask.datastart, d.mask.dataend)};
-  };
+  const Renderer draw = [&](const Configuration& q, int) { return rig.view(q, 0.0, 1); };
   const Configuration home = tree.home();
   const VirtualView reference = draw(home, 0);
-  FrameMapper mapper(setup, build_reference_map(reference.image, reference.marker_mask, marker, camera, pose_at(home)),
-                     home);
+  FrameMapper mapper(rig.setup, rig.map_of(reference, home), home);
   const Configuration truth = tree.quantised(tree.with(home, {{"stage.x", 12.9}, {"stage.rz", 3.0}}));
-  const GrayImage frame = testing::to_gray(testing::draw_marker(marker, camera, pose_at(truth), w, h, 2.0, 7, 8).image);
+  const GrayImage frame = rig.frame(truth, 2.0, 7);
   const RenderLoopResult r = map_with_render_loop(mapper, frame, draw);
   ASSERT_NE(r.frame.status, FrameStatus::lost) << r.frame.message;
   ASSERT_GE(r.renders, 1);
@@ -110,25 +92,18 @@ TEST(RenderLoop, SettlesOnTheMarkersPoseNotItsOriginAlone) {
 // the truth, the render is the frame and the estimate stays.
 TEST(RenderLoop, StopsWhenTheEstimateReturnsToARenderedConfiguration) {
   const testing::DrawnRig rig;  // the drawings: one encoding for render and frame
-  const semtwin::Setup& setup = rig.setup;
   const KinematicTree& tree = rig.tree;
-  const MarkerModel& marker = rig.marker;
-  const geometry::Camera& camera = rig.camera;
-  auto pose_at = [&](const Configuration& q) { return rig.camera_from_marker(q); };
-  const int w = setup.camera.width, h = setup.camera.height;
   std::vector<Configuration> asked;
   const Renderer draw = [&](const Configuration& q, int) {
     asked.push_back(q);
-    const testing::Drawing d = testing::draw_marker(marker, camera, pose_at(q), w, h, 0.0, 1, 8);
-    return VirtualView{testing::to_gray(d.image), std::vector<std::uint8_t>(d.mask.datastart, d.mask.dataend)};
+    return rig.view(q, 0.0, 1);
   };
   const Configuration home = tree.home();
   const VirtualView reference = draw(home, 0);
   asked.clear();
-  FrameMapper mapper(setup, build_reference_map(reference.image, reference.marker_mask, marker, camera, pose_at(home)),
-                     home);
+  FrameMapper mapper(rig.setup, rig.map_of(reference, home), home);
   const Configuration truth = tree.quantised(tree.with(home, {{"stage.y", 12.8}, {"stage.tilt", 2.0}}));
-  const GrayImage frame = testing::to_gray(testing::draw_marker(marker, camera, pose_at(truth), w, h, 0.0, 1, 8).image);
+  const GrayImage frame = rig.frame(truth, 0.0, 1);
   RenderLoopOptions options;
   options.max_renders = 12;
   const RenderLoopResult r = map_with_render_loop(mapper, frame, draw, options);
@@ -146,25 +121,18 @@ TEST(RenderLoop, StopsWhenTheEstimateReturnsToARenderedConfiguration) {
 // last, so the residual falls and the estimate comes from the refined view.
 TEST(RenderLoop, RefinesTheBestViewWithMoreTakesOfItsNoise) {
   const testing::DrawnRig rig;  // the drawings: one encoding for render and frame
-  const semtwin::Setup& setup = rig.setup;
   const KinematicTree& tree = rig.tree;
-  const MarkerModel& marker = rig.marker;
-  const geometry::Camera& camera = rig.camera;
-  auto pose_at = [&](const Configuration& q) { return rig.camera_from_marker(q); };
-  const int w = setup.camera.width, h = setup.camera.height;
   std::vector<std::pair<Configuration, int>> asked;
   const Renderer noisy = [&](const Configuration& q, int take) {  // a render's noise: its own per take
     asked.emplace_back(q, take);
-    const testing::Drawing d = testing::draw_marker(marker, camera, pose_at(q), w, h, 6.0, 100 + take, 8);
-    return VirtualView{testing::to_gray(d.image), std::vector<std::uint8_t>(d.mask.datastart, d.mask.dataend)};
+    return rig.view(q, 6.0, 100 + take);
   };
   const Configuration home = tree.home();
   const VirtualView reference = noisy(home, 0);
   const Configuration truth = tree.quantised(tree.with(home, {{"stage.x", 12.9}, {"stage.rz", 3.0}}));
-  const GrayImage frame = testing::to_gray(testing::draw_marker(marker, camera, pose_at(truth), w, h, 1.0, 7, 8).image);
+  const GrayImage frame = rig.frame(truth, 1.0, 7);
   auto run = [&](int takes) {
-    FrameMapper mapper(setup, build_reference_map(reference.image, reference.marker_mask, marker, camera,
-                                                  pose_at(home)), home);
+    FrameMapper mapper(rig.setup, rig.map_of(reference, home), home);
     RenderLoopOptions options;
     options.settled_takes = takes;
     asked.clear();

@@ -129,6 +129,15 @@ ReferenceMap DrawnRig::map_at(const Configuration& q, double noise, unsigned see
                              camera, camera_from_marker(q));
 }
 
+VirtualView DrawnRig::view(const Configuration& q, double noise, unsigned seed) const {
+  const Drawing d = picture(q, noise, seed);
+  return {to_gray(d.image), std::vector<std::uint8_t>(d.mask.datastart, d.mask.dataend)};
+}
+
+ReferenceMap DrawnRig::map_of(const VirtualView& view, const Configuration& q) const {
+  return build_reference_map(view.image, view.marker_mask, marker, camera, camera_from_marker(q));
+}
+
 Configuration DrawnRig::at(const std::map<std::string, double>& values) const {
   return tree.quantised(tree.with(tree.home(), values));
 }

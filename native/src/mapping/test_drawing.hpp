@@ -14,6 +14,7 @@
 #include "kinematics/kinematic_tree.hpp"
 #include "mapping/marker_model.hpp"
 #include "mapping/reference_map.hpp"
+#include "mapping/render_loop.hpp"
 #include "setup/setup.hpp"
 
 namespace semtwin::mapping::testing {
@@ -45,6 +46,9 @@ struct DrawnRig {
   GrayImage frame(const Configuration& q, double noise, unsigned seed = 1, int supersampling = 8) const;
   // The map of a drawing at `q` (noise-free unless told), the marker's mask as its occlusion mask.
   ReferenceMap map_at(const Configuration& q, double noise = 0.0, unsigned seed = 1, int supersampling = 8) const;
+  // A drawing as the render loop's Renderer returns it, and the map of such a view taken at `q`.
+  VirtualView view(const Configuration& q, double noise, unsigned seed = 1) const;
+  ReferenceMap map_of(const VirtualView& view, const Configuration& q) const;
   // Home with the named joints moved, quantised to the stage's steps.
   Configuration at(const std::map<std::string, double>& values) const;
 };

@@ -92,29 +92,22 @@ geometry::Pose FrameMapper::kinematic_pose(const Configuration& q) const {
 // photometric), joints, gate, judge. A stage that fails loses the frame and leaves the last good
 // configuration as it was.
 FrameResult FrameMapper::process(const GrayImage& frame) {
-  State& s = state_;
   FrameResult r;
-  r.joints = s.joints;
+  r.joints = state_.joints;
   if (frame.width() != width_ || frame.height() != height_)
     return lose(r, "the frame is " + std::to_string(frame.width()) + "x" + std::to_string(frame.height()) +
                        " px; the camera gives " + std::to_string(width_) + "x" + std::to_string(height_));
 
-  // Where to look: around the marker as the last good pose predicts it, else everywhere.
-  if (s.pose) r.predicted_outline = predicted_outline(marker_, camera_, *s.pose);
-  r.roi = search_region(r.predicted_outline, options_.roi_margin_px + s.radius_px, width_, height_);
-  const bool to_previous = options_.frame_to_frame && !s.previous.points.empty();
-  Eigen::Matrix2Xd map_predicted, previous_predicted;
-  if (s.pose) map_predicted = predicted_pixels(map_.points, camera_, *s.pose);
-  if (s.pose && to_previous) previous_predicted = predicted_pixels(s.previous.points, camera_, *s.pose);
-
-  const SurfFeatures current = detect(frame, r.roi, map_predicted, previous_predicted);
+  const Prediction predicted = predict(r);  // where to look: near the last good pose, else everywhere
+  const SurfFeatures current = detect(frame, r.roi, predicted.map_px, predicted.previous_px);
   r.features = static_cast<int>(current.features.size());
   if (r.features < 4) return lose(r, "no features where the marker should be (" + std::to_string(r.features) + " found)");
 
   // Correspondences: real-to-virtual from the map, and t -> t+1 from the last good frame.
-  Correspondences c = merge_matches(current, map_, match(current, map_.features, map_predicted), s.previous,
-                                    to_previous ? match(current, s.previous.features, previous_predicted)
-                                                : std::vector<Match>{});
+  Correspondences c = merge_matches(current, map_, match(current, map_.features, predicted.map_px), state_.previous,
+                                    predicted.to_previous
+                                        ? match(current, state_.previous.features, predicted.previous_px)
+                                        : std::vector<Match>{});
   r.matches = static_cast<int>(c.list.size());
   if (r.matches < options_.min_matches)
     return lose(r, "only " + std::to_string(r.matches) + " features match the marker (is it in view?)");
@@ -122,7 +115,7 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
   // The paper's filters: static background, outside the marker, off its planes' homographies.
   drop_static_points(c, options_.static_px, options_.moving_px);
   drop_outside_outline(c.list, current.features, r.roi.empty() ? std::vector<Eigen::Vector2d>{} : r.predicted_outline,
-                       s.radius_px);
+                       state_.radius_px);
   const std::vector<int> best_plane = drop_off_plane(c.list, current.features, marker_, camera_,
                                                      options_.homography_threshold_px, options_.min_plane_points);
   const std::vector<int> survivors = kept(c.list);
@@ -132,37 +125,22 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
   }
 
   // Pose: from the features, then the marker's corners, then its every textured pixel.
-  const MarkerPose pose = estimate_marker_pose(c.list, current.features, survivors, best_plane, camera_, s.pose,
+  const MarkerPose pose = estimate_marker_pose(c.list, current.features, survivors, best_plane, camera_, state_.pose,
                                                options_.inlier_threshold_px, options_.min_inliers);
   record_correspondences(r, c.list, current);
   if (!pose.ok) return lose(r, pose.message);
   r.inliers = static_cast<int>(pose.inliers.size());
-  const CornerRefinement fine = refine_on_corners(
-      map_, frame, marker_, camera_, pose.refined,
-      {options_.corner_passes, options_.min_corners, options_.corner_inlier_px, options_.corner_alignment});
-  geometry::RefinedPose refined = fine.refined;
-  const PosePoints& support = fine.corners > 0 ? fine.points : pose.points;
-  r.corners = fine.corners;
-  r.corner_xyz = fine.points.object;
-  r.corner_px = fine.points.image;
-  r.camera_from_marker = refined.pose;
-  r.pose_rms_px = refined.rms_px;
-  r.covariance = refined.covariance;
-  align_photometrically(frame, support, refined, r);
+  const Refined refined = refine(frame, pose, r);
 
-  // Joints: the marker's pose in the chamber, through the camera's, and the inverse kinematics.
-  const Eigen::Isometry3d chamber_from_marker = tree_.chamber_from_camera(s.joints) * isometry_of(refined.pose);
-  InverseKinematicsOptions kopt;
-  kopt.length_scale_mm = options_.ik_length_scale_mm;
-  const InverseKinematicsResult ik = solve_inverse_kinematics(tree_, "marker", chamber_from_marker, solved_, s.joints, kopt);
+  // Joints, through the camera's pose in the chamber and the inverse kinematics.
+  const InverseKinematicsResult ik = solve_joints(refined.pose.pose);
   r.ik_error_mm = ik.position_error_mm;
   r.ik_error_deg = ik.rotation_error_deg;
   if (ik.position_error_mm > options_.max_ik_error_mm)
     return lose(r, "the measured marker pose is " + fmt(ik.position_error_mm) + " mm from any the stage can reach");
-
-  const JumpGate::Verdict jump =
-      s.jump.check(tree_.chamber_from_frame("marker", s.joints), tree_.chamber_from_frame("marker", ik.q), s.measured,
-                   {options_.max_jump_mm, options_.max_jump_deg, options_.jump_confirmations});
+  const JumpGate::Verdict jump = state_.jump.check(
+      tree_.chamber_from_frame("marker", state_.joints), tree_.chamber_from_frame("marker", ik.q), state_.measured,
+      {options_.max_jump_mm, options_.max_jump_deg, options_.jump_confirmations});
   if (!jump.accepted) {  // lost for now, but not a loss: the search stays where it was
     r.status = FrameStatus::lost;
     r.message = "sudden jump of " + fmt(jump.jump_mm) + " mm, " + fmt(jump.jump_deg, 2) +
@@ -172,7 +150,48 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
 
   r.joints = ik.q;
   r.camera_from_marker_kinematic = kinematic_pose(ik.q);
-  r.reprojection_px = kinematic_reprojection_px(ik.q, support);  // the paper's figure of merit
+  r.reprojection_px = kinematic_reprojection_px(ik.q, refined.support);  // the paper's figure of merit
+  judge(r, ik);
+  keep(r, refined.pose.pose, current, c.list, pose.inliers);
+  return r;
+}
+
+FrameMapper::Prediction FrameMapper::predict(FrameResult& r) const {
+  Prediction p;
+  p.to_previous = options_.frame_to_frame && !state_.previous.points.empty();
+  if (!state_.pose) return p;
+  r.predicted_outline = predicted_outline(marker_, camera_, *state_.pose);
+  r.roi = search_region(r.predicted_outline, options_.roi_margin_px + state_.radius_px, width_, height_);
+  p.map_px = predicted_pixels(map_.points, camera_, *state_.pose);
+  if (p.to_previous) p.previous_px = predicted_pixels(state_.previous.points, camera_, *state_.pose);
+  return p;
+}
+
+// The features' pose refined on the marker's corners, then on its textured pixels.
+FrameMapper::Refined FrameMapper::refine(const GrayImage& frame, const MarkerPose& pose, FrameResult& r) const {
+  const CornerRefinement fine = refine_on_corners(
+      map_, frame, marker_, camera_, pose.refined,
+      {options_.corner_passes, options_.min_corners, options_.corner_inlier_px, options_.corner_alignment});
+  Refined out{fine.refined, fine.corners > 0 ? fine.points : pose.points};
+  r.corners = fine.corners;
+  r.corner_xyz = fine.points.object;
+  r.corner_px = fine.points.image;
+  r.camera_from_marker = out.pose.pose;
+  r.pose_rms_px = out.pose.rms_px;
+  r.covariance = out.pose.covariance;
+  align_photometrically(frame, out.support, out.pose, r);
+  return out;
+}
+
+InverseKinematicsResult FrameMapper::solve_joints(const geometry::Pose& camera_from_marker) const {
+  const Eigen::Isometry3d chamber_from_marker = tree_.chamber_from_camera(state_.joints) * isometry_of(camera_from_marker);
+  InverseKinematicsOptions options;
+  options.length_scale_mm = options_.ik_length_scale_mm;
+  return solve_inverse_kinematics(tree_, "marker", chamber_from_marker, solved_, state_.joints, options);
+}
+
+// Tracked, or low-confidence with the doubts as its message.
+void FrameMapper::judge(FrameResult& r, const InverseKinematicsResult& ik) const {
   const std::vector<std::string> doubts = confidence_doubts(
       {r.inliers, r.pose_rms_px, std::sqrt(r.covariance.diagonal().tail<3>().maxCoeff()), ik.position_error_mm,
        ik.at_limit},
@@ -180,16 +199,27 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
        options_.confident_ik_error_mm});
   r.status = doubts.empty() ? FrameStatus::tracked : FrameStatus::low_confidence;
   for (std::size_t i = 0; i < doubts.size(); ++i) r.message += (i ? ", " : "") + doubts[i];
+}
 
-  // The new state: joints, pose for the next prediction, and the inliers for t -> t+1.
-  s.joints = ik.q;
-  s.pose = refined.pose;
+// A mapped frame's state: its joints, its pose for the next prediction, its inliers for t -> t+1.
+void FrameMapper::keep(const FrameResult& r, const geometry::Pose& camera_from_marker, const SurfFeatures& frame,
+                       const std::vector<Correspondence>& list, const std::vector<int>& inliers) {
+  State& s = state_;
+  s.joints = r.joints;
+  s.pose = camera_from_marker;
   s.radius_px = options_.guided.radius_px;
   s.lost_streak = 0;
   s.measured = true;
   if (r.surface_pixels > 0) s.blur_px = r.frame_blur_px, s.blur_anisotropy_px2 = r.frame_blur_anisotropy_px2;
-  keep_as_previous(current, c.list, pose.inliers);
-  return r;
+  TrackedFeatures& p = s.previous;
+  p = {};
+  p.features.descriptors.resize(static_cast<Eigen::Index>(inliers.size()), frame.descriptors.cols());
+  for (std::size_t k = 0; k < inliers.size(); ++k) {
+    const Correspondence& c = list[inliers[k]];
+    p.features.features.push_back(frame.features[c.feature]);
+    p.features.descriptors.row(static_cast<Eigen::Index>(k)) = frame.descriptors.row(c.feature);
+    p.points.push_back({c.marker_xyz, c.plane});
+  }
 }
 
 SurfFeatures FrameMapper::detect(const GrayImage& frame, const Region& roi, const Eigen::Matrix2Xd& map_predicted,
@@ -263,19 +293,6 @@ FrameResult FrameMapper::lose(FrameResult& r, std::string why) {
   else state_.pose = kinematic_pose(state_.joints);
   state_.previous = {};
   return r;
-}
-
-void FrameMapper::keep_as_previous(const SurfFeatures& frame, const std::vector<Correspondence>& list,
-                                   const std::vector<int>& inliers) {
-  TrackedFeatures& p = state_.previous;
-  p = {};
-  p.features.descriptors.resize(static_cast<Eigen::Index>(inliers.size()), frame.descriptors.cols());
-  for (std::size_t k = 0; k < inliers.size(); ++k) {
-    const Correspondence& c = list[inliers[k]];
-    p.features.features.push_back(frame.features[c.feature]);
-    p.features.descriptors.row(static_cast<Eigen::Index>(k)) = frame.descriptors.row(c.feature);
-    p.points.push_back({c.marker_xyz, c.plane});
-  }
 }
 
 }  // namespace semtwin::mapping

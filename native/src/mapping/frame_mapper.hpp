@@ -20,6 +20,7 @@
 #include "features/surf.hpp"
 #include "geometry/camera.hpp"
 #include "geometry/estimate_pose.hpp"
+#include "kinematics/inverse_kinematics.hpp"
 #include "kinematics/kinematic_tree.hpp"
 #include "mapping/correspondences.hpp"
 #include "mapping/guided_matching.hpp"
@@ -149,15 +150,27 @@ class FrameMapper {
 
  private:
   // The stages of process(), in its order.
+  struct Prediction {  // where the last good pose puts the known points (empty: no prediction)
+    Eigen::Matrix2Xd map_px, previous_px;
+    bool to_previous = false;  // match to the previous frame's inliers too
+  };
+  struct Refined {
+    geometry::RefinedPose pose;
+    PosePoints support;  // the points it rests on: the aligned corners, else the feature inliers
+  };
+  Prediction predict(FrameResult& r) const;
   SurfFeatures detect(const GrayImage& frame, const Region& roi, const Eigen::Matrix2Xd& map_predicted,
                       const Eigen::Matrix2Xd& previous_predicted) const;
   std::vector<Match> match(const SurfFeatures& frame, const SurfFeatures& known, const Eigen::Matrix2Xd& predicted) const;
+  Refined refine(const GrayImage& frame, const MarkerPose& pose, FrameResult& r) const;
   void align_photometrically(const GrayImage& frame, const PosePoints& support, geometry::RefinedPose& refined,
                              FrameResult& r) const;
+  InverseKinematicsResult solve_joints(const geometry::Pose& camera_from_marker) const;
   double kinematic_reprojection_px(const Configuration& q, const PosePoints& support) const;
+  void judge(FrameResult& r, const InverseKinematicsResult& ik) const;
   FrameResult lose(FrameResult& r, std::string why);
-  void keep_as_previous(const SurfFeatures& frame, const std::vector<Correspondence>& list,
-                        const std::vector<int>& inliers);
+  void keep(const FrameResult& r, const geometry::Pose& camera_from_marker, const SurfFeatures& frame,
+            const std::vector<Correspondence>& list, const std::vector<int>& inliers);
 
   // Fixed by the set-up and the map.
   KinematicTree tree_;

@@ -4,6 +4,7 @@
 
 #include "bindings.hpp"
 #include "collision/collision_world.hpp"
+#include "collision/mesh_loader.hpp"
 #include "collision/motion_limit.hpp"
 #include "core/error.hpp"
 
@@ -71,6 +72,21 @@ NamedMotionLimit named_limit(const CollisionWorld& w, const MotionLimit& r) {
 }  // namespace
 
 void bind_collision(py::module_& m) {
+  m.def(
+      "load_mesh",
+      [](const std::string& path, double scale) {
+        const TriangleMesh mesh = load_mesh(path, scale);
+        Eigen::Matrix<double, Eigen::Dynamic, 3> vertices(mesh.vertices.size(), 3);
+        for (std::size_t i = 0; i < mesh.vertices.size(); ++i) vertices.row(i) = mesh.vertices[i].transpose();
+        Eigen::Matrix<int, Eigen::Dynamic, 3> triangles(mesh.triangles.size(), 3);
+        for (std::size_t i = 0; i < mesh.triangles.size(); ++i)
+          triangles.row(i) << mesh.triangles[i][0], mesh.triangles[i][1], mesh.triangles[i][2];
+        return py::make_tuple(vertices, triangles);
+      },
+      py::arg("path"), py::arg("scale") = 1.0,
+      "(vertices N x 3, triangles M x 3 vertex indices) of an STL, OBJ or PLY file as the collision world reads "
+      "it (polygons split into fans, coordinates times scale). ValueError naming the file when it cannot be read.");
+
   py::class_<PairDistance>(m, "PairDistance",
                            "Distance between two bodies (mm, chamber frame). When they collide: distance 0, "
                            "point_a == point_b a point of contact, depth_mm FCL's penetration estimate.")

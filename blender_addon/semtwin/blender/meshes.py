@@ -1,10 +1,10 @@
 """Set-up shapes (box, cylinder, cone, sphere, mesh file) as Blender mesh data, in millimetres."""
 
-import os
-
 import bmesh
 import bpy
 from mathutils import Matrix
+
+from .. import _native
 
 # Enough segments that a round silhouette deviates from the true circle by under 0.1 % of its radius.
 ROUND_SEGMENTS = 96
@@ -14,31 +14,19 @@ def _matrix(m):
     return Matrix([list(row) for row in m])
 
 
-def _import_mesh_file(path):
-    """The vertices and faces of a mesh file, through Blender's own importers."""
-    ext = os.path.splitext(path)[1].lower()
-    before = set(bpy.data.objects)
-    if ext == ".stl":
-        bpy.ops.import_mesh.stl(filepath=path)
-    elif ext == ".obj":
-        bpy.ops.wm.obj_import(filepath=path, forward_axis="Y", up_axis="Z")
-    elif ext == ".ply":
-        bpy.ops.import_mesh.ply(filepath=path)
-    else:
-        raise ValueError(f"{path}: unsupported mesh format '{ext}'")
-    imported = [o for o in bpy.data.objects if o not in before and o.type == "MESH"]
-    if not imported:
-        raise ValueError(f"{path}: the file holds no mesh Blender can read")
+def read_mesh_file(path):
+    """The triangles of a mesh file as the collision world reads them (collision/mesh_loader.cpp):
+    one reader for what is drawn and what collides, so the two cannot disagree."""
+    vertices, triangles = _native.load_mesh(path)
     bm = bmesh.new()
-    for obj in imported:
-        mesh = obj.data.copy()
-        mesh.transform(obj.matrix_world)
-        bm.from_mesh(mesh)
-        bpy.data.meshes.remove(mesh)
-        data = obj.data
-        bpy.data.objects.remove(obj)
-        if data.users == 0:
-            bpy.data.meshes.remove(data)
+    verts = [bm.verts.new(tuple(v)) for v in vertices]
+    for a, b, c in triangles:
+        if len({a, b, c}) < 3:
+            continue  # a degenerate triangle has no area to draw
+        try:
+            bm.faces.new((verts[a], verts[b], verts[c]))
+        except ValueError:  # the same triangle twice: drawn once
+            pass
     return bm
 
 
@@ -46,7 +34,7 @@ def _add_shape(bm, shape, material_index):
     placed = _matrix(shape.body_from_shape)
     kind = shape.type
     if kind == "mesh":
-        part = _import_mesh_file(shape.mesh_file)
+        part = read_mesh_file(shape.mesh_file)
         bmesh.ops.transform(part, matrix=placed @ Matrix.Scale(shape.mesh_scale, 4), verts=part.verts)
     else:
         part = bmesh.new()

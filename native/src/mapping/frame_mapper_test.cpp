@@ -95,13 +95,16 @@ TEST(FrameMapper, ASuddenJumpWaitsForConfirmation) {
 TEST(FrameMapper, RestoredStateMapsAFrameAgainAlike) {
   const Rig rig;
   const Configuration home = rig.tree.home();
-  FrameMapper mapper(rig.setup, rig.map_at(home), home);
-  ASSERT_NE(mapper.process(rig.frame(rig.at({{"stage.x", 12.52}}), 2.0, 1)).status, FrameStatus::lost);
+  MapperOptions features_only;  // the state's bookkeeping, not accuracy: quick frames suffice
+  features_only.photometric = false;
+  features_only.corner_passes = 0;
+  FrameMapper mapper(rig.setup, rig.map_at(home, 0.0, 1, 2), home, features_only);
+  ASSERT_NE(mapper.process(rig.frame(rig.at({{"stage.x", 12.52}}), 2.0, 1, 2)).status, FrameStatus::lost);
   const FrameMapper::State saved = mapper.state();
-  const GrayImage next = rig.frame(rig.at({{"stage.x", 12.56}}), 2.0, 2);
+  const GrayImage next = rig.frame(rig.at({{"stage.x", 12.56}}), 2.0, 2, 2);
   const FrameResult first = mapper.process(next);
   ASSERT_NE(first.status, FrameStatus::lost) << first.message;
-  mapper.process(rig.frame(rig.at({{"stage.x", 12.9}}), 2.0, 3));  // moves the state on
+  mapper.process(rig.frame(rig.at({{"stage.x", 12.9}}), 2.0, 3, 2));  // moves the state on
   mapper.restore(saved);
   const FrameResult again = mapper.process(next);
   EXPECT_EQ(again.status, first.status);

@@ -18,7 +18,7 @@ struct Seen {
 };
 
 Seen seen_at(const testing::DrawnRig& rig, const geometry::Pose& truth) {
-  const ReferenceMap map = rig.map_at(rig.tree.home());
+  static const ReferenceMap map = rig.map_at(rig.tree.home());  // the same rig in every test
   Seen s{{}, {}, truth};
   std::mt19937 rng(5);
   std::normal_distribution<double> noise(0.0, 0.2);

@@ -6,6 +6,8 @@ semtwin_add_test(geometry_test camera_test.cpp point_checks_test.cpp homography_
 # The peer benchmark (docs/geometry.md). ViSP is optional: without it the ViSP columns are left out.
 if(SEMTWIN_BUILD_BENCHMARKS)
   semtwin_add_benchmark(geometry_benchmark geometry_benchmark.cpp)
+  # find_homography against every OpenCV method on the Oxford pairs with real SURF and SIFT matches.
+  semtwin_add_benchmark(homography_real_pairs homography_real_pairs.cpp)
   find_package(VISP QUIET)
   if(VISP_FOUND)
     target_sources(geometry_benchmark PRIVATE visp_peer.cpp)

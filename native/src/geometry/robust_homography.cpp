@@ -350,142 +350,159 @@ Eigen::Matrix3d refine_homography(const Eigen::Matrix3d& H0, const Eigen::Matrix
   return H;
 }
 
-RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matrix2Xd& dst,
-                                 const RobustHomographyOptions& o) {
-  check_inputs(src, dst);
+namespace {
+
+void check_options(const RobustHomographyOptions& o) {
   if (!(o.threshold_px > 0) || !std::isfinite(o.threshold_px))
     throw InvalidInput("find_homography: threshold_px must be positive");
   if (!(o.confidence > 0 && o.confidence < 1)) throw InvalidInput("find_homography: confidence must be in (0, 1)");
   if (o.max_iterations < 1) throw InvalidInput("find_homography: max_iters must be at least 1");
   if (!(o.lo_margin >= 0) || !std::isfinite(o.lo_margin)) throw InvalidInput("find_homography: lo_margin must be >= 0");
+}
 
-  const int n = int(src.cols());
-  RobustHomography result;
-  result.inliers.assign(n, 0);
-  // Work in Hartley-normalised coordinates; the threshold scales with dst's normalisation.
-  Eigen::Matrix3d Ts, Td;
-  try {
-    Ts = hartley_normalisation(src);
-    Td = hartley_normalisation(dst);
-  } catch (const InvalidInput&) {
-    return result;  // all points coincide: no homography
+// A model and what its scoring pass saw.
+struct Hypothesis {
+  Eigen::Matrix3d H;
+  double cost = std::numeric_limits<double>::infinity();
+  int inliers = 0, tight = 0;
+};
+
+// The randomised search: minimal samples, scored, the promising ones locally optimised, until the
+// adaptive count is reached. Works on Hartley-normalised points (s, d) with the squared threshold
+// thr2 in those units.
+class SampleSearch {
+ public:
+  SampleSearch(const Eigen::Matrix2Xd& s, const Eigen::Matrix2Xd& d, double thr2, const RobustHomographyOptions& o)
+      : s_(s), d_(d), thr2_(thr2), o_(o), n_(int(s.cols())), rng_(o.seed), cols_(s, d, shuffled(n_, &rng_)),
+        needed_(o.max_iterations), log_fail_(std::log(1 - o.confidence)) {}
+
+  // The best model found (cost infinite if none) and the number of samples drawn.
+  Hypothesis run(int* iterations) {
+    int it = 0;
+    for (; it < needed_ && it < o_.max_iterations; ++it) try_sample();
+    *iterations = it;
+    return best_;
   }
-  const Eigen::Matrix2Xd s = (Ts.topLeftCorner<2, 2>() * src).colwise() + Ts.topRightCorner<2, 1>();
-  const Eigen::Matrix2Xd d = (Td.topLeftCorner<2, 2>() * dst).colwise() + Td.topRightCorner<2, 1>();
-  const double thr = o.threshold_px * Td(0, 0);
-  const double thr2 = thr * thr;
+  const Columns& columns() const { return cols_; }  // the matches in the search's random order
 
-  Rng rng(o.seed);
-  std::vector<int> order(n);
-  for (int i = 0; i < n; ++i) order[i] = i;
-  for (int i = n - 1; i > 0; --i) std::swap(order[i], order[rng.below(i + 1)]);
-  const Columns cols(s, d, order);
-  Eigen::Matrix3d best_H;
-  double best_cost = std::numeric_limits<double>::infinity();
-  int best_inliers = 0;
-  long needed = o.max_iterations;
-  const double log_fail = std::log(1 - o.confidence);
+ private:
+  static std::vector<int> shuffled(int n, Rng* rng) {
+    std::vector<int> order(n);
+    for (int i = 0; i < n; ++i) order[i] = i;
+    for (int i = n - 1; i > 0; --i) std::swap(order[i], order[rng->below(i + 1)]);
+    return order;
+  }
 
-  // The iteration count: enough samples to draw, with the given confidence, one whose 4 matches
-  // all lie within t / 2 of the best model. The usual rule (all 4 within t) is too optimistic on
-  // real matches, whose errors spread up to t: on Oxford graf 1->3 it stopped after 28-42 samples,
-  // before any sample had led local optimisation into the true homography's basin (45 and more).
-  int best_tight = 0;
-  // SPRT: a good sample survives the test with probability 1 - 1 / A, which the count allows for.
-  constexpr double kSprtA = 1000;
-  auto update_needed = [&]() {
-    const double w = double(best_tight) / n;
-    const double p4 = w * w * w * w * (o.early_rejection ? 1 - 1 / kSprtA : 1.0);
-    if (p4 >= 1) needed = o.min_iterations;
-    else if (p4 > 0) {
-      const double k = log_fail / std::log1p(-p4);
-      needed = std::clamp<long>(long(std::ceil(k)), o.min_iterations, o.max_iterations);
-    }
-  };
-
-  // Local optimisation of the score itself: re-weighted least squares from the sample's model,
-  // each step kept only while the score falls. (Plain least squares over everything within 3t,
-  // shrinking to t, as in LO-RANSAC, reaches matches the score rejects: on Oxford graf 1->3 it
-  // bends the model to take in a second group of matches 4-8 px off the true homography.)
-  auto local_optimise = [&](const Eigen::Matrix3d& H0, double c0, int tight0) {
-    Eigen::Matrix3d H = H0;
-    double c = c0;
-    int inl = 0, tight = tight0;
-    for (int pass = 0; pass < 3; ++pass) {
-      Eigen::Matrix3d Hn;
-      if (!reweighted_dlt(s, d, H, thr2, &Hn)) break;
-      int in_n = 0, tight_n = 0;
-      const double cn = msac_cost(Hn, cols, thr2, c, &in_n, &tight_n);
-      if (!(cn < c)) break;
-      const bool small = c - cn < 1e-3 * c;
-      H = Hn, c = cn, inl = in_n, tight = tight_n;
-      if (small) break;
-    }
-    if (c < best_cost) best_cost = c, best_H = H, best_inliers = inl, best_tight = tight;
-  };
-
-  // delta: the fraction of matches within t of a rejected model, a running mean over them from
-  // a prior of 1 % (weight of 4 models), floored at 0.1 %; eps: the inlier ratio of the best
-  // sample (not of the locally optimised best, which a raw sample model seldom reaches: the test
-  // would then reject samples that beat the best sample).
-  Sprt sprt;
-  double delta_sum = 0.04, delta_models = 4;
-  int best_sample_inliers = 0;
-  auto update_sprt = [&]() {
-    const double eps = double(best_sample_inliers) / n;
-    const double delta = std::max(1e-3, delta_sum / delta_models);
-    sprt.on = o.early_rejection && eps > 0 && eps < 1 && delta < 0.5 * eps;
-    if (!sprt.on) return;
-    sprt.log_in = std::log(delta / eps);
-    sprt.log_out = std::log((1 - delta) / (1 - eps));
-    sprt.log_a = std::log(kSprtA);
-  };
-
-  int it = 0;
-  double best_sample_cost = std::numeric_limits<double>::infinity();
-  for (; it < needed && it < o.max_iterations; ++it) {
-    int idx[4];
+  void draw(int idx[4]) {
     for (int k = 0; k < 4; ++k) {
       bool repeat;
       do {
-        idx[k] = rng.below(n);
+        idx[k] = rng_.below(n_);
         repeat = false;
         for (int j = 0; j < k; ++j) repeat |= idx[j] == idx[k];
       } while (repeat);
     }
-    if (!sample_ok(s, d, idx)) continue;
+  }
+
+  void try_sample() {
+    int idx[4];
+    draw(idx);
+    if (!sample_ok(s_, d_, idx)) return;
     Eigen::Matrix3d H;
-    if (!minimal_homography(s, d, idx, &H)) continue;
+    if (!minimal_homography(s_, d_, idx, &H)) return;
     // Samples compete with the best *sample* so far, not with the locally optimised best: a sample
     // model rarely scores as well as an optimised one, so that rule would leave LO to the first
     // good samples only, and the search to whichever basin they fell in.
     // A sample within lo_margin of the best sample's cost is optimised too: raw 4-point models
     // are noisy, and on graf 1->3 the samples near the true homography often score a few per
     // cent worse than the best sample of the bent basin, which then went unchallenged.
-    const double lo_bound = best_sample_cost * (1 + o.lo_margin);
-    const Score sc = msac_score(H, cols, thr2, lo_bound, sprt);
+    const double lo_bound = best_sample_cost_ * (1 + o_.lo_margin);
+    const Score sc = msac_score(H, cols_, thr2_, lo_bound, sprt_);
     if (sc.rejected) {
-      delta_sum += double(sc.inliers) / sc.seen;
-      delta_models += 1;
+      delta_sum_ += double(sc.inliers) / sc.seen;
+      delta_models_ += 1;
       update_sprt();
-      continue;
+      return;
     }
-    if (!(sc.cost < lo_bound)) continue;
-    const double c = sc.cost;
-    const int inl = sc.inliers, tight = sc.tight;
-    if (c < best_sample_cost) best_sample_cost = c, best_sample_inliers = inl;
-    if (c < best_cost) best_cost = c, best_H = H, best_inliers = inl, best_tight = tight;
-    if (o.local_optimisation && inl >= 8) {
-      local_optimise(H, c, tight);
-    }
+    if (!(sc.cost < lo_bound)) return;
+    if (sc.cost < best_sample_cost_) best_sample_cost_ = sc.cost, best_sample_inliers_ = sc.inliers;
+    if (sc.cost < best_.cost) best_ = {H, sc.cost, sc.inliers, sc.tight};
+    if (o_.local_optimisation && sc.inliers >= 8) local_optimise({H, sc.cost, sc.inliers, sc.tight});
     update_needed();
     update_sprt();
   }
-  result.iterations = it;
-  if (best_inliers < 4) return result;
 
-  // Final refit on the inliers: DLT, then LM on the transfer error, then re-selection.
-  Eigen::Matrix3d H = best_H;
+  // The iteration count: enough samples to draw, with the given confidence, one whose 4 matches
+  // all lie within t / 2 of the best model. The usual rule (all 4 within t) is too optimistic on
+  // real matches, whose errors spread up to t: on Oxford graf 1->3 it stopped after 28-42 samples,
+  // before any sample had led local optimisation into the true homography's basin (45 and more).
+  // SPRT: a good sample survives the test with probability 1 - 1 / A, which the count allows for.
+  void update_needed() {
+    const double w = double(best_.tight) / n_;
+    const double p4 = w * w * w * w * (o_.early_rejection ? 1 - 1 / kSprtA : 1.0);
+    if (p4 >= 1) needed_ = o_.min_iterations;
+    else if (p4 > 0) {
+      const double k = log_fail_ / std::log1p(-p4);
+      needed_ = std::clamp<long>(long(std::ceil(k)), o_.min_iterations, o_.max_iterations);
+    }
+  }
+
+  // delta: the fraction of matches within t of a rejected model, a running mean over them from
+  // a prior of 1 % (weight of 4 models), floored at 0.1 %; eps: the inlier ratio of the best
+  // sample (not of the locally optimised best, which a raw sample model seldom reaches: the test
+  // would then reject samples that beat the best sample).
+  void update_sprt() {
+    const double eps = double(best_sample_inliers_) / n_;
+    const double delta = std::max(1e-3, delta_sum_ / delta_models_);
+    sprt_.on = o_.early_rejection && eps > 0 && eps < 1 && delta < 0.5 * eps;
+    if (!sprt_.on) return;
+    sprt_.log_in = std::log(delta / eps);
+    sprt_.log_out = std::log((1 - delta) / (1 - eps));
+    sprt_.log_a = std::log(kSprtA);
+  }
+
+  // Local optimisation of the score itself: re-weighted least squares from the sample's model,
+  // each step kept only while the score falls. (Plain least squares over everything within 3t,
+  // shrinking to t, as in LO-RANSAC, reaches matches the score rejects: on Oxford graf 1->3 it
+  // bends the model to take in a second group of matches 4-8 px off the true homography.)
+  void local_optimise(Hypothesis h) {
+    h.inliers = 0;
+    for (int pass = 0; pass < 3; ++pass) {
+      Eigen::Matrix3d Hn;
+      if (!reweighted_dlt(s_, d_, h.H, thr2_, &Hn)) break;
+      int in_n = 0, tight_n = 0;
+      const double cn = msac_cost(Hn, cols_, thr2_, h.cost, &in_n, &tight_n);
+      if (!(cn < h.cost)) break;
+      const bool small = h.cost - cn < 1e-3 * h.cost;
+      h = {Hn, cn, in_n, tight_n};
+      if (small) break;
+    }
+    if (h.cost < best_.cost) best_ = h;
+  }
+
+  static constexpr double kSprtA = 1000;
+  const Eigen::Matrix2Xd& s_;
+  const Eigen::Matrix2Xd& d_;
+  const double thr2_;
+  const RobustHomographyOptions& o_;
+  const int n_;
+  Rng rng_;
+  const Columns cols_;
+  Hypothesis best_;
+  long needed_;
+  const double log_fail_;
+  Sprt sprt_;
+  double delta_sum_ = 0.04, delta_models_ = 4;
+  int best_sample_inliers_ = 0;
+  double best_sample_cost_ = std::numeric_limits<double>::infinity();
+};
+
+// Final refit on the inliers: DLT, then LM on the transfer error, then re-selection, until the
+// inlier set no longer changes (two rounds at most).
+Eigen::Matrix3d refit_on_inliers(const Eigen::Matrix3d& H0, const Eigen::Matrix2Xd& s, const Eigen::Matrix2Xd& d,
+                                 const Columns& cols, double thr2, bool lm) {
+  const int n = int(s.cols());
+  Eigen::Matrix3d H = H0;
   std::vector<Eigen::Index> previous_inliers;
   for (int round = 0; round < 2; ++round) {
     Eigen::Matrix3d Hn;
@@ -495,7 +512,7 @@ RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matri
           msac_cost(H, cols, thr2, std::numeric_limits<double>::infinity(), &b) * 1.5)
         H = Hn;
     }
-    if (o.final_refinement) {
+    if (lm) {
       std::vector<Eigen::Index> in;
       for (Eigen::Index i = 0; i < n; ++i)
         if (transfer_sq(H, s.col(i), d.col(i)) < thr2) in.push_back(i);
@@ -508,7 +525,17 @@ RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matri
       previous_inliers.swap(in);
     }
   }
+  return H;
+}
 
+// H (normalised frames) back in pixels, with its inliers and their RMS error; not found when H
+// has fewer than 4 inliers or is not finite in pixels.
+RobustHomography pixel_result(const Eigen::Matrix3d& H, const Eigen::Matrix2Xd& s, const Eigen::Matrix2Xd& d,
+                              const Eigen::Matrix3d& Ts, const Eigen::Matrix3d& Td, double thr2, int iterations) {
+  const int n = int(s.cols());
+  RobustHomography result;
+  result.inliers.assign(n, 0);
+  result.iterations = iterations;
   const Eigen::Matrix3d Hpx = normalise_homography(Td.inverse() * H * Ts);
   if (!Hpx.allFinite()) return result;
   double sum2 = 0;
@@ -530,6 +557,36 @@ RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matri
   result.num_inliers = n_in;
   result.inlier_rms_px = std::sqrt(sum2 / n_in) / Td(0, 0);
   return result;
+}
+
+}  // namespace
+
+RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matrix2Xd& dst,
+                                 const RobustHomographyOptions& o) {
+  check_inputs(src, dst);
+  check_options(o);
+  RobustHomography none;
+  none.inliers.assign(src.cols(), 0);
+  // Work in Hartley-normalised coordinates; the threshold scales with dst's normalisation.
+  Eigen::Matrix3d Ts, Td;
+  try {
+    Ts = hartley_normalisation(src);
+    Td = hartley_normalisation(dst);
+  } catch (const InvalidInput&) {
+    return none;  // all points coincide: no homography
+  }
+  const Eigen::Matrix2Xd s = (Ts.topLeftCorner<2, 2>() * src).colwise() + Ts.topRightCorner<2, 1>();
+  const Eigen::Matrix2Xd d = (Td.topLeftCorner<2, 2>() * dst).colwise() + Td.topRightCorner<2, 1>();
+  const double thr = o.threshold_px * Td(0, 0);
+  const double thr2 = thr * thr;
+
+  int iterations = 0;
+  SampleSearch search(s, d, thr2, o);
+  const Hypothesis best = search.run(&iterations);
+  none.iterations = iterations;
+  if (best.inliers < 4) return none;
+  const Eigen::Matrix3d H = refit_on_inliers(best.H, s, d, search.columns(), thr2, o.final_refinement);
+  return pixel_result(H, s, d, Ts, Td, thr2, iterations);
 }
 
 }  // namespace semtwin::geometry

@@ -1,0 +1,355 @@
+// find_homography against every OpenCV findHomography method on real image pairs with real
+// detector matches: the 25 Oxford pairs img1 -> img2..img6 of graf, boat, bikes, leuven and ubc
+// (tests/data/oxford, true homographies H1toNp), matched twice: by our SURF with the ratio test
+// (semtwin::match_descriptors, ratio 0.8, mutual) and by OpenCV SIFT (4000 features, ratio 0.8).
+// Every method gets the same matches and the same 3 px threshold in the same run.
+//
+// Error: the symmetric transfer error of an estimate H against the true Ht, over a 10 px grid:
+// mean |H x - Ht x| over the image-1 points whose true image lies inside image N, and mean
+// |H^-1 y - Ht^-1 y| over the image-N points whose true image lies inside image 1; their mean.
+// A method "fails" on a pair when it returns no H or an error above 20 px (not the plane's
+// homography). Pairs where every method fails are listed and left out of the summary; elsewhere
+// a failure counts with its error (infinite without an H), so the worst case shows it.
+// Time: this thread's CPU time per call, the minimum over 3 calls; OpenCV single-threaded.
+//
+// Usage: homography_real_pairs [--quiet] [--cache DIR]
+//   --cache DIR: keep the matches in DIR (computed on the first run, read on later ones), so that
+//   a change to the estimator is measured without detecting again.
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+#include <sys/stat.h>
+#include <vector>
+
+#include "features/matcher.hpp"
+#include "features/surf.hpp"
+#include "geometry/homography.hpp"
+#include "geometry/robust_homography.hpp"
+#include "image/gray_image.hpp"
+
+using namespace semtwin::geometry;
+
+namespace {
+
+const std::string kData = std::string(SEMTWIN_TEST_DATA_DIR) + "/oxford/";
+constexpr double kThresholdPx = 3.0;
+constexpr double kFailPx = 20.0;
+
+double cpu_us() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec * 1e6 + t.tv_nsec * 1e-3;
+}
+
+struct Matches {
+  Eigen::Matrix2Xd src, dst;
+};
+
+Eigen::Matrix3d read_matrix3(const std::string& path) {
+  std::ifstream f(path);
+  Eigen::Matrix3d H;
+  for (int i = 0; i < 9; ++i) f >> H(i / 3, i % 3);
+  if (!f) throw std::runtime_error("cannot read " + path);
+  return H;
+}
+
+bool read_cached(const std::string& path, Matches* m) {
+  std::ifstream f(path);
+  long n = 0;
+  if (!(f >> n) || n < 0) return false;
+  m->src.resize(2, n), m->dst.resize(2, n);
+  for (long i = 0; i < n; ++i) f >> m->src(0, i) >> m->src(1, i) >> m->dst(0, i) >> m->dst(1, i);
+  return bool(f);
+}
+
+void write_cached(const std::string& path, const Matches& m) {
+  std::ofstream f(path);
+  f.precision(17);
+  f << m.src.cols() << "\n";
+  for (Eigen::Index i = 0; i < m.src.cols(); ++i)
+    f << m.src(0, i) << " " << m.src(1, i) << " " << m.dst(0, i) << " " << m.dst(1, i) << "\n";
+}
+
+// One detector's features of the images of a sequence, matched img1 -> imgN.
+class Detector {
+ public:
+  virtual ~Detector() = default;
+  virtual const char* name() const = 0;
+  virtual void describe(const std::string& path) = 0;  // appends the image's features
+  virtual Matches match(int a, int b) const = 0;       // features of image a -> image b
+  virtual void clear() = 0;
+};
+
+class OurSurf : public Detector {
+ public:
+  const char* name() const override { return "SURF"; }
+  void describe(const std::string& path) override {
+    features_.push_back(semtwin::detect_and_describe(semtwin::read_gray_image(path)));
+  }
+  Matches match(int a, int b) const override {
+    semtwin::MatchOptions o;
+    o.ratio = 0.8;
+    const std::vector<semtwin::Match> m = semtwin::match_descriptors(features_[a], features_[b], o);
+    Matches out{Eigen::Matrix2Xd(2, m.size()), Eigen::Matrix2Xd(2, m.size())};
+    for (std::size_t i = 0; i < m.size(); ++i) {
+      const auto& p = features_[a].features[m[i].query];
+      const auto& q = features_[b].features[m[i].train];
+      out.src.col(i) << p.x, p.y;
+      out.dst.col(i) << q.x, q.y;
+    }
+    return out;
+  }
+  void clear() override { features_.clear(); }
+
+ private:
+  std::vector<semtwin::SurfFeatures> features_;
+};
+
+class OpenCvSift : public Detector {
+ public:
+  const char* name() const override { return "SIFT"; }
+  void describe(const std::string& path) override {
+    std::vector<cv::KeyPoint> k;
+    cv::Mat d;
+    sift_->detectAndCompute(cv::imread(path, cv::IMREAD_GRAYSCALE), cv::noArray(), k, d);
+    keys_.push_back(k), descriptors_.push_back(d);
+  }
+  Matches match(int a, int b) const override {
+    std::vector<std::vector<cv::DMatch>> knn;
+    cv::BFMatcher(cv::NORM_L2).knnMatch(descriptors_[a], descriptors_[b], knn, 2);
+    std::vector<std::pair<cv::Point2f, cv::Point2f>> kept;
+    for (const auto& m : knn)
+      if (m.size() == 2 && m[0].distance < 0.8 * m[1].distance)
+        kept.push_back({keys_[a][m[0].queryIdx].pt, keys_[b][m[0].trainIdx].pt});
+    Matches out{Eigen::Matrix2Xd(2, kept.size()), Eigen::Matrix2Xd(2, kept.size())};
+    for (std::size_t i = 0; i < kept.size(); ++i) {
+      out.src.col(i) << kept[i].first.x, kept[i].first.y;
+      out.dst.col(i) << kept[i].second.x, kept[i].second.y;
+    }
+    return out;
+  }
+  void clear() override { keys_.clear(), descriptors_.clear(); }
+
+ private:
+  cv::Ptr<cv::SIFT> sift_ = cv::SIFT::create(4000);
+  std::vector<std::vector<cv::KeyPoint>> keys_;
+  std::vector<cv::Mat> descriptors_;
+};
+
+// Mean |H x - Ht x| over a 10 px grid of an a-sized image whose true images fall in a b-sized one.
+double one_way_error(const Eigen::Matrix3d& H, const Eigen::Matrix3d& Ht, cv::Size a, cv::Size b) {
+  double sum = 0;
+  int n = 0;
+  for (int y = 0; y < a.height; y += 10)
+    for (int x = 0; x < a.width; x += 10) {
+      const Eigen::Vector2d t = apply_homography(Ht, {x, y});
+      if (!(t.x() >= 0 && t.y() >= 0 && t.x() < b.width && t.y() < b.height)) continue;
+      sum += (apply_homography(H, {x, y}) - t).norm();
+      ++n;
+    }
+  return n ? sum / n : NAN;
+}
+
+double symmetric_error(const Eigen::Matrix3d& H, const Eigen::Matrix3d& Ht, cv::Size s1, cv::Size sN) {
+  if (!H.allFinite() || std::abs(H.determinant()) < 1e-12) return INFINITY;
+  const double e = 0.5 * (one_way_error(H, Ht, s1, sN) + one_way_error(H.inverse(), Ht.inverse(), sN, s1));
+  return std::isfinite(e) ? e : INFINITY;
+}
+
+struct Method {
+  std::string name;
+  std::function<Eigen::Matrix3d(const Matches&)> estimate;  // NaN matrix: no H
+};
+
+Eigen::Matrix3d cv_homography(const Matches& m, int method) {
+  std::vector<cv::Point2d> a(m.src.cols()), b(m.src.cols());
+  for (Eigen::Index i = 0; i < m.src.cols(); ++i) a[i] = {m.src(0, i), m.src(1, i)}, b[i] = {m.dst(0, i), m.dst(1, i)};
+  const cv::Mat H = cv::findHomography(a, b, method, kThresholdPx, cv::noArray(), 2000, 0.999);
+  Eigen::Matrix3d out = Eigen::Matrix3d::Constant(NAN);
+  if (H.empty()) return out;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) out(r, c) = H.at<double>(r, c);
+  return out;
+}
+
+std::vector<Method> methods() {
+  std::vector<Method> m;
+  m.push_back({"semtwin", [](const Matches& x) {
+                 RobustHomographyOptions o;
+                 o.threshold_px = kThresholdPx;
+                 const RobustHomography r = find_homography(x.src, x.dst, o);
+                 return r.found ? r.H : Eigen::Matrix3d::Constant(NAN);
+               }});
+  for (auto [name, flag] : std::vector<std::pair<const char*, int>>{{"RANSAC", cv::RANSAC},
+                                                                     {"LMEDS", cv::LMEDS},
+                                                                     {"RHO", cv::RHO},
+                                                                     {"USAC_DEFAULT", cv::USAC_DEFAULT},
+                                                                     {"USAC_ACCURATE", cv::USAC_ACCURATE},
+                                                                     {"USAC_MAGSAC", cv::USAC_MAGSAC}})
+    m.push_back({name, [flag = flag](const Matches& x) { return cv_homography(x, flag); }});
+  return m;
+}
+
+struct Row {
+  std::string pair;
+  int matches = 0;
+  std::vector<double> error, us;
+};
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  if (v.empty()) return NAN;
+  const std::size_t h = v.size() / 2;
+  return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
+}
+
+void summarise(const char* detector, const std::vector<Method>& ms, const std::vector<Row>& rows) {
+  std::vector<const Row*> kept;
+  std::printf("\n-- %s: summary over the pairs where some method succeeds (error <= %.0f px)\n", detector, kFailPx);
+  std::printf("   left out (every method fails):");
+  int left_out = 0;
+  for (const Row& r : rows) {
+    const bool any = std::any_of(r.error.begin(), r.error.end(), [](double e) { return e <= kFailPx; });
+    if (any) kept.push_back(&r);
+    else std::printf(" %s", r.pair.c_str()), ++left_out;
+  }
+  std::printf("%s\n", left_out ? "" : " none");
+  struct Stat {
+    double median, mean, worst, us_median;
+    int failures;
+    std::string worst_pair;
+  };
+  std::vector<Stat> st;
+  for (std::size_t k = 0; k < ms.size(); ++k) {
+    std::vector<double> e, t;
+    Stat s{0, 0, 0, 0, 0, ""};
+    for (const Row* r : kept) {
+      e.push_back(r->error[k]), t.push_back(r->us[k]);
+      s.failures += !(r->error[k] <= kFailPx);
+      if (!(r->error[k] <= s.worst)) s.worst = r->error[k], s.worst_pair = r->pair;
+    }
+    s.median = median(e);
+    double sum = 0;
+    for (double x : e) sum += x;
+    s.mean = sum / double(e.size());
+    s.us_median = median(t);
+    st.push_back(s);
+  }
+  // The best OpenCV method on each figure (lowest), to which ours is compared.
+  auto best_cv = [&](auto field) {
+    double b = INFINITY;
+    for (std::size_t k = 1; k < st.size(); ++k) b = std::min(b, field(st[k]));
+    return b;
+  };
+  const double bm = best_cv([](const Stat& s) { return s.median; });
+  const double bw = best_cv([](const Stat& s) { return s.worst; });
+  const double ba = best_cv([](const Stat& s) { return s.mean; });
+  std::printf("   %zu pairs   %-14s %9s %9s %9s %-13s %4s %12s\n", kept.size(), "method", "median", "mean", "worst",
+              "(worst pair)", "fail", "median us");
+  for (std::size_t k = 0; k < ms.size(); ++k)
+    std::printf("            %-14s %9.3f %9.3f %9.3f %-13s %4d %12.0f\n", ms[k].name.c_str(), st[k].median, st[k].mean,
+                st[k].worst, ("(" + st[k].worst_pair + ")").c_str(), st[k].failures, st[k].us_median);
+  std::printf("   semtwin / best OpenCV: median %.3f, mean %.3f, worst %.3f\n", st[0].median / bm, st[0].mean / ba,
+              st[0].worst / bw);
+  // Time against the OpenCV method with the best median error, pair by pair.
+  std::size_t most_accurate = 1;
+  for (std::size_t k = 1; k < st.size(); ++k)
+    if (st[k].median < st[most_accurate].median) most_accurate = k;
+  std::vector<double> ratio;
+  for (const Row* r : kept) ratio.push_back(r->us[0] / r->us[most_accurate]);
+  std::printf("   time semtwin / %s (the most accurate OpenCV method by median): median ratio %.2f over the pairs\n",
+              ms[most_accurate].name.c_str(), median(ratio));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool quiet = false;
+  std::string cache;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--quiet") quiet = true;
+    else if (a == "--cache" && i + 1 < argc) cache = argv[++i];
+    else {
+      std::fprintf(stderr, "usage: %s [--quiet] [--cache DIR]\n", argv[0]);
+      return 2;
+    }
+  }
+  if (!cache.empty()) mkdir(cache.c_str(), 0755);
+  cv::setNumThreads(1);
+  const std::vector<Method> ms = methods();
+  OurSurf surf;
+  OpenCvSift sift;
+  std::printf("== Oxford pairs 1->N, real matches, threshold %.0f px: symmetric transfer error against the true H "
+              "(px) and CPU time per call (us)\n",
+              kThresholdPx);
+  for (Detector* det : std::vector<Detector*>{&surf, &sift}) {
+    std::vector<Row> rows;
+    if (!quiet) {
+      std::printf("\n-- %s matches\n%-12s %7s", det->name(), "pair", "matches");
+      for (const Method& m : ms) std::printf(" %14s", m.name.c_str());
+      std::printf("\n");
+    }
+    for (const char* seq : {"graf", "boat", "bikes", "leuven", "ubc"}) {
+      const std::string dir = kData + seq;
+      const cv::Mat im1 = cv::imread(dir + "/img1.png", cv::IMREAD_GRAYSCALE);
+      if (im1.empty()) throw std::runtime_error("missing " + dir + "/img1.png");
+      det->clear();
+      bool described = false;
+      for (int j = 2; j <= 6; ++j) {
+        const std::string image_j = dir + "/img" + std::to_string(j) + ".png";
+        const cv::Mat imj = cv::imread(image_j, cv::IMREAD_GRAYSCALE);
+        const Eigen::Matrix3d Ht = read_matrix3(dir + "/H1to" + std::to_string(j) + "p");
+        Matches m;
+        const std::string cached = cache.empty() ? "" : cache + "/" + det->name() + "_" + seq + "_1to" + std::to_string(j);
+        if (cached.empty() || !read_cached(cached, &m)) {
+          if (!described) {
+            for (int k = 1; k <= 6; ++k) det->describe(dir + "/img" + std::to_string(k) + ".png");
+            described = true;
+          }
+          m = det->match(0, j - 1);
+          if (!cached.empty()) write_cached(cached, m);
+        }
+        Row row;
+        row.pair = std::string(seq) + " 1->" + std::to_string(j);
+        row.matches = int(m.src.cols());
+        for (const Method& method : ms) {
+          Eigen::Matrix3d H = Eigen::Matrix3d::Constant(NAN);
+          double us = NAN;
+          if (m.src.cols() >= 4) {
+            double best = INFINITY;
+            for (int rep = 0; rep < 3; ++rep) {
+              const double t0 = cpu_us();
+              H = method.estimate(m);
+              best = std::min(best, cpu_us() - t0);
+            }
+            us = best;
+          }
+          row.error.push_back(symmetric_error(H, Ht, im1.size(), imj.size()));
+          row.us.push_back(us);
+        }
+        if (!quiet) {
+          std::printf("%-12s %7d", row.pair.c_str(), row.matches);
+          for (std::size_t k = 0; k < ms.size(); ++k) {
+            if (std::isfinite(row.error[k]) && row.error[k] < 1e4) std::printf(" %7.3f %6.0f", row.error[k], row.us[k]);
+            else std::printf(" %7s %6.0f", "fail", row.us[k]);
+          }
+          std::printf("\n");
+        }
+        rows.push_back(row);
+      }
+    }
+    summarise(det->name(), ms, rows);
+  }
+  return 0;
+}

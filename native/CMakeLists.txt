@@ -61,7 +61,7 @@ if(SEMTWIN_BUILD_TESTS AND SEMTWIN_CLANGXX AND NOT SEMTWIN_SANITIZE)
     CMAKE_ARGS -DCMAKE_CXX_COMPILER=${SEMTWIN_CLANGXX} -DCMAKE_BUILD_TYPE=RelWithDebInfo
     BUILD_ALWAYS ON
     INSTALL_COMMAND "")
-  foreach(corpus setup_json image mesh)
+  foreach(corpus setup_json image mesh protocol)
     add_test(NAME fuzz_${corpus}
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz_test ${CMAKE_BINARY_DIR}/fuzz/fuzz_${corpus}
                      ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${corpus} ${SEMTWIN_FUZZ_SECONDS}

@@ -14,18 +14,10 @@
 #include <string>
 #include <vector>
 
+#include "control/axis_status.hpp"
 #include "setup/setup.hpp"
 
 namespace semtwin::control {
-
-enum class MotionState { idle, moving, done, fault };
-const char* to_string(MotionState state);
-
-struct AxisStatus {
-  MotionState state = MotionState::idle;
-  long long counted_steps = 0;  // the driver's own count since its zero
-  std::string message;          // why, for a fault (or an emergency stop)
-};
 
 // An actuated joint as the set-up declares it: its step and limits are the joint's own.
 struct Axis {

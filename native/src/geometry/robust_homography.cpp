@@ -10,6 +10,7 @@
 
 #include "core/error.hpp"
 #include "geometry/homography.hpp"
+#include "geometry/sampson_refinement.hpp"
 
 namespace semtwin::geometry {
 
@@ -497,33 +498,54 @@ class SampleSearch {
   double best_sample_cost_ = std::numeric_limits<double>::infinity();
 };
 
-// Final refit on the inliers: DLT, then LM on the transfer error, then re-selection, until the
-// inlier set no longer changes (two rounds at most).
+// The best model refitted by least-squares DLT on its inliers, twice (the second time on the
+// inliers of the first refit); a refit is kept unless it scores much worse (1.5x) than the model.
 Eigen::Matrix3d refit_on_inliers(const Eigen::Matrix3d& H0, const Eigen::Matrix2Xd& s, const Eigen::Matrix2Xd& d,
-                                 const Columns& cols, double thr2, bool lm) {
-  const int n = int(s.cols());
+                                 const Columns& cols, double thr2) {
   Eigen::Matrix3d H = H0;
-  std::vector<Eigen::Index> previous_inliers;
   for (int round = 0; round < 2; ++round) {
     Eigen::Matrix3d Hn;
-    if (least_squares_dlt(s, d, &H, thr2, nullptr, &Hn)) {
-      int a = 0, b = 0;
-      if (msac_cost(Hn, cols, thr2, std::numeric_limits<double>::infinity(), &a) <=
-          msac_cost(H, cols, thr2, std::numeric_limits<double>::infinity(), &b) * 1.5)
-        H = Hn;
-    }
-    if (lm) {
-      std::vector<Eigen::Index> in;
-      for (Eigen::Index i = 0; i < n; ++i)
-        if (transfer_sq(H, s.col(i), d.col(i)) < thr2) in.push_back(i);
-      if (in == previous_inliers) break;  // the set no longer changes: the refit is done
-      if (in.size() >= 4) {
-        Eigen::Matrix2Xd si(2, in.size()), di(2, in.size());
-        for (std::size_t k = 0; k < in.size(); ++k) si.col(k) = s.col(in[k]), di.col(k) = d.col(in[k]);
-        H = refine_homography(H, si, di, 10);
-      }
-      previous_inliers.swap(in);
-    }
+    if (!least_squares_dlt(s, d, &H, thr2, nullptr, &Hn)) break;
+    int a = 0, b = 0;
+    if (msac_cost(Hn, cols, thr2, std::numeric_limits<double>::infinity(), &a) <=
+        msac_cost(H, cols, thr2, std::numeric_limits<double>::infinity(), &b) * 1.5)
+      H = Hn;
+  }
+  return H;
+}
+
+// The final fit at the matches' own noise level. Every match within t carries noise, and those
+// near t are as likely wrong as right (on real pairs: a second structure a few px off, matches
+// on repeated texture), so a fit on all of them at t is pulled off the plane. The noise sigma is
+// read from the median Sampson error of the matches within t (for Gaussian noise in both points
+// the error has a Rayleigh distribution, median 1.1774 sigma), the fit then made by LM on the
+// Sampson error over the matches within min(t, 3 sigma), twice, the second time with the set
+// chosen by the first fit. (Measured on the Oxford pairs: docs/geometry.md.) Frames scaled by
+// ks (src) and kd (dst) units per pixel; t in pixels.
+Eigen::Matrix3d refine_at_noise_scale(const Eigen::Matrix3d& H0, const Eigen::Matrix2Xd& s, const Eigen::Matrix2Xd& d,
+                                      double ks, double kd, double t) {
+  Eigen::Matrix3d H = H0;
+  std::vector<double> within;
+  std::vector<Eigen::Index> chosen, previous;
+  for (int round = 0; round < 2; ++round) {
+    const Eigen::VectorXd e2 = sampson_squared_errors(H, s, d, ks, kd);
+    within.clear();
+    for (Eigen::Index i = 0; i < e2.size(); ++i)
+      if (e2(i) < t * t) within.push_back(e2(i));
+    if (within.size() < 8) break;
+    const auto mid = within.begin() + within.size() / 2;
+    std::nth_element(within.begin(), mid, within.end());
+    const double sigma = std::sqrt(*mid) / 1.1774;
+    const double t_fit = std::min(t, 3 * sigma);
+    previous.swap(chosen);
+    chosen.clear();
+    for (Eigen::Index i = 0; i < e2.size(); ++i)
+      if (e2(i) < t_fit * t_fit) chosen.push_back(i);
+    if (chosen.size() < 8 || chosen == previous) break;  // too few, or the fit is already on this set
+    Eigen::Matrix2Xd si(2, chosen.size()), di(2, chosen.size());
+    for (std::size_t k = 0; k < chosen.size(); ++k) si.col(k) = s.col(chosen[k]), di.col(k) = d.col(chosen[k]);
+    // The second fit starts near the optimum: a few steps.
+    H = refine_homography_sampson(H, si, di, ks, kd, round == 0 ? 10 : 5);
   }
   return H;
 }
@@ -585,7 +607,8 @@ RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matri
   const Hypothesis best = search.run(&iterations);
   none.iterations = iterations;
   if (best.inliers < 4) return none;
-  const Eigen::Matrix3d H = refit_on_inliers(best.H, s, d, search.columns(), thr2, o.final_refinement);
+  Eigen::Matrix3d H = refit_on_inliers(best.H, s, d, search.columns(), thr2);
+  if (o.final_refinement) H = refine_at_noise_scale(H, s, d, Ts(0, 0), Td(0, 0), o.threshold_px);
   return pixel_result(H, s, d, Ts, Td, thr2, iterations);
 }
 

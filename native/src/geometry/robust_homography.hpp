@@ -15,8 +15,10 @@
 //    the algebraic error under |third row of H| = 1, which reduces to a 3 x 3 eigenproblem;
 //  - the number of iterations adapts to the fraction w of matches within t / sqrt(2) of the best
 //    model: log(1 - confidence) / log(1 - w^4);
-//  - the result is refitted on its inliers by DLT and then by Levenberg-Marquardt on the forward
-//    transfer error, and the inliers are re-selected with the final H.
+//  - the result is refitted on its inliers by DLT, then (final_refinement) fitted at the matches'
+//    own noise level: sigma from the median Sampson error of the matches within t, then
+//    Levenberg-Marquardt on the Sampson error (noise in both images) over the matches within
+//    min(t, 3 sigma), twice; the inliers are re-selected with the final H.
 // Deterministic for a given seed.
 #pragma once
 
@@ -34,7 +36,7 @@ struct RobustHomographyOptions {
   bool local_optimisation = true;
   bool early_rejection = true;   // SPRT on the matches within t while scoring a sample's model
   double lo_margin = 0.1;        // local optimisation for samples within this fraction of the best sample's cost
-  bool final_refinement = true;  // LM on the inliers' transfer error after the DLT refit
+  bool final_refinement = true;  // the Sampson-error LM at the noise level after the DLT refit
   std::uint64_t seed = 0x5e3717;
 };
 
@@ -52,8 +54,9 @@ struct RobustHomography {
 RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matrix2Xd& dst,
                                  const RobustHomographyOptions& options = {});
 
-// Levenberg-Marquardt on sum_i |H src_i - dst_i|^2 (H(2,2) fixed to 1), from H0. Used by
-// find_homography; exposed for tests. At most `iterations` steps.
+// Levenberg-Marquardt on sum_i |H src_i - dst_i|^2 (H(2,2) fixed to 1), from H0: the fit when only
+// dst is noisy. (find_homography's final fit is on the Sampson error, sampson_refinement.hpp.)
+// At most `iterations` steps.
 Eigen::Matrix3d refine_homography(const Eigen::Matrix3d& H0, const Eigen::Matrix2Xd& src,
                                   const Eigen::Matrix2Xd& dst, int iterations = 10);
 

@@ -1,0 +1,78 @@
+// find_homography on real pairs with our own SURF matches (features/, ratio 0.8, mutual), against
+// the Oxford data set's true homographies: the error must stay within a bound of the truth and at
+// or below what the best of OpenCV's findHomography methods reached on the same matches
+// (homography_real_pairs, docs/geometry.md; OpenCV is not run here, its figures are stated).
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include "features/matcher.hpp"
+#include "features/surf.hpp"
+#include "geometry/homography.hpp"
+#include "geometry/robust_homography.hpp"
+#include "image/gray_image.hpp"
+
+namespace semtwin::geometry {
+namespace {
+
+std::string oxford(const std::string& name) { return std::string(SEMTWIN_TEST_DATA_DIR "/oxford/") + name; }
+
+// Mean |H x - Ht x| over a 10 px grid of the a-sized image whose true images fall in the b-sized one.
+double one_way_error(const Eigen::Matrix3d& H, const Eigen::Matrix3d& Ht, int aw, int ah, int bw, int bh) {
+  double sum = 0;
+  int n = 0;
+  for (int y = 0; y < ah; y += 10)
+    for (int x = 0; x < aw; x += 10) {
+      const Eigen::Vector2d t = apply_homography(Ht, Eigen::Vector2d(x, y));
+      if (!(t.x() >= 0 && t.y() >= 0 && t.x() < bw && t.y() < bh)) continue;
+      sum += (apply_homography(H, Eigen::Vector2d(x, y)) - t).norm();
+      ++n;
+    }
+  return sum / n;
+}
+
+TEST(RobustHomographyRealPairs, SurfMatchesGiveTheTrueHomography) {
+  struct Case {
+    const char* seq;
+    int j;
+    double bound_px;        // the symmetric transfer error must stay below this
+    double opencv_best_px;  // the best OpenCV method on the same matches (USAC_MAGSAC, USAC_ACCURATE, USAC_MAGSAC)
+  };
+  // graf: viewpoint change (1->4 is 50 degrees; before the noise-level fit ours was 1.51 px there),
+  // boat: zoom and rotation.
+  const Case cases[] = {{"graf", 3, 0.40, 0.663}, {"graf", 4, 0.80, 0.741}, {"boat", 3, 0.25, 0.204}};
+  SurfFeatures first;
+  std::string first_seq;
+  for (const Case& c : cases) {
+    const GrayImage im1 = read_gray_image(oxford(std::string(c.seq) + "/img1.png"));
+    const GrayImage imj = read_gray_image(oxford(std::string(c.seq) + "/img" + std::to_string(c.j) + ".png"));
+    if (first_seq != c.seq) first = detect_and_describe(im1), first_seq = c.seq;
+    const SurfFeatures fj = detect_and_describe(imj);
+    const std::vector<Match> m = match_descriptors(first, fj);
+    Eigen::Matrix2Xd src(2, m.size()), dst(2, m.size());
+    for (std::size_t i = 0; i < m.size(); ++i) {
+      src.col(i) << first.features[m[i].query].x, first.features[m[i].query].y;
+      dst.col(i) << fj.features[m[i].train].x, fj.features[m[i].train].y;
+    }
+    Eigen::Matrix3d Ht;
+    std::ifstream f(oxford(std::string(c.seq) + "/H1to" + std::to_string(c.j) + "p"));
+    for (int i = 0; i < 9; ++i) f >> Ht(i / 3, i % 3);
+    ASSERT_TRUE(bool(f)) << c.seq;
+    const RobustHomography r = find_homography(src, dst);
+    ASSERT_TRUE(r.found) << c.seq << " 1->" << c.j;
+    const double e = 0.5 * (one_way_error(r.H, Ht, im1.width(), im1.height(), imj.width(), imj.height()) +
+                            one_way_error(r.H.inverse(), Ht.inverse(), imj.width(), imj.height(), im1.width(),
+                                          im1.height()));
+    std::printf("  %-5s 1->%d: %zu SURF matches, %d inliers, symmetric transfer error %.3f px (best OpenCV %.3f)\n",
+                c.seq, c.j, m.size(), r.num_inliers, e, c.opencv_best_px);
+    EXPECT_LT(e, c.bound_px) << c.seq << " 1->" << c.j;
+    EXPECT_LE(e, c.opencv_best_px) << c.seq << " 1->" << c.j;
+  }
+}
+
+}  // namespace
+}  // namespace semtwin::geometry

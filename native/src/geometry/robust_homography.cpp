@@ -520,15 +520,24 @@ Eigen::Matrix3d refit_on_inliers(const Eigen::Matrix3d& H0, const Eigen::Matrix2
 // read from the median Sampson error of the matches within t (for Gaussian noise in both points
 // the error has a Rayleigh distribution, median 1.1774 sigma), the fit then made by LM on the
 // Sampson error over the matches within min(t, 3 sigma), twice, the second time with the set
-// chosen by the first fit. (Measured on the Oxford pairs: docs/geometry.md.) Frames scaled by
-// ks (src) and kd (dst) units per pixel; t in pixels.
+// chosen by the first fit. (Measured on the Oxford pairs: docs/geometry.md.) On wide-baseline
+// pairs the Sampson error is also the fairer test of who is an inlier: the forward error of a
+// match grows with H's local scale there, so matches where H magnifies fail a fixed t on it.
+// With exact source points (src_measured false: a model, maybe in other units) the same on the
+// forward transfer error. Frames scaled by ks (src) and kd (dst) units per pixel; t in pixels.
 Eigen::Matrix3d refine_at_noise_scale(const Eigen::Matrix3d& H0, const Eigen::Matrix2Xd& s, const Eigen::Matrix2Xd& d,
-                                      double ks, double kd, double t) {
+                                      double ks, double kd, double t, bool src_measured) {
   Eigen::Matrix3d H = H0;
   std::vector<double> within;
   std::vector<Eigen::Index> chosen, previous;
   for (int round = 0; round < 2; ++round) {
-    const Eigen::VectorXd e2 = sampson_squared_errors(H, s, d, ks, kd);
+    Eigen::VectorXd e2;
+    if (src_measured) {
+      e2 = sampson_squared_errors(H, s, d, ks, kd);
+    } else {
+      e2.resize(s.cols());
+      for (Eigen::Index i = 0; i < s.cols(); ++i) e2(i) = transfer_sq(H, s.col(i), d.col(i)) / (kd * kd);
+    }
     within.clear();
     for (Eigen::Index i = 0; i < e2.size(); ++i)
       if (e2(i) < t * t) within.push_back(e2(i));
@@ -545,7 +554,8 @@ Eigen::Matrix3d refine_at_noise_scale(const Eigen::Matrix3d& H0, const Eigen::Ma
     Eigen::Matrix2Xd si(2, chosen.size()), di(2, chosen.size());
     for (std::size_t k = 0; k < chosen.size(); ++k) si.col(k) = s.col(chosen[k]), di.col(k) = d.col(chosen[k]);
     // The second fit starts near the optimum: a few steps.
-    H = refine_homography_sampson(H, si, di, ks, kd, round == 0 ? 10 : 5);
+    H = src_measured ? refine_homography_sampson(H, si, di, ks, kd, round == 0 ? 10 : 5)
+                     : refine_homography(H, si, di, round == 0 ? 10 : 5);
   }
   return H;
 }
@@ -608,7 +618,7 @@ RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matri
   none.iterations = iterations;
   if (best.inliers < 4) return none;
   Eigen::Matrix3d H = refit_on_inliers(best.H, s, d, search.columns(), thr2);
-  if (o.final_refinement) H = refine_at_noise_scale(H, s, d, Ts(0, 0), Td(0, 0), o.threshold_px);
+  if (o.final_refinement) H = refine_at_noise_scale(H, s, d, Ts(0, 0), Td(0, 0), o.threshold_px, o.src_measured);
   return pixel_result(H, s, d, Ts, Td, thr2, iterations);
 }
 

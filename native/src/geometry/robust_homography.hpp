@@ -18,7 +18,8 @@
 //  - the result is refitted on its inliers by DLT, then (final_refinement) fitted at the matches'
 //    own noise level: sigma from the median Sampson error of the matches within t, then
 //    Levenberg-Marquardt on the Sampson error (noise in both images) over the matches within
-//    min(t, 3 sigma), twice; the inliers are re-selected with the final H.
+//    min(t, 3 sigma), twice (on the forward error when src_measured is false); the inliers are
+//    re-selected with the final H.
 // Deterministic for a given seed.
 #pragma once
 
@@ -37,6 +38,9 @@ struct RobustHomographyOptions {
   bool early_rejection = true;   // SPRT on the matches within t while scoring a sample's model
   double lo_margin = 0.1;        // local optimisation for samples within this fraction of the best sample's cost
   bool final_refinement = true;  // the Sampson-error LM at the noise level after the DLT refit
+  // src measured in an image, with noise as dst's, in pixels: the final fit on the Sampson error.
+  // false for exact source points (a model, e.g. a marker's plane in mm): on the forward error.
+  bool src_measured = true;
   std::uint64_t seed = 0x5e3717;
 };
 

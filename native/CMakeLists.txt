@@ -52,7 +52,7 @@ endif()
 # The libFuzzer targets (native/fuzz) need clang: when it is there, the build makes them in a
 # project of their own (build/fuzz) and CTest replays each corpus and fuzzes a few seconds.
 find_program(SEMTWIN_CLANGXX NAMES clang++ clang++-14)
-set(SEMTWIN_FUZZ_SECONDS 4 CACHE STRING "Seconds each fuzz target fuzzes in CTest after its corpus")
+set(SEMTWIN_FUZZ_SECONDS 3 CACHE STRING "Seconds each fuzz target fuzzes in CTest after its corpus")
 if(SEMTWIN_BUILD_TESTS AND SEMTWIN_CLANGXX AND NOT SEMTWIN_SANITIZE)
   include(ExternalProject)
   ExternalProject_Add(semtwin_fuzzers

@@ -100,6 +100,36 @@ TEST(RobustHomography, RefinementLowersTheGeometricError) {
     }
 }
 
+// Exact model points in mm (a 10 mm marker plane) to pixels at about 50 px/mm, 0.5 px noise on
+// the pixels, 30 % outliers: with src_measured = false the final fit is on the forward error,
+// the right one for exact source points in other units, and lands on the truth.
+TEST(RobustHomography, ExactModelPointsInMillimetres) {
+  Eigen::Matrix3d Ht;
+  Ht << 48, 9, 300, -7, 52, 260, 4e-3, 2e-3, 1;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> mm(0, 10), px(0, 800);
+  std::normal_distribution<double> noise(0, 0.5);
+  const int n = 200;
+  Eigen::Matrix2Xd src(2, n), dst(2, n);
+  for (int i = 0; i < n; ++i) {
+    src.col(i) << mm(rng), mm(rng);
+    if (i % 10 < 3) dst.col(i) << px(rng), px(rng);
+    else dst.col(i) = apply_homography(Ht, src.col(i)) + Eigen::Vector2d(noise(rng), noise(rng));
+  }
+  RobustHomographyOptions o;
+  o.src_measured = false;
+  const RobustHomography r = find_homography(src, dst, o);
+  ASSERT_TRUE(r.found);
+  double sum = 0;
+  int cells = 0;
+  for (double y = 0; y <= 10; y += 0.5)
+    for (double x = 0; x <= 10; x += 0.5, ++cells)
+      sum += (apply_homography(r.H, Eigen::Vector2d(x, y)) - apply_homography(Ht, Eigen::Vector2d(x, y))).norm();
+  EXPECT_LT(sum / cells, 0.15);
+  EXPECT_GE(r.num_inliers, 135);
+  EXPECT_LE(r.num_inliers, 141);
+}
+
 TEST(RobustHomography, BadInputThrows) {
   const Matches m = make_matches(20, 0.0, 0.5, 15);
   EXPECT_THROW(find_homography(m.src.leftCols(3), m.dst.leftCols(3)), InvalidInput);

@@ -52,7 +52,7 @@ endif()
 # The libFuzzer targets (native/fuzz) need clang: when it is there, the build makes them in a
 # project of their own (build/fuzz) and CTest replays each corpus and fuzzes a few seconds.
 find_program(SEMTWIN_CLANGXX NAMES clang++ clang++-14)
-set(SEMTWIN_FUZZ_SECONDS 5 CACHE STRING "Seconds each fuzz target fuzzes in CTest after its corpus")
+set(SEMTWIN_FUZZ_SECONDS 3 CACHE STRING "Seconds each fuzz target fuzzes in CTest after its corpus")
 if(SEMTWIN_BUILD_TESTS AND SEMTWIN_CLANGXX AND NOT SEMTWIN_SANITIZE)
   include(ExternalProject)
   ExternalProject_Add(semtwin_fuzzers
@@ -61,7 +61,7 @@ if(SEMTWIN_BUILD_TESTS AND SEMTWIN_CLANGXX AND NOT SEMTWIN_SANITIZE)
     CMAKE_ARGS -DCMAKE_CXX_COMPILER=${SEMTWIN_CLANGXX} -DCMAKE_BUILD_TYPE=RelWithDebInfo
     BUILD_ALWAYS ON
     INSTALL_COMMAND "")
-  foreach(corpus setup_json image mesh)
+  foreach(corpus setup_json image mesh protocol)
     add_test(NAME fuzz_${corpus}
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzz_test ${CMAKE_BINARY_DIR}/fuzz/fuzz_${corpus}
                      ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${corpus} ${SEMTWIN_FUZZ_SECONDS}

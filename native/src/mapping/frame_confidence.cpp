@@ -18,7 +18,7 @@ std::string fixed(double v, int precision) {
 
 std::vector<std::string> confidence_doubts(const FrameFigures& f, const ConfidenceLimits& limits) {
   std::vector<std::string> doubts;
-  if (f.inliers < limits.inliers) doubts.push_back(std::to_string(f.inliers) + " inliers");
+  if (f.inliers < limits.inliers && !f.photometric) doubts.push_back(std::to_string(f.inliers) + " inliers");
   if (f.rms_px > limits.rms_px) doubts.push_back("RMS " + fixed(f.rms_px, 2) + " px");
   if (f.sigma_mm > limits.sigma_mm) doubts.push_back("position sigma " + fixed(f.sigma_mm, 3) + " mm");
   if (f.ik_error_mm > limits.ik_error_mm)

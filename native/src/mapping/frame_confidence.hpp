@@ -20,6 +20,9 @@ struct FrameFigures {
   double sigma_mm;                       // largest standard deviation of the marker's position
   double ik_error_mm;                    // how far the stage's nearest reachable pose is
   std::vector<std::string> at_limit;     // joints the inverse kinematics left at a limit
+  // The pose rests on the photometric step's hundreds of marker pixels: then a few feature
+  // inliers (only seeding it) are no doubt; its position sigma says how well it is held.
+  bool photometric = false;
 };
 
 // The doubts, in words ("12 inliers", "stage.x at its limit"); empty: the frame is trusted.

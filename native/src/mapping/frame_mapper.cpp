@@ -194,7 +194,7 @@ InverseKinematicsResult FrameMapper::solve_joints(const geometry::Pose& camera_f
 void FrameMapper::judge(FrameResult& r, const InverseKinematicsResult& ik) const {
   const std::vector<std::string> doubts = confidence_doubts(
       {r.inliers, r.pose_rms_px, std::sqrt(r.covariance.diagonal().tail<3>().maxCoeff()), ik.position_error_mm,
-       ik.at_limit},
+       ik.at_limit, r.surface_pixels > 0},
       {options_.confident_inliers, options_.confident_rms_px, options_.confident_sigma_mm,
        options_.confident_ik_error_mm});
   r.status = doubts.empty() ? FrameStatus::tracked : FrameStatus::low_confidence;

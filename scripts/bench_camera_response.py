@@ -6,7 +6,8 @@ mean and scatter of the camera-frame error along the line of sight (z) and acros
 
     /usr/bin/python3 scripts/bench_camera_response.py [--frames 24] [--camera '{"gamma": 0.5}' ...]
 
-Without --camera: the set-up's camera and gammas 0.38, 0.5 and 0.6 (the set-up says 0.45).
+Without --camera: the set-up's camera and gammas 0.38, 0.5 and 0.6 (the set-up says 0.45). Each
+camera twice: with the response exponent fitted (photometric_alignment.hpp) and with the set-up's curve.
 About 10 s a camera on 2 cores."""
 
 import argparse
@@ -48,20 +49,21 @@ def main():
     scene = linear_of(painter.render(home, region=trajectories._grown_box(painter, home, 90, setup))[0])
     for change in cameras:
         camera = dict(trajectories.CAMERA, **change)
-        errors, exponents, statuses = [], [], []
-        for i in range(args.frames):
-            mapper = _native.Mapper(setup, reference_map, home, frame_to_frame=False)
-            r = mapper.process(_native.simulate_ir_capture(scene, seed=i + 1, **camera))
-            statuses.append(r["status"])
-            if r["status"] == "lost":
-                continue
-            errors.append(1000 * (np.array(r["camera_from_marker"])[:3, 3] - truth[:3, 3]))
-            exponents.append(r["frame_response_exponent"])
-        e = np.array(errors)
-        print(f"{json.dumps(change):28s} z {e[:, 2].mean():+7.1f} um (scatter {e[:, 2].std():5.1f}), "
-              f"x {e[:, 0].mean():+5.1f}, y {e[:, 1].mean():+5.1f} um; exponent {np.mean(exponents):.3f}; "
-              f"{statuses.count('tracked')} tracked, {statuses.count('low_confidence')} low-confidence, "
-              f"{statuses.count('lost')} lost of {args.frames}", flush=True)
+        for fitted in (True, False):
+            errors, exponents, statuses = [], [], []
+            for i in range(args.frames):
+                mapper = _native.Mapper(setup, reference_map, home, frame_to_frame=False, response_exponent=fitted)
+                r = mapper.process(_native.simulate_ir_capture(scene, seed=i + 1, **camera))
+                statuses.append(r["status"])
+                if r["status"] == "lost":
+                    continue
+                errors.append(1000 * (np.array(r["camera_from_marker"])[:3, 3] - truth[:3, 3]))
+                exponents.append(r["frame_response_exponent"])
+            e = np.array(errors)
+            print(f"{json.dumps(change):28s} {'exponent fitted' if fitted else 'set-up curve   '}: z {e[:, 2].mean():+7.1f} um (scatter {e[:, 2].std():5.1f}), "
+                  f"x {e[:, 0].mean():+5.1f}, y {e[:, 1].mean():+5.1f} um; exponent {np.mean(exponents):.3f}; "
+                  f"{statuses.count('tracked')} tracked, {statuses.count('low_confidence')} low-confidence, "
+                  f"{statuses.count('lost')} lost of {args.frames}", flush=True)
 
 
 if __name__ == "__main__":

@@ -147,7 +147,7 @@ void bind_mapping(py::module_& m) {
                        "matches, inliers and the correspondences at each filter for debugging.")
       .def(py::init([](const Setup& setup, const mapping::ReferenceMap& reference, const Values& joints,
                        bool frame_to_frame, int corner_passes, double hessian_threshold, double max_jump_mm,
-                       bool photometric, bool anisotropic_blur, int noise_bands) {
+                       bool photometric, bool anisotropic_blur, int noise_bands, bool response_exponent) {
              auto p = std::make_unique<PyMapper>();
              p->setup = setup;
              const KinematicTree tree(setup);
@@ -158,6 +158,7 @@ void bind_mapping(py::module_& m) {
              options.max_jump_mm = max_jump_mm;
              options.photometric = photometric;
              options.photometric_alignment.anisotropic_blur = anisotropic_blur;
+             options.photometric_alignment.response_exponent = response_exponent;
              if (noise_bands < 1) throw InvalidInput("Mapper: noise_bands must be at least 1");
              options.photometric_alignment.noise_bands.bands = noise_bands;
              p->mapper = std::make_unique<mapping::FrameMapper>(p->setup, reference, configuration(tree, joints), options);
@@ -166,7 +167,8 @@ void bind_mapping(py::module_& m) {
            py::arg("setup"), py::arg("reference"), py::arg("joints") = Values{}, py::arg("frame_to_frame") = true,
            py::arg("corner_passes") = 2, py::arg("hessian_threshold") = 16.0, py::arg("max_jump_mm") = 3.0,
            py::arg("photometric") = true, py::arg("anisotropic_blur") = true,
-           py::arg("noise_bands") = mapping::NoiseBandsOptions{}.bands)
+           py::arg("noise_bands") = mapping::NoiseBandsOptions{}.bands,
+           py::arg("response_exponent") = mapping::PhotometricOptions{}.response_exponent)
       .def_property_readonly("joints", [](const PyMapper& p) {
         return named(p.mapper->kinematics(), p.mapper->configuration());
       }, "The last good configuration.")

@@ -67,6 +67,7 @@ struct Scene {
 PhotometricOptions gamma_camera() {
   PhotometricOptions o;
   o.frame_response = ToneResponse::power(0.45);
+  o.response_exponent = true;
   return o;
 }
 

@@ -8,18 +8,24 @@ scatter); then the same camera registered on its home frames and a 0.5 mm move o
 axis mapped (the paper's experiment, single frames). Prints each camera and the median and worst.
 
     /usr/bin/python3 scripts/bench_camera_family.py [--cameras 12] [--frames 6] [--seed 0] [--out DIR]
+                                                    [--scenes painter|cycles] [--cycles-samples 128]
 
-The scenes are rendered once by the native painter (other settings than the references); each
-camera then makes its own frames from them. About 5 s a camera on 2 cores."""
+The four scenes (home and the three moves, linear radiance) are rendered once, by the native
+painter (other settings than the references; --scenes painter, the default) or by Cycles (another
+renderer than the twin's references altogether; --scenes cycles, a few minutes in Blender the
+first time, kept in OUT/cycles_scenes); each camera then makes its own frames from them. About
+5 s a camera on 2 cores."""
 
 import argparse
 import json
 import os
+import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "blender_addon"))
 
+os.environ.setdefault("OPENCV_IO_ENABLE_OPENEXR", "1")  # the Cycles scenes are float EXR
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -48,6 +54,25 @@ def linear_of(image):
     return np.where(image <= 0.04045, image / 12.92, ((image + 0.055) / 1.055) ** 2.4).astype(np.float32)
 
 
+def cycles_scenes(positions, folder, samples):
+    """{label: linear radiance} of Cycles renders at the positions (rendered once, then read back)."""
+    os.makedirs(folder, exist_ok=True)
+    with open(os.path.join(folder, "positions.json"), "w", encoding="utf-8") as f:
+        json.dump(positions, f, indent=1)
+    if not all(os.path.exists(os.path.join(folder, label + ".exr")) for label in positions):
+        subprocess.run([os.environ.get("BLENDER", "blender"), "--background", "--factory-startup", "-noaudio",
+                        "--python-exit-code", "1", "--python", os.path.join(ROOT, "scripts", "render_cycles_scenes.py"),
+                        "--", SETUP, os.path.join(folder, "positions.json"), folder, str(samples)],
+                       check=True, stdout=subprocess.DEVNULL)
+    scenes = {}
+    for label in positions:
+        image = cv2.imread(os.path.join(folder, label + ".exr"), cv2.IMREAD_UNCHANGED)
+        if image is None:
+            raise SystemExit(f"cannot read the Cycles scene {label}.exr in {folder}")
+        scenes[label] = np.ascontiguousarray(image if image.ndim == 2 else image[..., 0], dtype=np.float32)
+    return scenes
+
+
 def marker_in_camera(kin, q):
     t = np.linalg.inv(kin.chamber_from_camera(q)) @ kin.chamber_from_frame("marker", q)
     return t[:3, 3]
@@ -59,6 +84,9 @@ def main():
     p.add_argument("--frames", type=int, default=6, help="single frames per position and camera")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default=os.path.join(ROOT, "out", "camera_family"))
+    p.add_argument("--scenes", choices=("painter", "cycles"), default="painter",
+                   help="who renders the scenes the cameras see: the native painter or Cycles")
+    p.add_argument("--cycles-samples", type=int, default=128)
     args = p.parse_args()
     if args.cameras < 1 or args.frames < 2:
         raise SystemExit("--cameras must be at least 1 and --frames at least 2")
@@ -69,11 +97,15 @@ def main():
     positions = {"home": {n: home[n] for n in names}}
     for j, d in MOVES.items():
         positions[j] = {n: kin.validate(dict(home, **{j: home[j] + d}))[n] for n in names}
-    painter = _native.IrRenderer(setup, **trajectories.PAINTER)
-    scenes = {}
-    for label, q in positions.items():
-        image, _, box = painter.render(q, region=trajectories._grown_box(painter, q, 90, setup))
-        scenes[label] = linear_of(image)
+    if args.scenes == "cycles":
+        scenes = cycles_scenes(positions, os.path.join(args.out, f"cycles_scenes_{args.cycles_samples}"),
+                               args.cycles_samples)
+    else:
+        painter = _native.IrRenderer(setup, **trajectories.PAINTER)
+        scenes = {}
+        for label, q in positions.items():
+            image, _, box = painter.render(q, region=trajectories._grown_box(painter, q, 90, setup))
+            scenes[label] = linear_of(image)
     rng = np.random.default_rng(args.seed)
     rows = []
     for c in range(args.cameras):
@@ -134,7 +166,7 @@ def main():
         worst = float(v[np.argmax(np.abs(v))]) if k != "sigma_ratio_z" else float(v.min())
         summary[k] = {"median": float(np.median(v)), "worst": worst}
         print(f"  {k:22s} median {np.median(v):+8.2f}   worst {worst:+8.2f}")
-    with open(os.path.join(args.out, f"camera_family_seed{args.seed}.json"), "w", encoding="utf-8") as f:
+    with open(os.path.join(args.out, f"camera_family_{args.scenes}_seed{args.seed}.json"), "w", encoding="utf-8") as f:
         json.dump({"rows": rows, "summary": summary, "ranges": CAMERA_RANGES}, f, indent=1)
 
 

@@ -15,19 +15,22 @@ void bind_render(py::module_& m) {
   py::class_<render::IrRenderer>(m, "IrRenderer",
                                  "The twin's IR camera ray-cast natively (milliseconds, no Cycles): diffuse shading "
                                  "from the set-up's lights with shadows, Cycles' light units and pixel filter, sRGB.")
-      .def(py::init([](const Setup& setup, int pixel_samples, int light_samples, int bounce_samples, double bounce_gain, int threads) {
+      .def(py::init([](const Setup& setup, int pixel_samples, int light_samples, int bounce_samples, double bounce_gain, bool bounce_rotation,
+                       int threads) {
              render::IrRenderOptions o;
              o.pixel_samples = pixel_samples;
              o.light_samples = light_samples;
              o.threads = threads;
              o.bounce_samples = bounce_samples;
              o.bounce_gain = bounce_gain;
+             o.bounce_rotation = bounce_rotation;
              return render::IrRenderer(setup, o);
            }),
            py::arg("setup"), py::arg("pixel_samples") = render::IrRenderOptions{}.pixel_samples,
            py::arg("light_samples") = render::IrRenderOptions{}.light_samples,
            py::arg("bounce_samples") = render::IrRenderOptions{}.bounce_samples,
-           py::arg("bounce_gain") = render::IrRenderOptions{}.bounce_gain, py::arg("threads") = 1)
+           py::arg("bounce_gain") = render::IrRenderOptions{}.bounce_gain,
+           py::arg("bounce_rotation") = render::IrRenderOptions{}.bounce_rotation, py::arg("threads") = 1)
       .def(
           "render",
           [](const render::IrRenderer& r, const JointValues& joints, const py::object& region) {

@@ -72,25 +72,33 @@ struct Shader {
   }
 
   const RayScene* bounce_scene = nullptr;      // what light bounces off (near the seen points)
-  const std::vector<Eigen::Vector3d>* bounce_directions = nullptr;  // cosine-weighted, about +z
+  int bounce_strata = 0;                       // per axis of the cosine-weighted hemisphere
   double bounce_gain = 1;
 
   // Radiance from a surface point towards the camera (at the origin): direct light from
   // light_samples^2 points of each light, and light that bounced once off what surrounds it (the
   // white cubes light the black plate beside them), diffusely.
-  double radiance(const RayHit& hit) const {
+  // The bounce's strata are shifted by (shift_u, shift_v) in [0, 1)^2, a different shift at each
+  // shading point (Cranley-Patterson rotation): one pattern for all would catch a neighbour's light
+  // in steps that follow the geometry, a banded shading whose bands move with the pose and which
+  // the alignment then reads as the marker's edges moving (tens of um of depth); shifted, the
+  // error is a noise that the pixels average away.
+  double radiance(const RayHit& hit, double shift_u = 0.5, double shift_v = 0.5) const {
     double total = direct(hit, (-hit.point).normalized(), light_samples);
     const Surface surface = surface_of(hit);
-    if (bounce_directions && !bounce_directions->empty() && surface.metallic < 1) {
+    if (bounce_scene && bounce_strata > 0 && surface.metallic < 1) {
       const Eigen::Vector3d& n = hit.normal;
       const Eigen::Vector3d t = n.unitOrthogonal(), b = n.cross(t);
+      const int nb = bounce_strata;
       double sum = 0;
-      for (const Eigen::Vector3d& d : *bounce_directions) {
-        const Eigen::Vector3d w = d.x() * t + d.y() * b + d.z() * n;
-        const auto h = bounce_scene->first_hit(hit.point + 1e-6 * n, w, 50.0, 1e-6);
-        if (h) sum += direct(*h, -w, 1);
-      }
-      total += bounce_gain * surface.albedo * (1 - surface.metallic) * sum / bounce_directions->size();
+      for (int j = 0; j < nb; ++j)
+        for (int i = 0; i < nb; ++i) {
+          const double u = (i + shift_u) / nb, v = (j + shift_v) / nb, r = std::sqrt(u), phi = 2 * kPi * v;
+          const Eigen::Vector3d w = r * std::cos(phi) * t + r * std::sin(phi) * b + std::sqrt(std::max(0.0, 1 - u)) * n;
+          const auto h = bounce_scene->first_hit(hit.point + 1e-6 * n, w, 50.0, 1e-6);
+          if (h) sum += direct(*h, -w, 1);
+        }
+      total += bounce_gain * surface.albedo * (1 - surface.metallic) * sum / (nb * nb);
     }
     return total;
   }
@@ -258,16 +266,9 @@ IrRender IrRenderer::render(const Configuration& q_in, const PixelBox& region) c
   const RayScene bounce_scene = full_scene.restricted([&](const Eigen::Vector3d& c, double radius) {
     return seen_radius > 0 && (c - seen_centre).norm() < radius + seen_radius + 5.0;
   });
-  std::vector<Eigen::Vector3d> bounce_directions;
-  const int nb = options_.bounce_samples;
-  for (int j = 0; j < nb; ++j)
-    for (int i = 0; i < nb; ++i) {  // stratified, cosine-weighted (a fixed pattern: no noise)
-      const double u = (i + 0.5) / nb, v = (j + 0.5) / nb, r = std::sqrt(u), phi = 2 * kPi * v;
-      bounce_directions.emplace_back(r * std::cos(phi), r * std::sin(phi), std::sqrt(std::max(0.0, 1 - u)));
-    }
   Shader shader{setup_, shadow_scenes, lights, options_.light_samples};
   shader.bounce_scene = &bounce_scene;
-  shader.bounce_directions = &bounce_directions;
+  shader.bounce_strata = options_.bounce_samples;
   shader.bounce_gain = options_.bounce_gain;
 
   // The radiance on a grid n times finer than the pixels, each sample jittered inside its cell
@@ -324,7 +325,17 @@ IrRender IrRenderer::render(const Configuration& q_in, const PixelBox& region) c
                     ++g;
                   if (g == groups) {
                     if (groups == kMaxGroups) g = groups - 1;  // more faces than that in one pixel: share the last
-                    else shaded[groups++] = {hit->body, hit->material, hit->normal, shader.radiance(*hit)};
+                    else {
+                      // The bounce's shift from a hash of the pixel and the face: the same render every
+                      // time, and a region's pixels as the full frame's.
+                      double su = 0.5, sv = 0.5;
+                      if (options_.bounce_rotation) {
+                        const std::uint32_t px_key = static_cast<std::uint32_t>(x), py_key = static_cast<std::uint32_t>(y);
+                        su = jitter(px_key, 2 * py_key + 8 * (groups + 1) + 1000003u);
+                        sv = jitter(px_key, 2 * py_key + 1 + 8 * (groups + 1) + 1000003u);
+                      }
+                      shaded[groups++] = {hit->body, hit->material, hit->normal, shader.radiance(*hit, su, sv)};
+                    }
                   }
                   sum += shaded[g].radiance;
                 }

@@ -35,6 +35,12 @@ struct IrRenderOptions {
   // frames mapped: depth +200..+315 um with none, -130..-290 um with all, -21..+116 um, as Cycles'
   // own references' -75..+50 um, with half; docs/live.md).
   double bounce_gain = 0.5;
+  // The bounce's strata shifted per shading point (Cranley-Patterson rotation) instead of one fixed
+  // pattern. Off: its noise is frozen into each render, a depth error that changes from one
+  // configuration to the next (sd 47 um between a 2x2 painter and these references, 24 um with the
+  // fixed pattern), which a registration cannot take off; on Cycles frames neither is the closer
+  // (bounce_gain 2.0 with it; docs/mapping.md).
+  bool bounce_rotation = false;
   // Blackman-Harris over this full width. The twin's Cycles renders set a width of 1.5 px, which
   // Cycles doubles for this filter (so that it looks as wide as its Gaussian of the same width):
   // edges in its renders rise over about 2 px.

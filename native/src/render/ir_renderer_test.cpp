@@ -125,6 +125,30 @@ TEST(IrRenderer, AgreesWithCyclesOnTheMarkersRadianceAndShape) {
   EXPECT_GT(correlation, 0.9);
 }
 
+TEST(IrRenderer, ItsRotatedBounceIsTheFixedPatternsLightWithoutItsPattern) {
+  // Both estimate the same bounce integral: the marker's mean radiance agrees; the rotated one is
+  // the same render every time (a hash, no clock), and it differs pixel by pixel (its shifts).
+  const semtwin::Setup setup = load_setup(kReference);
+  IrRenderOptions rotated;
+  rotated.bounce_rotation = true;
+  const IrRenderer fixed_renderer(setup), rotated_renderer(setup, rotated);
+  const Configuration home = fixed_renderer.kinematics().home();
+  const IrRender a = fixed_renderer.render_marker_box(home), b = rotated_renderer.render_marker_box(home),
+                 c = rotated_renderer.render_marker_box(home);
+  double sum_a = 0, sum_b = 0;
+  int n = 0, differ = 0;
+  for (int y = a.region.y0; y < a.region.y1; ++y)
+    for (int x = a.region.x0; x < a.region.x1; ++x) {
+      ASSERT_EQ(b.image.at(x, y), c.image.at(x, y));
+      if (!a.marker_mask[static_cast<std::size_t>(y) * setup.camera.width + x]) continue;
+      sum_a += srgb_to_linear(a.image.at(x, y) / 255.0), sum_b += srgb_to_linear(b.image.at(x, y) / 255.0), ++n;
+      differ += a.image.at(x, y) != b.image.at(x, y);
+    }
+  ASSERT_GT(n, 1000);
+  EXPECT_NEAR(sum_b / sum_a, 1.0, 0.01);
+  EXPECT_GT(differ, n / 20);
+}
+
 TEST(IrRenderer, ItsReferenceMapsACyclesFrameToTheStagesPose) {
   // The twin's reference rendered natively; the frame by Cycles (another renderer, with its own
   // noise): the mapper must still find home.

@@ -39,9 +39,10 @@ def main(argv):
         box = boxes.marker_box(q, margin_px)
         if box is None:
             raise ValueError(f"{label}: the marker is not in front of the camera")
-        tmp = path + ".part.exr"
-        render_module.render_ir(tmp, samples=samples, region=tuple(box))
-        os.replace(tmp, path)
+        part = os.path.join(out_dir, label + ".part")  # renamed when whole: an interrupted run leaves no scene
+        render_module.render_ir(part + ".exr", samples=samples, region=tuple(box))
+        os.replace(part + ".json", os.path.join(out_dir, label + ".json"))
+        os.replace(part + ".exr", path)
         print(f"render_cycles_scenes: {label} ({samples} samples, box {tuple(box)})", flush=True)
 
 

@@ -3,17 +3,21 @@ with their own noise) mapped onto the rig by the same code `semtwin map` runs, b
 included."""
 import csv
 import os
+import shutil
 
 import bpy
 import cv2
 import numpy as np
 import pytest
 
-from semtwin import cli, sequences
+from semtwin import cli
 from semtwin.blender import rig as rig_module
 from semtwin.blender import track_run
 
 from conftest import REFERENCE
+
+
+CAPTURED = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data", "cycles_mapping")
 
 
 @pytest.fixture(scope="module")
@@ -22,23 +26,16 @@ def mapped(tmp_path_factory):
     rig = rig_module.build_rig(REFERENCE)
     _, kin = rig_module.setup_of(rig)
     frames = tmp_path_factory.mktemp("frames")
-
-    def capture(name, joints, seed, hide_marker=False):
-        marker = bpy.data.objects["body:marker"]
-        marker.hide_render = hide_marker
-        sequences.render_captured(rig, kin.validate(joints), str(frames / name), 16, seed)
-        marker.hide_render = False
-        rig_module.set_joints(rig, kin.home(), limit_motion=False)
-
-    capture("00_home.png", {}, 11)
-    capture("01_x_plus_half.png", {"stage.x": 13.0}, 12)
+    # Cycles frames through the IR camera model, 16 samples, rendered once by
+    # scripts/make_cycles_test_frames.py (tests/data/cycles_mapping); the bad ones made here.
+    for name, captured in (("00_home", "home"), ("01_x_plus_half", "x_plus_half"),
+                           ("03_no_marker", "x_plus_half_no_marker"), ("06_x_plus_half_again", "x_plus_half_again"),
+                           ("07_jump", "x_plus_5")):
+        shutil.copyfile(os.path.join(CAPTURED, captured + ".png"), frames / (name + ".png"))
     cv2.imwrite(str(frames / "02_black.png"), np.zeros((576, 604), np.uint8))
-    capture("03_no_marker.png", {"stage.x": 13.0}, 13, hide_marker=True)
     (frames / "04_corrupt.png").write_bytes(b"\x89PNG\r\n\x1a\n" + os.urandom(2000))
     small = cv2.resize(cv2.imread(str(frames / "01_x_plus_half.png"), cv2.IMREAD_UNCHANGED), (320, 240))
     cv2.imwrite(str(frames / "05_wrong_size.png"), small)
-    capture("06_x_plus_half_again.png", {"stage.x": 13.0}, 14)
-    capture("07_jump.png", {"stage.x": 18.0}, 15)
 
     out = tmp_path_factory.mktemp("track") / "track.csv"
     blend = out.parent / "track.blend"

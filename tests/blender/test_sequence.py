@@ -2,19 +2,22 @@
 model, each frame its own noise), mapped by `semtwin map`'s code, against the truth: the short
 form of the 100-frame sequence of docs/mapping.md, for CI."""
 import csv
+import os
+import shutil
 
 import bpy
 import numpy as np
 
-from semtwin import sequences
+from semtwin import sequences, trajectories
 from semtwin.blender import rig as rig_module
 from semtwin.blender import track_run
 
 from conftest import REFERENCE
 
-# Six frames (of the 100): every joint moves from the first, and the pair of mappings below,
-# one waiting on a Cycles reference per frame, costs most of this suite's time.
+# Six frames (of the 100): every joint moves from the first. Cycles renders through the IR camera
+# model, 16 samples, rendered once by scripts/make_cycles_test_frames.py (tests/data/cycles_sequence).
 FRAMES = 6
+CAPTURED = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data", "cycles_sequence")
 
 
 def test_a_trajectory_through_every_stage_joint_is_followed(tmp_path):
@@ -22,12 +25,16 @@ def test_a_trajectory_through_every_stage_joint_is_followed(tmp_path):
     rig = rig_module.build_rig(REFERENCE)
     _, kin = rig_module.setup_of(rig)
     names = kin.joints_moving("marker")
-    # The first frames of `semtwin sequence`'s 100-frame trajectory: the same moves per frame.
+    # The first frames of `semtwin sequence`'s 100-frame trajectory: the same moves per frame, and
+    # the frames on disk were rendered at them.
     trajectory = sequences.stage_trajectory(100, kin)[:FRAMES]
+    _, truth = trajectories.read_truth(os.path.join(CAPTURED, "truth.csv"))
+    for n in names:
+        assert np.allclose(truth[n], [q[n] for q in trajectory], atol=1e-6), n
     frames = tmp_path / "frames"
-    for i, q in enumerate(trajectory):
-        sequences.render_captured(rig, q, str(frames / f"frame_{i:04d}.png"), 16, seed=3000 + i)
-    sequences.write_truth(str(frames / "truth.csv"), names, trajectory)
+    frames.mkdir()
+    for i in range(FRAMES):
+        shutil.copyfile(os.path.join(CAPTURED, f"frame_{i:04d}.png"), frames / f"frame_{i:04d}.png")
     # The moves cover every joint: the test would mean little if one stood still.
     spans = {n: max(q[n] for q in trajectory) - min(q[n] for q in trajectory) for n in names}
     assert all(span > 0 for span in spans.values()), spans

@@ -29,7 +29,7 @@ os.environ.setdefault("OPENCV_IO_ENABLE_OPENEXR", "1")  # the Cycles scenes are 
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
-from semtwin import _native, live, trajectories  # noqa: E402
+from semtwin import _native, conventions, live, trajectories  # noqa: E402
 
 SETUP = os.path.join(ROOT, "scenes", "hitachi_s4500.json")
 # (low, high) of each parameter of the camera model (semtwin.simulate_ir_capture).
@@ -69,7 +69,7 @@ def cycles_scenes(positions, folder, samples):
         image = cv2.imread(os.path.join(folder, label + ".exr"), cv2.IMREAD_UNCHANGED)
         if image is None:
             raise SystemExit(f"cannot read the Cycles scene {label}.exr in {folder}")
-        scenes[label] = np.ascontiguousarray(image if image.ndim == 2 else image[..., 0], dtype=np.float32)
+        scenes[label] = conventions.grey_from_colour(image, "BGR")
     return scenes
 
 
@@ -87,6 +87,8 @@ def main():
     p.add_argument("--scenes", choices=("painter", "cycles"), default="painter",
                    help="who renders the scenes the cameras see: the native painter or Cycles")
     p.add_argument("--cycles-samples", type=int, default=128)
+    p.add_argument("--response", choices=("fitted", "setup"), default="fitted",
+                   help="the camera's response: fitted with the pose (the default) or the set-up's curve")
     args = p.parse_args()
     if args.cameras < 1 or args.frames < 2:
         raise SystemExit("--cameras must be at least 1 and --frames at least 2")
@@ -117,7 +119,8 @@ def main():
             frame = _native.simulate_ir_capture(scenes[label], seed=1000 * c + i + 1, **camera)
             cv2.imwrite(os.path.join(folder, f"frame_{i:04d}.png"), frame)
         results, _ = live.follow(SETUP, folder, os.path.join(folder, "track.csv"), rate="fast", lossless=True,
-                                 smooth=False, register_frames=args.frames, progress=False, say=lambda *a: None)
+                                 smooth=False, register_frames=args.frames, progress=False, say=lambda *a: None,
+                                 response_exponent=args.response == "fitted")
         by_frame = {r["frame"]: r for r in results}
         # Home, before the registration takes effect (its last frame is put at home by it).
         true_home = marker_in_camera(kin, home)
@@ -166,7 +169,7 @@ def main():
         worst = float(v[np.argmax(np.abs(v))]) if k != "sigma_ratio_z" else float(v.min())
         summary[k] = {"median": float(np.median(v)), "worst": worst}
         print(f"  {k:22s} median {np.median(v):+8.2f}   worst {worst:+8.2f}")
-    with open(os.path.join(args.out, f"camera_family_{args.scenes}_seed{args.seed}.json"), "w", encoding="utf-8") as f:
+    with open(os.path.join(args.out, f"camera_family_{args.scenes}_{args.response}_seed{args.seed}.json"), "w", encoding="utf-8") as f:
         json.dump({"rows": rows, "summary": summary, "ranges": CAMERA_RANGES}, f, indent=1)
 
 

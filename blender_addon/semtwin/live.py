@@ -29,16 +29,17 @@ def replay_rate(rate, setup):
     return float(rate)
 
 
-def open_engine(setup, start=None, rate=None, lossless=False, smooth=True):
-    """A LiveEngine for `setup` (a Setup or a path) whose frames begin near `start` ({joint: value})."""
+def open_engine(setup, start=None, rate=None, lossless=False, smooth=True, response_exponent=True):
+    """A LiveEngine for `setup` (a Setup or a path) whose frames begin near `start` ({joint: value}).
+    response_exponent=False maps with the set-up's response curve instead of fitting the camera's."""
     if isinstance(setup, str):
         setup = _native.load_setup(setup)
     return _native.LiveEngine(setup, start or {}, replay_rate_hz=replay_rate(rate, setup), lossless=lossless,
-                              filter=smooth)
+                              filter=smooth, response_exponent=response_exponent)
 
 
 def follow(setup_path, source, out_csv, rate=None, duration=None, start=None, smooth=True, lossless=False,
-           register_frames=0, on_result=None, say=print, progress=True, keep_results=True):
+           register_frames=0, on_result=None, say=print, progress=True, keep_results=True, response_exponent=True):
     """Follows `source` (a device, /dev/videoN, a video, an image folder or a pipeline) and writes
     every mapped frame to out_csv. Stops at the source's end or after `duration` seconds. With
     register_frames > 0 the set-up stands at `start` (home for joints not named) for that many
@@ -55,7 +56,7 @@ def follow(setup_path, source, out_csv, rate=None, duration=None, start=None, sm
     _native.Kinematics(setup).check(start or {})  # and a bad start before the track is created
     writer = track.TrackWriter(out_csv, _native.Kinematics(setup).joints_moving("marker"))
     try:
-        engine = open_engine(setup, start, rate, lossless, smooth)
+        engine = open_engine(setup, start, rate, lossless, smooth, response_exponent)
     except Exception:
         writer.close()
         raise

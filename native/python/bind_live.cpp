@@ -101,7 +101,7 @@ void bind_live(py::module_& m) {
                            "Poll latest() / drain() / stats() from any thread.")
       .def(py::init([](const Setup& setup, const JointValues& start, double replay_rate_hz, bool lossless, bool filter,
                        double covariance_scale, double reference_drift_mm, double reference_drift_deg,
-                       bool photometric, const std::optional<JointValues>& acceleration_density) {
+                       bool photometric, const std::optional<JointValues>& acceleration_density, bool response_exponent) {
              auto p = std::make_unique<PyLiveEngine>();
              p->setup = setup;
              const KinematicTree tree(p->setup);
@@ -113,6 +113,7 @@ void bind_live(py::module_& m) {
              o.reference_drift_mm = reference_drift_mm;
              o.reference_drift_deg = reference_drift_deg;
              o.mapper.photometric = photometric;
+             o.mapper.photometric_alignment.response_exponent = response_exponent;
              o.mapper.surf.hessian_threshold = o.reference_hessian_threshold;
              if (acceleration_density) {
                const auto moving = tree.joints_moving("marker");
@@ -134,6 +135,7 @@ void bind_live(py::module_& m) {
            py::arg("reference_drift_mm") = live::LiveOptions{}.reference_drift_mm,
            py::arg("reference_drift_deg") = live::LiveOptions{}.reference_drift_deg, py::arg("photometric") = true,
            py::arg("acceleration_density") = py::none(),
+           py::arg("response_exponent") = mapping::PhotometricOptions{}.response_exponent,
            "start: the configuration the frames begin near (home for joints not named); replay_rate_hz: recordings "
            "replayed at this rate (0: as fast as taken); lossless: batch, no frame dropped, references in line.")
       .def(

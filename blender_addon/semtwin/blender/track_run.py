@@ -140,7 +140,11 @@ def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=
     if debug_dir:
         os.makedirs(debug_dir, exist_ok=True)
         cv2.imwrite(os.path.join(debug_dir, "reference_map.png"), debug_images.reference_map(image, reference))
-    mapper = _native.Mapper(setup, reference, reference_joints, hessian_threshold=HESSIAN_THRESHOLD)
+    # Cycles references: the set-up's curve, not the fitted response exponent. Measured on the
+    # Cycles frames of tests/blender/test_mapping, a 0.5 mm move found again by global matching
+    # after four lost frames mapped 0.68 mm off with it, 0.47 mm without (0.23 mm without the losses).
+    mapper = _native.Mapper(setup, reference, reference_joints, hessian_threshold=HESSIAN_THRESHOLD,
+                            response_exponent=False)
     state = {"reference_joints": reference_joints, "renders": 1}
     solved = mapper.solved_joints
     writer = track.TrackWriter(out_csv, solved)

@@ -87,10 +87,11 @@ struct PhotometricOptions {
   bool gain_gradient = true;
   // The camera's response beyond frame_response: the linearised frame raised to a power fitted
   // with the rest (a camera of gamma 0.5 read through the set-up's 0.45 needs 0.9). Left out, a
-  // wrong gamma reads as depth (0.06 mm at 0.5 and 0.15 mm at 0.38 along the line of sight).
-  // Off by default for now: on Cycles frames against Cycles references (tests/blender/test_mapping)
-  // one single frame of a 0.5 mm move mapped 0.68 mm off with it (0.47 without), not yet understood.
-  bool response_exponent = false;
+  // wrong gamma reads as depth (0.06 mm at 0.5 and 0.15 mm at 0.38 along the line of sight). On by
+  // default: over 20 drawn cameras on Cycles scenes the home depth bias's spread halves (sd 139 ->
+  // 76 um) and stops following the gamma (docs/results.md); the Cycles-reference path of
+  // `semtwin map` turns it off (blender/track_run.py).
+  bool response_exponent = true;
   // Where the exponent starts, and is held when not fitted: the camera's, as far as it is known.
   double initial_response_exponent = 1;
   // A prior on the exponent about its start (1 sigma): a frame whose render was taken far from its

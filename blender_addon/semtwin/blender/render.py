@@ -116,18 +116,7 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
     noise_threshold buys less surely (the sampler stops on its own noise estimate)."""
     scene = scene or bpy.context.scene
     rig = rig_module.find_rig(scene)
-    if rig is None:
-        raise ValueError("the scene holds no semtwin rig: build one first")
-    if int(repeats) != repeats or repeats < 1:
-        raise ValueError(f"repeats must be a whole number of at least 1, got {repeats!r}")
-    unknown = [p for p in passes if p not in PASSES]
-    if unknown:
-        raise ValueError(f"unknown pass {unknown[0]!r} (passes: {', '.join(PASSES)})")
-    file_format, depth = _output_format(out_path, bit_depth)
-    if sensor not in (None, "ir"):
-        raise ValueError(f"unknown sensor model {sensor!r} (known: ir)")
-    if sensor and file_format != "PNG":
-        raise ValueError("a captured frame (--sensor ir) is written as PNG")
+    file_format, depth = _checked_render_request(rig, out_path, bit_depth, passes, sensor, repeats)
     setup, kin = rig_module.setup_of(rig)
     scene.camera = scene.objects["camera:" + setup.camera.name]
 
@@ -145,18 +134,11 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
     view_layer.use_pass_position = "position" in passes
     view_layer.use_pass_z = "depth" in passes
     _compositor_for_passes(scene, directory, stem, passes)
-    settings = scene.render.image_settings
     render_path = out_path
     if sensor:  # the sensor model wants linear radiance
         render_path = os.path.join(directory, f".{stem}_linear.exr")
         file_format, depth = "OPEN_EXR", "32"
-    settings.file_format = file_format
-    settings.color_mode = "BW"
-    settings.color_depth = depth
-    if file_format == "PNG":
-        settings.compression = 15
-    scene.render.filepath = render_path
-    scene.render.use_file_extension = False
+    _set_output(scene, render_path, file_format, depth)
     region = _border(scene, region, setup.camera.width, setup.camera.height)
     lights = _chamber_lights(scene) if per_light else []
     # Each render shows one group of lights: one light each (per_light), or all as they are.
@@ -180,17 +162,7 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
     if sensor:
         _capture_through_sensor(render_path, out_path, bit_depth, sensor_seed)
 
-    pass_paths = {}
-    for name in passes:
-        written = os.path.join(directory, f"{stem}_{name}_{scene.frame_current:04d}")
-        if not os.path.exists(written):
-            written += ".exr"
-        final = os.path.join(directory, f"{stem}_{name}.exr")
-        os.replace(written, final)
-        if lens_distorted:  # labels and positions are not blended across an edge
-            _distort_file(final, setup, "nearest")
-        pass_paths[name] = final
-
+    pass_paths = _collect_passes(scene, directory, stem, passes, setup if lens_distorted else None)
     joints = rig_module.joint_values(rig)
     K = setup.camera.K
     sidecar = {
@@ -217,6 +189,53 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
     with open(sidecar_path, "w", encoding="utf-8") as f:
         json.dump(sidecar, f, indent=1)
     return {"image": out_path, "passes": pass_paths, "sidecar": sidecar_path, "seconds": seconds, "K": K}
+
+
+def _checked_render_request(rig, out_path, bit_depth, passes, sensor, repeats):
+    """The output's (file format, colour depth) for render_ir's arguments; ValueError for a
+    scene without a rig, unknown passes or sensor, or a bad repeat count."""
+    if rig is None:
+        raise ValueError("the scene holds no semtwin rig: build one first")
+    if int(repeats) != repeats or repeats < 1:
+        raise ValueError(f"repeats must be a whole number of at least 1, got {repeats!r}")
+    unknown = [p for p in passes if p not in PASSES]
+    if unknown:
+        raise ValueError(f"unknown pass {unknown[0]!r} (passes: {', '.join(PASSES)})")
+    file_format, depth = _output_format(out_path, bit_depth)
+    if sensor not in (None, "ir"):
+        raise ValueError(f"unknown sensor model {sensor!r} (known: ir)")
+    if sensor and file_format != "PNG":
+        raise ValueError("a captured frame (--sensor ir) is written as PNG")
+    return file_format, depth
+
+
+def _set_output(scene, render_path, file_format, depth):
+    """The still's file: grey, at render_path exactly (no frame number or extension added)."""
+    settings = scene.render.image_settings
+    settings.file_format = file_format
+    settings.color_mode = "BW"
+    settings.color_depth = depth
+    if file_format == "PNG":
+        settings.compression = 15
+    scene.render.filepath = render_path
+    scene.render.use_file_extension = False
+
+
+def _collect_passes(scene, directory, stem, passes, distorting_setup):
+    """The compositor's pass files renamed to <stem>_<pass>.exr ({name: path}); with a set-up
+    whose lens distorts, each is distorted too (nearest: labels and positions are not blended
+    across an edge)."""
+    pass_paths = {}
+    for name in passes:
+        written = os.path.join(directory, f"{stem}_{name}_{scene.frame_current:04d}")
+        if not os.path.exists(written):
+            written += ".exr"
+        final = os.path.join(directory, f"{stem}_{name}.exr")
+        os.replace(written, final)
+        if distorting_setup is not None:
+            _distort_file(final, distorting_setup, "nearest")
+        pass_paths[name] = final
+    return pass_paths
 
 
 def _chamber_objects(scene):

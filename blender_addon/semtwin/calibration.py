@@ -206,17 +206,22 @@ def write_json(path, doc):
     """Writes doc to path whole or not at all (a temporary file renamed over it)."""
     path = os.path.abspath(path)
     os.makedirs(os.path.dirname(path), exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".calibration_", suffix=".json", dir=os.path.dirname(path))
+    _replace_atomically(path, json.dumps(doc, indent=1) + "\n", ".calibration_")
+    return path
+
+
+def _replace_atomically(path, text, prefix):
+    """Writes text to path through a temporary file beside it renamed over it: a reader sees the
+    old file or the new one, never a part; on failure the temporary file is removed."""
+    fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=".json", dir=os.path.dirname(path))
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(doc, f, indent=1)
-            f.write("\n")
+            f.write(text)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
-    return path
 
 
 def rpy_deg_from_rotation(R):
@@ -307,13 +312,5 @@ def apply_to_setup(setup_path, record, out_path=None):
         written = np.asarray(kin.chamber_from_camera(kin.home()))
         if not np.allclose(written, record["chamber_from_camera"], atol=1e-6):
             raise ValueError("the set-up written would not put the camera where the calibration found it")
-    fd, tmp = tempfile.mkstemp(prefix=".setup_", suffix=".json", dir=os.path.dirname(out_path))
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, out_path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+    _replace_atomically(out_path, text, ".setup_")
     return out_path

@@ -18,3 +18,16 @@ def rig():
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
     return rig_module.build_rig(REFERENCE)
+
+
+@pytest.fixture
+def addon():
+    """The add-on registered in an empty scene (its panels, operators and settings), unregistered after."""
+    import bpy
+
+    import semtwin
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    semtwin.register()
+    yield
+    semtwin.unregister()

@@ -2,18 +2,9 @@
 import bpy
 import pytest
 
-import semtwin
 from semtwin.blender import rig as rig_module
 
 from conftest import REFERENCE
-
-
-@pytest.fixture
-def addon():
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    semtwin.register()
-    yield
-    semtwin.unregister()
 
 
 def test_operators_build_move_and_home(addon):

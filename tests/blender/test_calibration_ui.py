@@ -16,14 +16,6 @@ from conftest import REFERENCE, ROOT
 CHESSBOARDS = os.path.join(ROOT, "tests", "data", "opencv-chessboards")
 
 
-@pytest.fixture
-def addon():
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    semtwin.register()
-    yield
-    semtwin.unregister()
-
-
 def station_at_640x480(tmp_path):
     with open(REFERENCE, encoding="utf-8") as f:
         doc = json.load(f)

@@ -5,21 +5,12 @@ a few frames."""
 import bpy
 import pytest
 
-import semtwin
 from semtwin.blender import control_session
 from semtwin.blender import rig as rig_module
 
 from conftest import ROOT
 
 MOTORISED = ROOT + "/scenes/hitachi_s4500_motorised.json"
-
-
-@pytest.fixture
-def addon():
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    semtwin.register()
-    yield
-    semtwin.unregister()
 
 
 def test_arm_go_ghost_state_log_estop_disarm(addon, tmp_path):

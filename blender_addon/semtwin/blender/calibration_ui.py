@@ -9,6 +9,7 @@ import bpy
 from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
 
 from .. import calibration
+from .panels import SubPanel
 
 DETECTION_IMAGE = "semtwin calibration view"
 
@@ -41,6 +42,14 @@ def _settings(context):
 def _record(context):
     text = _settings(context).result
     return json.loads(text) if text else None
+
+
+def _last_record(operator, context):
+    """The last run's record; None, reported as the operator's error, before the first run."""
+    record = _record(context)
+    if record is None:
+        operator.report({"ERROR"}, "run the calibration first")
+    return record
 
 
 def run_calibration(settings, setup_path):
@@ -141,10 +150,8 @@ class SEMTWIN_OT_calibration_view(bpy.types.Operator):
     def execute(self, context):
         import numpy as np
 
-        settings = _settings(context)
-        record = _record(context)
+        settings, record = _settings(context), _last_record(self, context)
         if record is None:
-            self.report({"ERROR"}, "run the calibration first")
             return {"CANCELLED"}
         count = len(record.get("detections") or record["views_used"])
         settings.view = (settings.view + self.step) % count
@@ -174,10 +181,8 @@ class SEMTWIN_OT_calibration_accept(bpy.types.Operator):
     bl_label = "Accept"
 
     def execute(self, context):
-        settings = _settings(context)
-        record = _record(context)
+        settings, record = _settings(context), _last_record(self, context)
         if record is None:
-            self.report({"ERROR"}, "run the calibration first")
             return {"CANCELLED"}
         setup_path = bpy.path.abspath(context.scene.semtwin_setup_path)
         if not setup_path:
@@ -195,13 +200,9 @@ class SEMTWIN_OT_calibration_accept(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class SEMTWIN_PT_calibration(bpy.types.Panel):
+class SEMTWIN_PT_calibration(SubPanel, bpy.types.Panel):
     bl_idname = "SEMTWIN_PT_calibration"
     bl_label = "Calibrate camera"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "semtwin"
-    bl_parent_id = "SEMTWIN_PT_main"
     bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):

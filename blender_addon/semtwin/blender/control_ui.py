@@ -1,4 +1,4 @@
-"""The Control panel and its operators (architecture B): arm / disarm, Go (the rig's joints as the
+"""The Control panel and its operators: arm / disarm, Go (the rig's joints as the
 set-point), the emergency stop, reset, the loop's state, per-joint error and the log. Thin
 wrappers over control_session; a timer on the main thread moves the rig with the loop."""
 
@@ -7,6 +7,7 @@ from bpy.props import BoolProperty, FloatProperty, IntProperty, PointerProperty,
 
 from . import control_session
 from . import rig as rig_module
+from .panels import RigPanel
 
 TICK_S = 0.1
 
@@ -71,85 +72,52 @@ class SEMTWIN_OT_control_arm(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class SEMTWIN_OT_control_disarm(bpy.types.Operator):
-    """Disarm control (a moving stage is stopped first)"""
-
-    bl_idname = "semtwin.control_disarm"
-    bl_label = "Disarm"
-
-    @classmethod
-    def poll(cls, context):
-        return control_session.current() is not None
-
-    def execute(self, context):
-        control_session.disarm()
-        self.report({"INFO"}, "control disarmed")
-        return {"FINISHED"}
-
-
-class SEMTWIN_OT_control_go(bpy.types.Operator):
-    """Drive the stage to where the rig is now: the set-point (its ghost stays there while the loop runs)"""
-
-    bl_idname = "semtwin.control_go"
-    bl_label = "Go to set-point"
+def _session_operator(name, label, doc, action, shown=lambda session: True, done=None, errors=()):
+    """The operator semtwin.control_<name> on the armed session: available while shown(session),
+    it calls action(session) and reports done (level, text); `errors` are reported and cancel it."""
 
     @classmethod
     def poll(cls, context):
         session = control_session.current()
-        return session is not None and session.ready and not session.busy
+        return session is not None and shown(session)
 
     def execute(self, context):
         try:
-            control_session.current().go()
-        except (ValueError, RuntimeError) as error:
+            action(control_session.current())
+        except errors as error:
             self.report({"ERROR"}, str(error))
             return {"CANCELLED"}
+        if done:
+            self.report(*done)
         return {"FINISHED"}
 
-
-class SEMTWIN_OT_control_emergency_stop(bpy.types.Operator):
-    """Emergency stop: every actuator at once; set-points are refused until reset"""
-
-    bl_idname = "semtwin.control_emergency_stop"
-    bl_label = "EMERGENCY STOP"
-
-    @classmethod
-    def poll(cls, context):
-        return control_session.current() is not None
-
-    def execute(self, context):
-        control_session.current().emergency_stop()
-        self.report({"WARNING"}, "emergency stop")
-        return {"FINISHED"}
+    return type(f"SEMTWIN_OT_control_{name}", (bpy.types.Operator,),
+                {"__doc__": doc, "bl_idname": f"semtwin.control_{name}", "bl_label": label, "poll": poll,
+                 "execute": execute})
 
 
-class SEMTWIN_OT_control_reset(bpy.types.Operator):
-    """Clear the emergency stop"""
-
-    bl_idname = "semtwin.control_reset"
-    bl_label = "Reset emergency stop"
-
-    @classmethod
-    def poll(cls, context):
-        session = control_session.current()
-        return session is not None and session.ready and session.station.emergency and not session.busy
-
-    def execute(self, context):
-        control_session.current().reset_emergency()
-        return {"FINISHED"}
+def _at_rest(session):
+    return session.ready and not session.busy
 
 
-class SEMTWIN_PT_control(bpy.types.Panel):
+SEMTWIN_OT_control_disarm = _session_operator(
+    "disarm", "Disarm", "Disarm control (a moving stage is stopped first)",
+    lambda session: control_session.disarm(), done=({"INFO"}, "control disarmed"))
+SEMTWIN_OT_control_go = _session_operator(
+    "go", "Go to set-point",
+    "Drive the stage to where the rig is now: the set-point (its ghost stays there while the loop runs)",
+    lambda session: session.go(), shown=_at_rest, errors=(ValueError, RuntimeError))
+SEMTWIN_OT_control_emergency_stop = _session_operator(
+    "emergency_stop", "EMERGENCY STOP", "Emergency stop: every actuator at once; set-points are refused until reset",
+    lambda session: session.emergency_stop(), done=({"WARNING"}, "emergency stop"))
+SEMTWIN_OT_control_reset = _session_operator(
+    "reset", "Reset emergency stop", "Clear the emergency stop", lambda session: session.reset_emergency(),
+    shown=lambda session: _at_rest(session) and session.station.emergency)
+
+
+class SEMTWIN_PT_control(RigPanel, bpy.types.Panel):
     bl_idname = "SEMTWIN_PT_control"
-    bl_label = "Control (architecture B)"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "semtwin"
-    bl_parent_id = "SEMTWIN_PT_main"
-
-    @classmethod
-    def poll(cls, context):
-        return rig_module.find_rig(context.scene) is not None
+    bl_label = "Control"
 
     def draw(self, context):
         layout = self.layout

@@ -7,6 +7,7 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, Po
 
 from . import follow, render
 from . import rig as rig_module
+from .panels import NeedsRig
 
 
 class SEMTWIN_OT_build_rig(bpy.types.Operator):
@@ -46,13 +47,7 @@ def _remove_factory_objects():
             bpy.data.objects.remove(obj, do_unlink=True)
 
 
-class _NeedsRig:
-    @classmethod
-    def poll(cls, context):
-        return rig_module.find_rig(context.scene) is not None
-
-
-class SEMTWIN_OT_home(_NeedsRig, bpy.types.Operator):
+class SEMTWIN_OT_home(NeedsRig, bpy.types.Operator):
     """Move every joint to its home value"""
 
     bl_idname = "semtwin.home"
@@ -66,7 +61,7 @@ class SEMTWIN_OT_home(_NeedsRig, bpy.types.Operator):
         return {"FINISHED"}
 
 
-class SEMTWIN_OT_set_joints(_NeedsRig, bpy.types.Operator):
+class SEMTWIN_OT_set_joints(NeedsRig, bpy.types.Operator):
     """Set joint values, e.g. "stage.x=12.5, stage.tilt=10" (mm, degrees)"""
 
     bl_idname = "semtwin.set_joints"
@@ -86,7 +81,7 @@ class SEMTWIN_OT_set_joints(_NeedsRig, bpy.types.Operator):
         return {"FINISHED"}
 
 
-class SEMTWIN_OT_render_ir(_NeedsRig, bpy.types.Operator):
+class SEMTWIN_OT_render_ir(NeedsRig, bpy.types.Operator):
     """Render the virtual IR camera (Cycles) to a grey image, with the mapping passes"""
 
     bl_idname = "semtwin.render_ir"
@@ -108,7 +103,7 @@ class SEMTWIN_OT_render_ir(_NeedsRig, bpy.types.Operator):
         return {"FINISHED"}
 
 
-class SEMTWIN_OT_look_through_ir_camera(_NeedsRig, bpy.types.Operator):
+class SEMTWIN_OT_look_through_ir_camera(NeedsRig, bpy.types.Operator):
     """Look through the virtual IR camera in this viewport"""
 
     bl_idname = "semtwin.look_through_ir_camera"
@@ -147,7 +142,7 @@ class SemtwinFollowSettings(bpy.types.PropertyGroup):
         return {"SOURCE": "source", "CAMERA": "camera", "FAST": "fast"}.get(self.rate, self.rate_hz)
 
 
-class SEMTWIN_OT_follow_start(_NeedsRig, bpy.types.Operator):
+class SEMTWIN_OT_follow_start(NeedsRig, bpy.types.Operator):
     """Follow the camera: the rig moves with every mapped frame (Esc or Stop ends it)"""
 
     bl_idname = "semtwin.follow_start"

@@ -6,25 +6,36 @@ from . import rig as rig_module
 from .limits_handler import last_error, proximity_warnings
 
 
-class _RigPanel:
-    """A sub-panel shown once the scene holds a rig."""
+class SidebarPanel:
+    """Where the semtwin tab's panels stand: the 3D viewport's sidebar (a mix-in before
+    bpy.types.Panel)."""
 
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
     bl_category = "semtwin"
+
+
+class SubPanel(SidebarPanel):
+    """A sub-panel of the semtwin tab (the other modules' panels too: control_ui, calibration_ui)."""
+
     bl_parent_id = "SEMTWIN_PT_main"
+
+
+class NeedsRig:
+    """Panels and operators available once the scene holds a rig (a mix-in)."""
 
     @classmethod
     def poll(cls, context):
         return rig_module.find_rig(context.scene) is not None
 
 
-class SEMTWIN_PT_main(bpy.types.Panel):
+class RigPanel(NeedsRig, SubPanel):
+    """A sub-panel shown once the scene holds a rig."""
+
+
+class SEMTWIN_PT_main(SidebarPanel, bpy.types.Panel):
     bl_idname = "SEMTWIN_PT_main"
     bl_label = "semtwin"
-    bl_space_type = "VIEW_3D"
-    bl_region_type = "UI"
-    bl_category = "semtwin"
 
     def draw(self, context):
         layout = self.layout
@@ -42,7 +53,7 @@ class SEMTWIN_PT_main(bpy.types.Panel):
             box.label(text=error, icon="ERROR")
 
 
-class SEMTWIN_PT_joints(_RigPanel, bpy.types.Panel):
+class SEMTWIN_PT_joints(RigPanel, bpy.types.Panel):
     bl_idname = "SEMTWIN_PT_joints"
     bl_label = "Joints"
 
@@ -66,7 +77,7 @@ class SEMTWIN_PT_joints(_RigPanel, bpy.types.Panel):
             col.prop(rig, f'["{joint.name}"]', text=joint.name.split(".", 1)[1] + suffix)
 
 
-class SEMTWIN_PT_camera(_RigPanel, bpy.types.Panel):
+class SEMTWIN_PT_camera(RigPanel, bpy.types.Panel):
     bl_idname = "SEMTWIN_PT_camera"
     bl_label = "Virtual IR camera"
     bl_options = {"DEFAULT_CLOSED"}
@@ -85,7 +96,7 @@ class SEMTWIN_PT_camera(_RigPanel, bpy.types.Panel):
         row.operator("semtwin.render_ir", icon="RENDER_STILL")
 
 
-class SEMTWIN_PT_sensors(_RigPanel, bpy.types.Panel):
+class SEMTWIN_PT_sensors(RigPanel, bpy.types.Panel):
     bl_idname = "SEMTWIN_PT_sensors"
     bl_label = "Virtual sensors"
 
@@ -117,7 +128,7 @@ class SEMTWIN_PT_sensors(_RigPanel, bpy.types.Panel):
                 col.label(text=str(error), icon="ERROR")
 
 
-class SEMTWIN_PT_follow(_RigPanel, bpy.types.Panel):
+class SEMTWIN_PT_follow(RigPanel, bpy.types.Panel):
     bl_idname = "SEMTWIN_PT_follow"
     bl_label = "Follow camera"
 

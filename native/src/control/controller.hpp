@@ -17,10 +17,12 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "collision/collision_world.hpp"
+#include "collision/motion_limit.hpp"
 #include "control/actuators.hpp"
 #include "control/camera_measurement.hpp"
 #include "control/control_log.hpp"
@@ -121,6 +123,39 @@ class Controller {
   // Stops every axis and lets frames pass until nothing moves; true when it stopped in time.
   void halt(ControlResult& r, const std::string& why);
   Measurement ring_down_and_measure(ControlResult& r);
+
+  // go_to's stages. A set-point ends (an Ending) with a status and its reason; a stage returning
+  // nullopt lets the loop go on.
+  struct Ending {
+    ControlStatus status;
+    std::string reason;
+  };
+  using Steps = std::vector<long long>;  // per configuration index
+  // Why the set-point is refused (nullopt: taken); sets r.setpoint to the validated set-point.
+  std::optional<std::string> refusal(const Configuration& setpoint, ControlResult& r);
+  // The goal the motion limiter lets the stage reach towards r.setpoint (into r.goal) and why not
+  // the set-point itself (empty: the set-point).
+  std::string plan_goal(ControlResult& r, const MotionOptions& mo);
+  // Bounded steps towards the goal (a joint within tolerance is left alone), scaled to one segment
+  // where the way is longer than the camera can follow (`segment`).
+  Steps bounded_steps(const Eigen::VectorXd& error, bool& segment) const;
+  // Where the steps take the estimate.
+  Configuration commanded_end(const Steps& steps) const;
+  // The command checked by the motion limiter from the estimate and shortened to where it stops.
+  MotionLimit limited(Steps& steps, const MotionOptions& mo);
+  // The camera's reference rendered where the command should leave the stage, if it drifts far.
+  void follow_reference(const Steps& steps);
+  void command(const Steps& steps, ControlResult& r);
+  // Every frame watched while anything moves; `interrupted` says why the motion was stopped.
+  std::optional<Ending> watch_motion(ControlResult& r, std::string& interrupted);
+  std::optional<Ending> axis_fault();
+  // After an interruption: stopped, then still frames at rest must be tracked again.
+  std::optional<Ending> recover(ControlResult& r, const std::string& interrupted);
+  // On the way: where the counted steps put the stage; the camera corrects at the end.
+  void count_segment(const Steps& steps);
+  // At rest: ring down, map still frames, fuse them into the estimate.
+  std::optional<Ending> settle(ControlResult& r, const Steps& steps);
+  void fuse(const Measurement& m, const Steps& steps);
 
   Setup setup_;
   KinematicTree tree_;

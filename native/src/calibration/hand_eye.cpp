@@ -91,25 +91,10 @@ PoseSigma sigma_of(const Eigen::MatrixXd& covariance, int at) {
   return s;
 }
 
-}  // namespace
-
-HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const Board& board, const geometry::Camera& camera,
-                           Mounting mounting, const HandEyeOptions& options) {
-  board.check();
-  std::vector<BoardView> seen;
-  for (const HandEyeView& v : views) seen.push_back(v.board);
-  check_board_size(seen, board);
-  return calibrate_hand_eye(views, board.corners_mm(), camera, mounting, options);
-}
-
-HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const std::vector<cv::Point3f>& target_mm,
-                           const geometry::Camera& camera, Mounting mounting, const HandEyeOptions& options) {
-  if (target_mm.size() < 4)
-    throw InvalidInput("calibrate_hand_eye: the target needs at least 4 known points, got " +
-                       std::to_string(target_mm.size()));
-  HandEye out;
-  out.mounting = mounting;
-  Problem problem{target_mm, {}, {}, options.refine_intrinsics ? 21 : 12};
+// Each view where the board was found into the problem (its carrier motion and corners), with the
+// target's pose from PnP alone (returned); the others listed in out.views_without_board.
+std::vector<Eigen::Isometry3d> add_views(const std::vector<HandEyeView>& views, const geometry::Camera& camera,
+                                         Mounting mounting, Problem& problem, HandEye& out) {
   const cv::Mat K = [&] {
     cv::Mat k;
     cv::eigen2cv(Eigen::Matrix3d(camera.matrix()), k);
@@ -134,13 +119,13 @@ HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const std::vec
     problem.motion.push_back(mounting == Mounting::camera_fixed ? v.base_from_hand : v.base_from_hand.inverse());
     problem.corners.push_back(&v.board.corners_px);
   }
-  const std::size_t n = problem.motion.size();
-  if (static_cast<int>(n) < options.min_views)
-    throw InvalidInput("too few views: the target was found in " + std::to_string(n) + " view(s), at least " +
-                       std::to_string(options.min_views) + " are needed: add views at other stage configurations");
+  return camera_from_target;
+}
 
-  // Each pair of views' relative motion turns about some axis; with every axis alike (or no turn at
-  // all) the rotation about it, and the position along it, stay unknown.
+// Each pair of views' relative motion turns about some axis; with every axis alike (or no turn at
+// all) the rotation about it, and the position along it, stay unknown: refused (InvalidInput).
+void check_turns(const Problem& problem, const HandEyeOptions& options) {
+  const std::size_t n = problem.motion.size();
   std::vector<Eigen::Vector3d> axes;
   for (std::size_t a = 0; a < n; ++a)
     for (std::size_t b = a + 1; b < n; ++b) {
@@ -160,14 +145,36 @@ HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const std::vec
       << ": the camera's pose needs turns about two different axes (e.g. stage.rz and stage.tilt)";
     throw InvalidInput(s.str());
   }
+}
 
-  // Start: OpenCV's closed-form solvers on (carrier motions, target in camera), each giving Z with
-  // gripper_i * Z * camera_from_target_i = W; W then from every view's chain, averaged (rotations
-  // through their quaternions' mean). Which solver does best depends on the motions (Tsai's lost
-  // 130 mm on ViSP's eye-to-hand set where Park's was within 1 mm): the start with the least
-  // reprojection error is kept.
-  std::vector<cv::Mat> R_g, t_g, R_c, t_c;
+// The target's pose on the carrier for a camera pose Z: every view's chain, averaged (rotations
+// through their quaternions' mean).
+Eigen::Isometry3d target_for(const Problem& problem, const std::vector<Eigen::Isometry3d>& camera_from_target,
+                             const Eigen::Isometry3d& Z) {
+  const std::size_t n = problem.motion.size();
+  Eigen::Vector3d t_sum = Eigen::Vector3d::Zero();
+  Eigen::Vector4d q_sum = Eigen::Vector4d::Zero();
   for (std::size_t v = 0; v < n; ++v) {
+    const Eigen::Isometry3d w = problem.motion[v].inverse() * Z * camera_from_target[v];
+    Eigen::Quaterniond q(w.linear());
+    if (q_sum.dot(q.coeffs()) < 0) q.coeffs() *= -1;
+    q_sum += q.coeffs();
+    t_sum += w.translation();
+  }
+  Eigen::Isometry3d W = Eigen::Isometry3d::Identity();
+  W.linear() = Eigen::Quaterniond(q_sum.normalized()).toRotationMatrix();
+  W.translation() = t_sum / static_cast<double>(n);
+  return W;
+}
+
+// The start: OpenCV's closed-form solvers on (carrier motions, target in camera), each giving Z
+// with gripper_i * Z * camera_from_target_i = W, and W from target_for. Which solver does best
+// depends on the motions (Tsai's lost 130 mm on ViSP's eye-to-hand set where Park's was within
+// 1 mm): the start with the least reprojection error is kept (its name in out.start_method).
+State closed_form_start(const Problem& problem, const std::vector<Eigen::Isometry3d>& camera_from_target,
+                        const geometry::Camera& camera, HandEye& out) {
+  std::vector<cv::Mat> R_g, t_g, R_c, t_c;
+  for (std::size_t v = 0; v < problem.motion.size(); ++v) {
     cv::Mat rg, tg, Rg, rc, tc, Rc;  // each its own buffer: the vectors keep headers, not copies
     cv_from_isometry(problem.motion[v].inverse(), rg, tg);
     cv::Rodrigues(rg, Rg);
@@ -176,21 +183,6 @@ HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const std::vec
     cv::Rodrigues(rc, Rc);
     R_c.push_back(Rc), t_c.push_back(tc);
   }
-  auto target_for = [&](const Eigen::Isometry3d& Z) {
-    Eigen::Vector3d t_sum = Eigen::Vector3d::Zero();
-    Eigen::Vector4d q_sum = Eigen::Vector4d::Zero();
-    for (std::size_t v = 0; v < n; ++v) {
-      const Eigen::Isometry3d w = problem.motion[v].inverse() * Z * camera_from_target[v];
-      Eigen::Quaterniond q(w.linear());
-      if (q_sum.dot(q.coeffs()) < 0) q.coeffs() *= -1;
-      q_sum += q.coeffs();
-      t_sum += w.translation();
-    }
-    Eigen::Isometry3d W = Eigen::Isometry3d::Identity();
-    W.linear() = Eigen::Quaterniond(q_sum.normalized()).toRotationMatrix();
-    W.translation() = t_sum / static_cast<double>(n);
-    return W;
-  };
   const std::pair<cv::HandEyeCalibrationMethod, const char*> methods[] = {
       {cv::CALIB_HAND_EYE_TSAI, "Tsai"}, {cv::CALIB_HAND_EYE_PARK, "Park"}, {cv::CALIB_HAND_EYE_HORAUD, "Horaud"},
       {cv::CALIB_HAND_EYE_DANIILIDIS, "Daniilidis"}};
@@ -207,17 +199,21 @@ HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const std::vec
     Eigen::Isometry3d z = Eigen::Isometry3d::Identity();
     z.linear() = Eigen::Quaterniond(Rz).normalized().toRotationMatrix();
     z.translation() = tz;
-    const Eigen::Isometry3d w = target_for(z);
+    const Eigen::Isometry3d w = target_for(problem, camera_from_target, z);
     const double cost = problem.residuals({z, w, camera}).squaredNorm();
     if (cost < best) best = cost, Z = z, W = w, out.start_method = name;
   }
   if (!std::isfinite(best)) throw Error("calibrate_hand_eye: no closed-form solver gave a start");
   out.start_mount_from_camera = Z;
+  return State{Z, W, camera};
+}
 
-  // Levenberg-Marquardt on both poses (and the intrinsics, when asked).
-  State state{Z, W, camera};
-  Eigen::VectorXd r = problem.residuals(state);
-  double cost = r.squaredNorm(), lambda = 1e-3;
+// Levenberg-Marquardt on both poses (and the intrinsics, when asked) from `state`; r and cost are
+// the residuals and their squared norm at the state it ends at.
+void levenberg_marquardt(const Problem& problem, State& state, Eigen::VectorXd& r, double& cost) {
+  r = problem.residuals(state);
+  cost = r.squaredNorm();
+  double lambda = 1e-3;
   for (int it = 0; it < 100; ++it) {
     const Eigen::MatrixXd J = problem.jacobian(state);
     const Eigen::MatrixXd A = J.transpose() * J;
@@ -240,11 +236,12 @@ HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const std::vec
     }
     if (!improved) break;
   }
-  Z = state.Z, W = state.W;
-  out.mount_from_camera = Z;
-  out.carrier_from_target = W;
-  out.camera = state.camera;
+}
 
+// The solution's sigmas from the Jacobian at it (InvalidInput where the views leave it
+// undetermined), and how well each view agrees with it.
+void fill_uncertainty(const Problem& problem, const State& state, const Eigen::VectorXd& r, double cost,
+                      const std::vector<Eigen::Isometry3d>& camera_from_target, HandEye& out) {
   const Eigen::Index m = r.size();
   const int P = problem.parameters;
   out.rms_px = std::sqrt(cost / (static_cast<double>(m) / 2));
@@ -265,13 +262,48 @@ HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const std::vec
     for (int i = 0; i < 5; ++i) out.sigma_distortion[i] = std::sqrt(covariance(16 + i, 16 + i));
   }
   const std::size_t per_view = 2 * problem.target.size();
-  for (std::size_t v = 0; v < n; ++v) {
+  for (std::size_t v = 0; v < problem.motion.size(); ++v) {
     const Eigen::VectorXd rv = r.segment(static_cast<Eigen::Index>(v * per_view), static_cast<Eigen::Index>(per_view));
     out.view_rms_px.push_back(std::sqrt(rv.squaredNorm() / static_cast<double>(problem.target.size())));
-    const Eigen::Isometry3d predicted = Z.inverse() * problem.motion[v] * W;
+    const Eigen::Isometry3d predicted = state.Z.inverse() * problem.motion[v] * state.W;
     out.view_translation_mm.push_back((predicted.translation() - camera_from_target[v].translation()).norm());
     out.view_rotation_deg.push_back(angle_deg(predicted.linear().transpose() * camera_from_target[v].linear()));
   }
+}
+
+}  // namespace
+
+HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const Board& board, const geometry::Camera& camera,
+                           Mounting mounting, const HandEyeOptions& options) {
+  board.check();
+  std::vector<BoardView> seen;
+  for (const HandEyeView& v : views) seen.push_back(v.board);
+  check_board_size(seen, board);
+  return calibrate_hand_eye(views, board.corners_mm(), camera, mounting, options);
+}
+
+HandEye calibrate_hand_eye(const std::vector<HandEyeView>& views, const std::vector<cv::Point3f>& target_mm,
+                           const geometry::Camera& camera, Mounting mounting, const HandEyeOptions& options) {
+  if (target_mm.size() < 4)
+    throw InvalidInput("calibrate_hand_eye: the target needs at least 4 known points, got " +
+                       std::to_string(target_mm.size()));
+  HandEye out;
+  out.mounting = mounting;
+  Problem problem{target_mm, {}, {}, options.refine_intrinsics ? 21 : 12};
+  const std::vector<Eigen::Isometry3d> camera_from_target = add_views(views, camera, mounting, problem, out);
+  const std::size_t n = problem.motion.size();
+  if (static_cast<int>(n) < options.min_views)
+    throw InvalidInput("too few views: the target was found in " + std::to_string(n) + " view(s), at least " +
+                       std::to_string(options.min_views) + " are needed: add views at other stage configurations");
+  check_turns(problem, options);
+  State state = closed_form_start(problem, camera_from_target, camera, out);
+  Eigen::VectorXd r;
+  double cost = 0;
+  levenberg_marquardt(problem, state, r, cost);
+  out.mount_from_camera = state.Z;
+  out.carrier_from_target = state.W;
+  out.camera = state.camera;
+  fill_uncertainty(problem, state, r, cost, camera_from_target, out);
   return out;
 }
 

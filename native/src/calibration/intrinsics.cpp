@@ -30,13 +30,11 @@ double largest_normal_angle_deg(const std::vector<Eigen::Isometry3d>& camera_fro
   return widest;
 }
 
-}  // namespace
-
-Intrinsics calibrate_intrinsics(const std::vector<BoardView>& views, const Board& board,
-                                const IntrinsicsOptions& options) {
-  board.check();
-  check_board_size(views, board);
-  Intrinsics out;
+// The views where the board was found (their corners returned, their names in out.views_used,
+// the image size in out.image_size); refuses (InvalidInput) corners of another board, images of
+// another size, and too few views.
+std::vector<std::vector<cv::Point2f>> usable_views(const std::vector<BoardView>& views, const Board& board,
+                                                   const IntrinsicsOptions& options, Intrinsics& out) {
   std::vector<std::vector<cv::Point2f>> image_points;
   for (const BoardView& v : views) {
     if (!v.found) {
@@ -68,16 +66,13 @@ Intrinsics calibrate_intrinsics(const std::vector<BoardView>& views, const Board
                        (out.views_without_board.empty() ? std::string()
                                                         : " (not found in " + listed(out.views_without_board) + ")") +
                        ": add views of the whole board, tilted different ways");
+  return image_points;
+}
 
-  const std::vector<std::vector<cv::Point3f>> object_points(image_points.size(), board.corners_mm());
-  cv::Mat K = cv::Mat::eye(3, 3, CV_64F), dist = cv::Mat::zeros(5, 1, CV_64F);
-  std::vector<cv::Mat> rvecs, tvecs;
-  const int flags = options.fix_aspect_ratio ? cv::CALIB_FIX_ASPECT_RATIO : 0;
-  cv::calibrateCamera(object_points, image_points, out.image_size, K, dist, rvecs, tvecs, flags);
-
-  for (std::size_t i = 0; i < rvecs.size(); ++i) out.camera_from_board.push_back(isometry_from_cv(rvecs[i], tvecs[i]));
-  // A plane seen square-on from several distances fixes f only together with the distance: the
-  // board must turn between views. Checked before the uncertainty, whose matrix would be singular.
+// A plane seen square-on from several distances fixes f only together with the distance: the
+// board must turn between views (out.view_spread_deg). Checked before the uncertainty, whose
+// matrix would be singular.
+void check_view_spread(const IntrinsicsOptions& options, Intrinsics& out) {
   out.view_spread_deg = largest_normal_angle_deg(out.camera_from_board);
   if (out.view_spread_deg < options.min_view_spread_deg) {
     std::ostringstream s;
@@ -87,12 +82,25 @@ Intrinsics calibrate_intrinsics(const std::vector<BoardView>& views, const Board
       << " deg is needed: tilt the board (or the camera) by 20-40 deg about different axes between views";
     throw InvalidInput(s.str());
   }
+}
 
-  // Residuals and the Jacobian of every corner over the intrinsics (fx fy cx cy k1 k2 p1 p2 k3)
-  // and the view's pose; the normal matrix of the whole problem gives the intrinsics' covariance
-  // (their block of its inverse), scaled by the residuals' variance.
-  const int n_views = static_cast<int>(rvecs.size());
-  const double aspect = K.at<double>(1, 1) / K.at<double>(0, 0);
+// The calibrated camera and its views, as calibrateCamera left them.
+struct CalibratedViews {
+  const std::vector<std::vector<cv::Point3f>>& object_points;
+  const std::vector<std::vector<cv::Point2f>>& image_points;
+  const std::vector<cv::Mat>& rvecs;
+  const std::vector<cv::Mat>& tvecs;
+  const cv::Mat& K;
+  const cv::Mat& dist;
+};
+
+// The intrinsics' 1-sigma (out.sigma_K, out.sigma_distortion) and the residuals (out.rms_px,
+// out.view_rms_px). Residuals and the Jacobian of every corner over the intrinsics (fx fy cx cy
+// k1 k2 p1 p2 k3) and the view's pose; the normal matrix of the whole problem gives the
+// intrinsics' covariance (their block of its inverse), scaled by the residuals' variance.
+void intrinsics_uncertainty(const CalibratedViews& c, const IntrinsicsOptions& options, Intrinsics& out) {
+  const int n_views = static_cast<int>(c.rvecs.size());
+  const double aspect = c.K.at<double>(1, 1) / c.K.at<double>(0, 0);
   const int n_intr = options.fix_aspect_ratio ? 8 : 9;  // fx and fy tied: one focal parameter
   const int n_params = n_intr + 6 * n_views;
   Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(n_params, n_params);
@@ -101,7 +109,7 @@ Intrinsics calibrate_intrinsics(const std::vector<BoardView>& views, const Board
   for (int v = 0; v < n_views; ++v) {
     std::vector<cv::Point2f> projected;
     cv::Mat jac;
-    cv::projectPoints(object_points[v], rvecs[v], tvecs[v], K, dist, projected, jac);
+    cv::projectPoints(c.object_points[v], c.rvecs[v], c.tvecs[v], c.K, c.dist, projected, jac);
     Eigen::MatrixXd J_cv;
     cv::cv2eigen(jac, J_cv);  // 2N x 15: rotation 3, translation 3, f 2, c 2, distortion 5
     const Eigen::Index rows = J_cv.rows();
@@ -115,7 +123,7 @@ Intrinsics calibrate_intrinsics(const std::vector<BoardView>& views, const Board
     J.rightCols(6) = J_cv.leftCols(6);
     double view_sum = 0;
     for (std::size_t k = 0; k < projected.size(); ++k) {
-      const double dx = projected[k].x - image_points[v][k].x, dy = projected[k].y - image_points[v][k].y;
+      const double dx = projected[k].x - c.image_points[v][k].x, dy = projected[k].y - c.image_points[v][k].y;
       view_sum += dx * dx + dy * dy;
     }
     squared_sum += view_sum;
@@ -151,6 +159,24 @@ Intrinsics calibrate_intrinsics(const std::vector<BoardView>& views, const Board
   }
   for (int i = 0; i < 4; ++i) out.sigma_K[i] = sigma(i);
   for (int i = 0; i < 5; ++i) out.sigma_distortion[i] = sigma(4 + i);
+}
+
+}  // namespace
+
+Intrinsics calibrate_intrinsics(const std::vector<BoardView>& views, const Board& board,
+                                const IntrinsicsOptions& options) {
+  board.check();
+  check_board_size(views, board);
+  Intrinsics out;
+  const std::vector<std::vector<cv::Point2f>> image_points = usable_views(views, board, options, out);
+  const std::vector<std::vector<cv::Point3f>> object_points(image_points.size(), board.corners_mm());
+  cv::Mat K = cv::Mat::eye(3, 3, CV_64F), dist = cv::Mat::zeros(5, 1, CV_64F);
+  std::vector<cv::Mat> rvecs, tvecs;
+  const int flags = options.fix_aspect_ratio ? cv::CALIB_FIX_ASPECT_RATIO : 0;
+  cv::calibrateCamera(object_points, image_points, out.image_size, K, dist, rvecs, tvecs, flags);
+  for (std::size_t i = 0; i < rvecs.size(); ++i) out.camera_from_board.push_back(isometry_from_cv(rvecs[i], tvecs[i]));
+  check_view_spread(options, out);
+  intrinsics_uncertainty({object_points, image_points, rvecs, tvecs, K, dist}, options, out);
   cv::cv2eigen(K, out.K);
   for (int i = 0; i < 5; ++i) out.distortion[i] = dist.at<double>(i);
   return out;

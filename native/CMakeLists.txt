@@ -1,9 +1,48 @@
-# The C++ core: one static library, each area in its own folder adding its units and tests.
-add_library(semtwin_core STATIC)
-target_include_directories(semtwin_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_compile_options(semtwin_core PRIVATE -Wall -Wextra -Wpedantic)
-target_link_libraries(semtwin_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} OpenImageIO::OpenImageIO
-                                          nlohmann_json::nlohmann_json)
+# The C++ core: one static library an area (semtwin_<area>; core's, header-only, is
+# semtwin_core_base), each linking only the areas it builds on (docs/architecture.md). An area's
+# headers are reachable only through its library: each has an include root of its own
+# (build/native/layers/<area>, holding a link to that one folder), passed on to the areas that
+# link it, so an include of an area not linked (an upward include) does not compile.
+# semtwin_core gathers every area for the bindings, the tests and the benchmarks.
+# A static library needs its dependencies only at the final link: without this, make would hold
+# an area's compiles until every library below it were archived, and leave a core idle at each.
+set(CMAKE_OPTIMIZE_DEPENDENCIES ON)
+add_library(semtwin_core INTERFACE)
+find_package(Threads REQUIRED)
+set(SEMTWIN_LAYERS_DIR ${CMAKE_CURRENT_BINARY_DIR}/layers)
+
+# semtwin_add_area(<area> [SOURCES <unit>...] [USES <area>...] [LIBS <external>...]), from the
+# area's own folder.
+function(semtwin_add_area area)
+  cmake_parse_arguments(ARG "" "" "SOURCES;USES;LIBS" ${ARGN})
+  set(target semtwin_${area})
+  if(area STREQUAL "core")
+    set(target semtwin_core_base)
+  endif()
+  set(root ${SEMTWIN_LAYERS_DIR}/${area})
+  file(MAKE_DIRECTORY ${root})
+  if(NOT EXISTS ${root}/${area})
+    file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR} ${root}/${area} SYMBOLIC)
+  endif()
+  if(ARG_SOURCES)
+    add_library(${target} STATIC ${ARG_SOURCES})
+    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+    set(scope PUBLIC)
+  else()
+    add_library(${target} INTERFACE)
+    set(scope INTERFACE)
+  endif()
+  target_include_directories(${target} ${scope} ${root})
+  foreach(used ${ARG_USES})
+    if(used STREQUAL "core")
+      target_link_libraries(${target} ${scope} semtwin_core_base)
+    else()
+      target_link_libraries(${target} ${scope} semtwin_${used})
+    endif()
+  endforeach()
+  target_link_libraries(${target} ${scope} ${ARG_LIBS})
+  target_link_libraries(semtwin_core INTERFACE ${target})
+endfunction()
 
 # Tests and benchmarks find the project's files through SEMTWIN_SOURCE_DIR and the test data
 # (tests/data: images and ground truth, all in the repository) through SEMTWIN_TEST_DATA_DIR.

@@ -9,7 +9,7 @@
 #include <string>
 
 #include "core/error.hpp"
-#include "features/parallel.hpp"
+#include "core/parallel.hpp"
 
 namespace semtwin {
 

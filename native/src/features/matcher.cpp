@@ -8,7 +8,7 @@
 #include <thread>
 
 #include "core/error.hpp"
-#include "features/parallel.hpp"
+#include "core/parallel.hpp"
 
 namespace semtwin {
 

@@ -8,7 +8,7 @@
 #include "features/descriptor.hpp"
 #include "features/fast_hessian.hpp"
 #include "features/orientation.hpp"
-#include "features/parallel.hpp"
+#include "core/parallel.hpp"
 #include "image/integral_image.hpp"
 
 namespace semtwin {

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "features/evaluation.hpp"
-#include "features/parallel.hpp"
+#include "core/parallel.hpp"
 
 namespace semtwin {
 namespace {

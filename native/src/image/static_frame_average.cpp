@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.hpp"
+#include "image/linear_radiance.hpp"
 
 namespace semtwin {
 

@@ -1,13 +1,10 @@
 // How a camera (or a renderer's file output) encodes linear radiance into its pixel values, and
 // its inverse: photometric comparisons between a render and a frame are only unbiased on linear
-// radiance, where blur is symmetric and gain and black level are affine.
+// radiance, where blur is symmetric and gain and black level are affine. No OpenCV here: the set-up
+// holds a response; the images it applies to are image/linear_radiance.hpp's.
 #pragma once
 
 #include <string>
-
-#include <opencv2/core.hpp>
-
-#include "image/gray_image.hpp"
 
 namespace semtwin {
 
@@ -27,10 +24,5 @@ struct ToneResponse {
   double to_encoded(double linear) const;
   std::string describe() const;
 };
-
-// The linear image (CV_32F, 0..1) of the part x0 <= x < x1, y0 <= y < y1 of an encoded one (the whole
-// image by default), through a table: fast enough to run on every frame.
-cv::Mat linearised(const GrayImage& encoded, const ToneResponse& response, int x0 = 0, int y0 = 0, int x1 = -1,
-                     int y1 = -1);
 
 }  // namespace semtwin

@@ -1,2 +1,2 @@
-target_sources(semtwin_core PRIVATE kinematic_tree.cpp inverse_kinematics.cpp)
+semtwin_add_area(kinematics SOURCES kinematic_tree.cpp inverse_kinematics.cpp USES core geometry setup)
 semtwin_add_test(kinematics_test kinematic_tree_test.cpp inverse_kinematics_test.cpp)

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.hpp"
+#include "image/linear_radiance.hpp"
 #include "mapping/median_finder.hpp"
 #include "mapping/photometric_normal_equations.hpp"
 #include "mapping/surface_components.hpp"

@@ -10,6 +10,7 @@
 
 #include "core/error.hpp"
 #include "geometry/pose.hpp"
+#include "image/linear_radiance.hpp"
 #include "mapping/test_drawing.hpp"
 #include "setup/setup.hpp"
 

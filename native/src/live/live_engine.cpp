@@ -216,57 +216,17 @@ bool LiveEngine::needs_reference(const Configuration& q, double drift_mm, double
 void LiveEngine::mapper_loop() {
   for (;;) {
     Pending p;
-    {
-      std::unique_lock<std::mutex> lock(mutex_);
-      // Pushed frames keep coming until stop(); a source's end ends the run once its frames are mapped.
-      frame_ready_.wait(lock, [&] { return pending_.has_value() || stopping_ || (has_source_ && !capturing_); });
-      if (!pending_) break;
-      p = std::move(*pending_);
-      pending_.reset();
-      mapping_busy_ = true;
-      frame_taken_.notify_all();
-      if (reference_ready_) {
-        current_reference_ = reference_ready_->first;
-        mapper_->set_reference(std::move(reference_ready_->first));
-        reference_q_ = reference_ready_->second;
-        reference_ready_.reset();
-      }
-      if (registration_request_) {
-        registering_ = std::move(registration_request_);
-        registration_request_.reset();
-      }
-    }
+    if (!take_frame(p)) break;
     LiveResult r;
     r.frame_index = p.index;
     r.name = p.name;
     r.arrival_s = p.arrival_s;
     r.time_s = p.time_s;
     mapping::FrameResult& f = r.frame;
-    const int w = setup_.camera.width, h = setup_.camera.height;
-    if (!p.error.empty()) {
-      f.message = p.error;
-    } else if (p.image.width() != w || p.image.height() != h) {
-      f.message = "the frame is " + std::to_string(p.image.width()) + "x" + std::to_string(p.image.height()) +
-                  ", the set-up's camera " + std::to_string(w) + "x" + std::to_string(h);
-    } else {
-      try {
-        f = mapper_->process(p.image);
-      } catch (const std::exception& e) {
-        f = mapping::FrameResult();
-        f.message = std::string("the mapper refused the frame: ") + e.what();
-      }
-    }
+    f = map_frame(p);
     if (f.status == mapping::FrameStatus::lost) {
       f.joints = mapper_->configuration();
-      // Lost for a while against a reference away from the last good pose: render one there.
-      if (++lost_in_a_row_ >= kLostFramesBeforeReference && !options_.lossless &&
-          needs_reference(shown_, options_.rest_reference_drift_mm, options_.rest_reference_drift_deg)) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        if (!reference_busy_ && !reference_ready_) {
-          reference_request_ = shown_;
-          reference_wanted_.notify_one();
-        }
-      }
+      ask_reference_when_lost();
     } else {
       lost_in_a_row_ = 0;
       if (registering_) collect_registration(f);
@@ -274,46 +234,8 @@ void LiveEngine::mapper_loop() {
     const Eigen::Index n = static_cast<Eigen::Index>(solved_index_.size());
     r.sigma = r.raw_sigma = Eigen::VectorXd::Zero(n);
     if (f.status != mapping::FrameStatus::lost) {
-      Eigen::VectorXd z(n);
-      for (Eigen::Index k = 0; k < n; ++k) z[k] = f.joints[solved_index_[k]];
-      Eigen::Matrix<double, 6, 6> pose_cov = f.covariance * options_.covariance_scale;
-      pose_cov.diagonal().head<3>().array() += options_.pose_floor_deg * options_.pose_floor_deg;
-      pose_cov.diagonal().tail<3>().array() += options_.pose_floor_mm * options_.pose_floor_mm;
-      const auto cov = joint_covariance(tree_, f.joints, "marker", solved_index_, pose_cov);
-      const Eigen::MatrixXd R = cov ? *cov : Eigen::MatrixXd(Eigen::MatrixXd::Identity(n, n) * (kFallbackSigma * kFallbackSigma));
-      r.raw_sigma = R.diagonal().cwiseSqrt();
-      Configuration shown = f.joints;
-      if (options_.filter) {
-        filter_.update(p.time_s, z, R);
-        const Eigen::VectorXd x = filter_.position();
-        for (Eigen::Index k = 0; k < n; ++k) {
-          const Joint& j = tree_.joint(solved_index_[k]);
-          shown[solved_index_[k]] = j.wraps ? x[k] : std::clamp(x[k], j.lower, j.upper);
-        }
-        r.sigma = filter_.sigma();
-      } else {
-        r.sigma = r.raw_sigma;
-      }
-      shown_ = tree_.quantised(shown);
-      const bool at_rest = options_.filter && filter_.rest_probability() > options_.rest_probability;
-      if (needs_reference(shown_, options_.reference_drift_mm, options_.reference_drift_deg) ||
-          (at_rest && needs_reference(shown_, options_.rest_reference_drift_mm, options_.rest_reference_drift_deg))) {
-        if (options_.lossless) {
-          double ms = 0;
-          current_reference_ = build_reference(shown_, ms);
-          mapper_->set_reference(current_reference_);
-          reference_q_ = shown_;
-          std::lock_guard<std::mutex> lock(mutex_);
-          ++stats_.references;
-          stats_.reference_ms = ms;
-        } else {
-          std::lock_guard<std::mutex> lock(mutex_);
-          if (!reference_busy_ && !reference_ready_) {
-            reference_request_ = shown_;
-            reference_wanted_.notify_one();
-          }
-        }
-      }
+      filter_joints(f, p.time_s, r);
+      follow_with_reference();
     }
     r.joints = shown_;
     const Eigen::Isometry3d camera_from_marker = displayed_camera_from_marker(shown_);
@@ -332,6 +254,106 @@ void LiveEngine::mapper_loop() {
   mapping_busy_ = false;
   running_ = false;
   done_.notify_all();
+}
+
+bool LiveEngine::take_frame(Pending& p) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  // Pushed frames keep coming until stop(); a source's end ends the run once its frames are mapped.
+  frame_ready_.wait(lock, [&] { return pending_.has_value() || stopping_ || (has_source_ && !capturing_); });
+  if (!pending_) return false;
+  p = std::move(*pending_);
+  pending_.reset();
+  mapping_busy_ = true;
+  frame_taken_.notify_all();
+  if (reference_ready_) {
+    current_reference_ = reference_ready_->first;
+    mapper_->set_reference(std::move(reference_ready_->first));
+    reference_q_ = reference_ready_->second;
+    reference_ready_.reset();
+  }
+  if (registration_request_) {
+    registering_ = std::move(registration_request_);
+    registration_request_.reset();
+  }
+  return true;
+}
+
+mapping::FrameResult LiveEngine::map_frame(const Pending& p) {
+  mapping::FrameResult f;
+  const int w = setup_.camera.width, h = setup_.camera.height;
+  if (!p.error.empty()) {
+    f.message = p.error;
+  } else if (p.image.width() != w || p.image.height() != h) {
+    f.message = "the frame is " + std::to_string(p.image.width()) + "x" + std::to_string(p.image.height()) +
+                ", the set-up's camera " + std::to_string(w) + "x" + std::to_string(h);
+  } else {
+    try {
+      f = mapper_->process(p.image);
+    } catch (const std::exception& e) {
+      f = mapping::FrameResult();
+      f.message = std::string("the mapper refused the frame: ") + e.what();
+    }
+  }
+  return f;
+}
+
+void LiveEngine::ask_reference_when_lost() {
+  // Lost for a while against a reference away from the last good pose: render one there.
+  if (++lost_in_a_row_ >= kLostFramesBeforeReference && !options_.lossless &&
+      needs_reference(shown_, options_.rest_reference_drift_mm, options_.rest_reference_drift_deg)) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!reference_busy_ && !reference_ready_) {
+      reference_request_ = shown_;
+      reference_wanted_.notify_one();
+    }
+  }
+}
+
+void LiveEngine::filter_joints(const mapping::FrameResult& f, double time_s, LiveResult& r) {
+  const Eigen::Index n = static_cast<Eigen::Index>(solved_index_.size());
+  Eigen::VectorXd z(n);
+  for (Eigen::Index k = 0; k < n; ++k) z[k] = f.joints[solved_index_[k]];
+  Eigen::Matrix<double, 6, 6> pose_cov = f.covariance * options_.covariance_scale;
+  pose_cov.diagonal().head<3>().array() += options_.pose_floor_deg * options_.pose_floor_deg;
+  pose_cov.diagonal().tail<3>().array() += options_.pose_floor_mm * options_.pose_floor_mm;
+  const auto cov = joint_covariance(tree_, f.joints, "marker", solved_index_, pose_cov);
+  const Eigen::MatrixXd R = cov ? *cov : Eigen::MatrixXd(Eigen::MatrixXd::Identity(n, n) * (kFallbackSigma * kFallbackSigma));
+  r.raw_sigma = R.diagonal().cwiseSqrt();
+  Configuration shown = f.joints;
+  if (options_.filter) {
+    filter_.update(time_s, z, R);
+    const Eigen::VectorXd x = filter_.position();
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const Joint& j = tree_.joint(solved_index_[k]);
+      shown[solved_index_[k]] = j.wraps ? x[k] : std::clamp(x[k], j.lower, j.upper);
+    }
+    r.sigma = filter_.sigma();
+  } else {
+    r.sigma = r.raw_sigma;
+  }
+  shown_ = tree_.quantised(shown);
+}
+
+void LiveEngine::follow_with_reference() {
+  const bool at_rest = options_.filter && filter_.rest_probability() > options_.rest_probability;
+  if (!needs_reference(shown_, options_.reference_drift_mm, options_.reference_drift_deg) &&
+      !(at_rest && needs_reference(shown_, options_.rest_reference_drift_mm, options_.rest_reference_drift_deg)))
+    return;
+  if (options_.lossless) {
+    double ms = 0;
+    current_reference_ = build_reference(shown_, ms);
+    mapper_->set_reference(current_reference_);
+    reference_q_ = shown_;
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++stats_.references;
+    stats_.reference_ms = ms;
+  } else {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!reference_busy_ && !reference_ready_) {
+      reference_request_ = shown_;
+      reference_wanted_.notify_one();
+    }
+  }
 }
 
 void LiveEngine::register_at(const Configuration& known, int frames) {

@@ -150,6 +150,15 @@ class LiveEngine {
   void enqueue(Pending p);
   void capture_loop(std::unique_ptr<FrameSource> source);
   void mapper_loop();
+  // mapper_loop's stages: the next frame (false: the run has ended) with the reference and the
+  // registration asked for since; the frame mapped (or why not); a reference asked for where the
+  // marker stays lost; the joints through the motion filter into shown_ (and r's sigmas); a new
+  // reference once shown_ has drifted from the last.
+  bool take_frame(Pending& p);
+  mapping::FrameResult map_frame(const Pending& p);
+  void ask_reference_when_lost();
+  void filter_joints(const mapping::FrameResult& f, double time_s, LiveResult& r);
+  void follow_with_reference();
   void reference_loop();
   mapping::ReferenceMap build_reference(const Configuration& q, double& ms) const;
   void publish(LiveResult r);

@@ -63,7 +63,7 @@ def main():
     if args.cameras < 1 or args.frames < 2:
         raise SystemExit("--cameras must be at least 1 and --frames at least 2")
     setup = _native.load_setup(SETUP)
-    kin = _native.Kinematics(setup)
+    kin = _native.KinematicTree(setup)
     home = kin.home()
     names = kin.joints_moving("marker")
     positions = {"home": {n: home[n] for n in names}}

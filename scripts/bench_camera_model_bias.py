@@ -21,7 +21,8 @@ import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
 import semtwin  # noqa: E402
-from semtwin import track  # noqa: E402
+from semtwin import frame_mapping  # noqa: E402
+from semtwin._native import SMALL_MARKER_HESSIAN_THRESHOLD  # noqa: E402
 from semtwin.blender import render, rig as rig_module  # noqa: E402
 from semtwin.conventions import grey_from_colour  # noqa: E402
 
@@ -61,12 +62,12 @@ def main():
 
     with open(out["sidecar"], encoding="utf-8") as f:
         sidecar = json.load(f)
-    mask = track.marker_mask_from_index_pass(out["passes"]["index"], sidecar)
+    mask = frame_mapping.marker_mask_from_index_pass(out["passes"]["index"], sidecar)
     linear = cv2.imread(out["image"], cv2.IMREAD_UNCHANGED)
     linear = grey_from_colour(linear, "BGR")  # the grey the twin's PNG holds
     srgb = np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * np.clip(linear, 0, 1) ** (1 / 2.4) - 0.055)
     reference_png = np.rint(np.clip(srgb, 0, 1) * 255).astype(np.uint8)  # as the twin's PNG holds it
-    reference = semtwin.build_reference_map(setup, reference_png, mask, home, 4.0)
+    reference = semtwin.build_reference_map(setup, reference_png, mask, home, SMALL_MARKER_HESSIAN_THRESHOLD)
     truth = np.linalg.inv(kin.chamber_from_camera(home)) @ kin.chamber_from_frame("marker", home)
 
     print(f"reference: {args.samples} samples, {reference.size} features, {reference.surface_pixels} textured px")
@@ -83,8 +84,8 @@ def main():
             z, deg = [], []
             for seed in range(args.seeds if random else 1):
                 frame = semtwin.simulate_ir_capture(source, seed=7 + seed, **params)
-                r = semtwin.Mapper(setup, reference, home, hessian_threshold=4.0, photometric=photometric,
-                                   anisotropic_blur=anisotropic).process(frame)
+                r = semtwin.FrameMapper(setup, reference, home, hessian_threshold=SMALL_MARKER_HESSIAN_THRESHOLD,
+                                        photometric=photometric, anisotropic_blur=anisotropic).process(frame)
                 if r["status"] == "lost":
                     continue
                 P = r["camera_from_marker"]

@@ -39,7 +39,7 @@ def main():
     if args.frames < 2:
         raise SystemExit("--frames must be at least 2")
     setup = _native.load_setup(SETUP)
-    kin = _native.Kinematics(setup)
+    kin = _native.KinematicTree(setup)
     home = kin.home()
     truth = np.linalg.inv(kin.chamber_from_camera(home)) @ kin.chamber_from_frame("marker", home)
     reference = _native.IrRenderer(setup)
@@ -52,7 +52,7 @@ def main():
         for fitted in (True, False):
             errors, exponents, statuses = [], [], []
             for i in range(args.frames):
-                mapper = _native.Mapper(setup, reference_map, home, frame_to_frame=False, response_exponent=fitted)
+                mapper = _native.FrameMapper(setup, reference_map, home, frame_to_frame=False, response_exponent=fitted)
                 r = mapper.process(_native.simulate_ir_capture(scene, seed=i + 1, **camera))
                 statuses.append(r["status"])
                 if r["status"] == "lost":

@@ -77,7 +77,7 @@ def matrix(m):
 
 def main():
     setup = semtwin.load_setup(os.path.join(ROOT, "scenes", "hitachi_s4500.json"))
-    kin = semtwin.Kinematics(setup)
+    kin = semtwin.KinematicTree(setup)
     world = semtwin.CollisionWorld(setup)
     local = {}
     for body in setup.bodies:

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Architecture B's benchmark on the simulated plant: random set-points around the reference
+"""Control's benchmark on the simulated plant: random set-points around the reference
 set-up's home, each reachable from home and from the previous one without collision, driven in
 turn by the closed-loop controller (the camera, through the mapping stack, closing the loop) and,
 on an identical plant, by dead reckoning (counted steps). Prints, per set-point, the true error of
@@ -32,7 +32,7 @@ RANGES = {"stage.x": (-1.0, 1.0), "stage.y": (-1.0, 1.0), "stage.z": (-1.0, 1.0)
 
 
 def random_setpoints(setup, count, seed, clearance_mm):
-    kin = _native.Kinematics(setup)
+    kin = _native.KinematicTree(setup)
     world = _native.CollisionWorld(setup)
     home = kin.home()
     rng = np.random.default_rng(seed)

@@ -25,9 +25,9 @@ import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
 import semtwin  # noqa: E402
-from semtwin import paper_experiment, track  # noqa: E402
+from semtwin import frame_mapping, paper_experiment  # noqa: E402
 from semtwin.blender import render, rig as rig_module  # noqa: E402
-from semtwin.blender.track_run import HESSIAN_THRESHOLD  # noqa: E402
+from semtwin._native import SMALL_MARKER_HESSIAN_THRESHOLD as HESSIAN_THRESHOLD  # noqa: E402
 
 SETUP = os.path.join(ROOT, "scenes", "hitachi_s4500.json")
 POSITIONS = {"home": {}, "stage.z +0.5 mm": {"stage.z": 15.5}}
@@ -35,16 +35,16 @@ POSITIONS = {"home": {}, "stage.z +0.5 mm": {"stage.z": 15.5}}
 
 def twin_view(rig, setup, kin, path, seed, samples):
     """A twin render as the demo's TwinCamera makes one (one repeat), with its own seed."""
-    box = track.marker_pixel_box(setup, rig_module.joint_values(rig))
+    box = frame_mapping.marker_pixel_box(setup, rig_module.joint_values(rig))
     out = render.render_ir(path, passes=("index",), samples=samples, region=box, bit_depth=16,
                            noise_threshold=paper_experiment.NOISE_THRESHOLD, per_light=True, seed=seed)
     with open(out["sidecar"], encoding="utf-8") as f:
         sidecar = json.load(f)
-    return cv2.imread(out["image"], cv2.IMREAD_UNCHANGED), track.marker_mask_from_index_pass(out["passes"]["index"], sidecar)
+    return cv2.imread(out["image"], cv2.IMREAD_UNCHANGED), frame_mapping.marker_mask_from_index_pass(out["passes"]["index"], sidecar)
 
 
 def averaged_frame(setup, radiance, seed, frames):
-    average = semtwin.FrameAverage(max_frames=frames, setup=setup)
+    average = semtwin.StaticFrameAverage(max_frames=frames, setup=setup)
     for k in range(frames):
         frame = average.push(semtwin.simulate_ir_capture(radiance, seed=seed * 1000 + k))
     return frame
@@ -80,7 +80,7 @@ def main():
         def depth_um(frame, view, bands):
             image, mask = view
             reference = semtwin.build_reference_map(setup, image, mask, joints, HESSIAN_THRESHOLD)
-            result = semtwin.Mapper(setup, reference, joints, hessian_threshold=HESSIAN_THRESHOLD,
+            result = semtwin.FrameMapper(setup, reference, joints, hessian_threshold=HESSIAN_THRESHOLD,
                                     noise_bands=bands).process(frame)
             if result["status"] == "lost":
                 return float("nan")

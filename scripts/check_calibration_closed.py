@@ -96,7 +96,7 @@ def main():
     with open(setup_path, "w", encoding="utf-8") as f:
         json.dump(board_setup_doc(), f, indent=1)
     setup = semtwin.load_setup(setup_path)
-    kin = semtwin.Kinematics(setup)
+    kin = semtwin.KinematicTree(setup)
     renderer = semtwin.IrRenderer(setup, pixel_samples=3, light_samples=2, bounce_samples=0,
                                   threads=os.cpu_count() or 1)
     full_frame = (0, 0, setup.camera.width, setup.camera.height)

@@ -52,7 +52,7 @@ def _carrier_poses(args, images):
 
         setup = _native.load_setup(args.setup)
         rows = calibration.read_joint_table(args.joints)
-        kin = _native.Kinematics(setup)
+        kin = _native.KinematicTree(setup)
         rows = [kin.validate(row) for row in rows]
         poses = calibration.stage_poses(setup, rows, args.stage_body)
     if len(poses) != len(images):

@@ -190,7 +190,7 @@ def extrinsics(images, base_from_hand, K, distortion, board=(9, 6), square_mm=25
 
 def stage_poses(setup, joint_rows, body):
     """chamber_from_body at each row's joint values (the others at home): the carrier's poses."""
-    kin = _native.Kinematics(setup)
+    kin = _native.KinematicTree(setup)
     return [np.asarray(kin.chamber_from_body(body, row)) for row in joint_rows]
 
 
@@ -276,7 +276,7 @@ def _apply_extrinsics(doc, record, setup, source):
         body_from_camera = np.asarray(setup.camera.body_from_camera, float)
         mount["origin"] = _origin_of(chamber_from_camera @ np.linalg.inv(body_from_camera))
     else:
-        kin = _native.Kinematics(setup)
+        kin = _native.KinematicTree(setup)
         chamber_from_body = np.asarray(kin.chamber_from_body(body, kin.home()))
         camera["pose"] = _origin_of(np.linalg.inv(chamber_from_body) @ chamber_from_camera)
 
@@ -308,7 +308,7 @@ def apply_to_setup(setup_path, record, out_path=None):
     text = json.dumps(doc, indent=2) + "\n"
     checked = _native.parse_setup(text, os.path.dirname(out_path), out_path)
     if kind == "extrinsics":
-        kin = _native.Kinematics(checked)
+        kin = _native.KinematicTree(checked)
         written = np.asarray(kin.chamber_from_camera(kin.home()))
         if not np.allclose(written, record["chamber_from_camera"], atol=1e-6):
             raise ValueError("the set-up written would not put the camera where the calibration found it")

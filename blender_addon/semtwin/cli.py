@@ -98,13 +98,13 @@ CYCLES_ONLY = ("render_loop", "settled_takes", "average", "noise_threshold", "pe
 
 
 def cmd_map(args):
-    from .blender import track_run
+    from .blender import map_run
 
     chosen = [o for o in CYCLES_ONLY if getattr(args, o) != _parser_defaults("map")[o]]
     if args.reference == "native":
         if chosen:
             raise ValueError("--" + chosen[0].replace("_", "-") + " needs Cycles references: add --reference cycles")
-        track_run.run_map_live(args.setup, args.frames, args.out, save_blend=args.save_blend,
+        map_run.run_map_live(args.setup, args.frames, args.out, save_blend=args.save_blend,
                                start=parse_joint_assignments(args.start), register=args.register, smooth=args.smooth,
                                say=_say, keep_results=False)
         return
@@ -114,11 +114,11 @@ def cmd_map(args):
         raise ValueError(f"--settled-takes must be 0 or more, got {args.settled_takes}")
     if args.settled_takes and args.render_loop < 1:
         raise ValueError("--settled-takes refines the render loop's best view: give --render-loop N too")
-    track_run.run_map(args.setup, args.frames, args.out, save_blend=args.save_blend, debug_dir=args.debug_dir,
-                      start=parse_joint_assignments(args.start), render_loop=args.render_loop,
-                      samples=args.samples, average=args.average, noise_threshold=args.noise_threshold,
-                      per_light=args.per_light, repeats=args.repeats, register=args.register,
-                      settled_takes=args.settled_takes, say=_say)
+    map_run.run_map(args.setup, args.frames, args.out, save_blend=args.save_blend, debug_dir=args.debug_dir,
+                    start=parse_joint_assignments(args.start), max_renders=args.render_loop,
+                    samples=args.samples, average=args.average, noise_threshold=args.noise_threshold,
+                    per_light=args.per_light, repeats=args.repeats, register=args.register,
+                    settled_takes=args.settled_takes, say=_say)
 
 
 def cmd_follow(args):
@@ -232,7 +232,7 @@ def _add_render(sub):
 
 
 def _add_map(sub):
-    mp = sub.add_parser("map", help="map captured frames onto the rig (the paper's architecture A)")
+    mp = sub.add_parser("map", help="map captured frames onto the rig (the mapping; docs/mapping.md)")
     _setup_option(mp)
     mp.add_argument("--frames", required=True, help="a folder of images, one image, a video file or a device")
     mp.add_argument("--out", required=True, help="track.csv to write")
@@ -298,7 +298,7 @@ def _add_sequence(sub):
 
 def _add_control(sub):
     co = sub.add_parser("control", help="drive the stage to each set-point of targets.csv, the camera closing the "
-                                        "loop (the paper's architecture B; docs/control.md)")
+                                        "loop (docs/control.md)")
     _setup_option(co, os.path.join(ROOT, "scenes", "hitachi_s4500_motorised.json"),
                  "the reference set-up's motorised variant (a set-up with actuators)")
     co.add_argument("--plant", default="sim", help="sim, sim:SEED (the simulated plant), tcp:HOST:PORT or "

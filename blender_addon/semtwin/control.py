@@ -1,4 +1,4 @@
-"""Architecture B from Python: the operator's set-points driven onto the stage by the closed-loop
+"""Control from Python: the operator's set-points driven onto the stage by the closed-loop
 controller (semtwin._native.Station: C++), read from a targets.csv and reported in control.csv.
 No bpy here: `semtwin control`, scripts/bench_control.py and the add-on's Control panel use it.
 

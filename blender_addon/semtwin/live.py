@@ -6,7 +6,7 @@ a timer (semtwin.blender.follow)."""
 import os
 import time
 
-from . import _native, track
+from . import _native, frame_mapping
 
 # What `--rate` may say besides a number: the recording's own rate (a video's; else the set-up's
 # camera rate), the set-up's camera rate, or as fast as the mapper takes the frames.
@@ -52,16 +52,16 @@ def follow(setup_path, source, out_csv, rate=None, duration=None, start=None, sm
     setup = _native.load_setup(setup_path)
     replay_rate(rate, setup)
     _native.frame_source_info(source)  # a bad source is refused before the first reference is rendered
-    _native.Kinematics(setup).check(start or {})  # and a bad start before the track is created
-    writer = track.TrackWriter(out_csv, _native.Kinematics(setup).joints_moving("marker"))
+    _native.KinematicTree(setup).check(start or {})  # and a bad start before the track is created
+    writer = frame_mapping.TrackWriter(out_csv, _native.KinematicTree(setup).joints_moving("marker"))
     try:
         engine = open_engine(setup, start, rate, lossless, smooth)
     except Exception:
         writer.close()
         raise
-    bar = track.Progress() if progress else None
+    bar = frame_mapping.Progress() if progress else None
     results = []
-    tally = track.Tally()
+    tally = frame_mapping.Tally()
     try:
         if register_frames:
             engine.register_at(start or {}, register_frames)
@@ -115,8 +115,8 @@ def registration_line(stats):
 
 
 def summary(tally, stats):
-    """The closing line: a track.Tally of the results (or the results themselves) and the engine's stats."""
-    line = tally.line() if isinstance(tally, track.Tally) else track.summary_line(tally)
+    """The closing line: a frame_mapping.Tally of the results (or the results themselves) and the engine's stats."""
+    line = tally.line() if isinstance(tally, frame_mapping.Tally) else frame_mapping.summary_line(tally)
     return (line + f"; {stats['received']} received, {stats['dropped']} dropped, "
             f"{stats['references']} references rendered natively, latency p50 {stats['latency_p50_ms']:.1f} ms, "
             f"p99 {stats['latency_p99_ms']:.1f} ms")

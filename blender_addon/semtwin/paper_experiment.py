@@ -44,7 +44,7 @@ def clean_radiance(rig, path, samples, seed, repeats=1):
     averaged), pasted in."""
     import cv2
 
-    from . import track
+    from . import frame_mapping
     from .blender import render, rig as rig_module
     from .conventions import grey_from_colour
 
@@ -57,7 +57,7 @@ def clean_radiance(rig, path, samples, seed, repeats=1):
     setup, _ = rig_module.setup_of(rig)
     render.render_ir(path, samples=samples, seed=seed)
     frame = linear(path)
-    box = track.marker_pixel_box(setup, rig_module.joint_values(rig))
+    box = frame_mapping.marker_pixel_box(setup, rig_module.joint_values(rig))
     if box is not None:
         box_path = path.replace(".exr", "_marker.exr")
         render.render_ir(box_path, samples=MARKER_SAMPLES, seed=7919 + 16 * seed, region=box, noise_threshold=NOISE_THRESHOLD,
@@ -72,7 +72,7 @@ def run(rig, out_dir, samples, seed=0, say=print):
     """Captured frames (IR camera model on) at home and after each move, mapped against the twin's
     reference at home; the measured move against the true one. At each position the stage stands
     still for FRAMES_PER_POSITION frames, each with its own camera noise, averaged by the
-    temporal noise filter (semtwin.FrameAverage) before mapping, then corrected against
+    temporal noise filter (semtwin.StaticFrameAverage) before mapping, then corrected against
     LOOP_RENDERS renders of the twin at the estimate and SETTLED_TAKES more of the best view.
     `seed` picks every noise (the scenes' and the twin's Monte Carlo seeds, the camera's):
     another seed is the same experiment with independent noise. The table goes to
@@ -82,7 +82,8 @@ def run(rig, out_dir, samples, seed=0, say=print):
     import cv2
 
     from .blender import rig as rig_module
-    from .blender.track_run import HESSIAN_THRESHOLD, TwinCamera
+    from ._native import SMALL_MARKER_HESSIAN_THRESHOLD as HESSIAN_THRESHOLD
+    from .blender.map_run import TwinCamera
     from .registration import CameraRegistration
 
     setup, kin = rig_module.setup_of(rig)
@@ -98,13 +99,13 @@ def run(rig, out_dir, samples, seed=0, say=print):
         linear_path = os.path.join(out_dir, f"captured_{name}_radiance.exr")
         linear = clean_radiance(rig, linear_path, max(samples, 32), seed, CAPTURE_REPEATS)
         rig_module.set_joints(rig, home, limit_motion=False)
-        averager = _native.FrameAverage(max_frames=FRAMES_PER_POSITION, setup=setup)
+        averager = _native.StaticFrameAverage(max_frames=FRAMES_PER_POSITION, setup=setup)
         for k in range(FRAMES_PER_POSITION):
             frame = _native.simulate_ir_capture(linear, seed=seed * 1000 + k)
             if k == 0:
                 cv2.imwrite(os.path.join(out_dir, f"captured_{name}.png"), frame)
             averaged = averager.push(frame)
-        mapper = _native.Mapper(setup, reference, home, hessian_threshold=HESSIAN_THRESHOLD)
+        mapper = _native.FrameMapper(setup, reference, home, hessian_threshold=HESSIAN_THRESHOLD)
         # Then once against the twin rendered at the estimate: what the view changes (the cubes'
         # shadows, which stay with the illuminator, the faces' shading) is rendered, not guessed.
         return mapper.process_with_render_loop(averaged, camera, LOOP_RENDERS, SETTLED_TAKES)

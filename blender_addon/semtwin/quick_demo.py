@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from . import _native, live, trajectories, track
+from . import _native, frame_mapping, live, trajectories
 from .paper_experiment import PAPER_MOVES
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -191,7 +191,7 @@ def captured_still(rig, joints, out_dir, name, seed):
     path = os.path.join(out_dir, f"captured_{name}_radiance.exr")
     render.render_ir(path, samples=SCENE_SAMPLES, seed=seed)
     frame = grey_from_colour(cv2.imread(path, cv2.IMREAD_UNCHANGED), "BGR")
-    box = track.marker_pixel_box(setup, rig_module.joint_values(rig))
+    box = frame_mapping.marker_pixel_box(setup, rig_module.joint_values(rig))
     box_path = path.replace(".exr", "_marker.exr")
     render.render_ir(box_path, samples=MARKER_SAMPLES, seed=seed + 1, region=box)
     x0, y0, x1, y1 = box
@@ -211,7 +211,7 @@ def paper_experiment(rig, setup, kin, out_dir, seed, note):
     def measure(joints, name, k):
         started = time.perf_counter()
         linear = captured_still(rig, joints, out_dir, name, seed=1000 * seed + 10 * k)
-        averager = _native.FrameAverage(max_frames=FRAMES, setup=setup)
+        averager = _native.StaticFrameAverage(max_frames=FRAMES, setup=setup)
         for i in range(FRAMES):
             frame = _native.simulate_ir_capture(linear, seed=seed * 100000 + 1000 * k + i)
             if i == 0:
@@ -221,8 +221,10 @@ def paper_experiment(rig, setup, kin, out_dir, seed, note):
         q = home
         for _ in range(2):
             image, mask, _ = renderer.render(q)
-            reference = _native.build_reference_map(setup, image, mask, q, 4.0)
-            result = _native.Mapper(setup, reference, q, hessian_threshold=4.0).process(averaged)
+            threshold = _native.SMALL_MARKER_HESSIAN_THRESHOLD
+            reference = _native.build_reference_map(setup, image, mask, q, threshold)
+            mapper = _native.FrameMapper(setup, reference, q, hessian_threshold=threshold)
+            result = mapper.process(averaged)
             if result["status"] == "lost":
                 break
             q = kin.validate(result["joints"])

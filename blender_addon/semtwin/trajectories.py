@@ -24,7 +24,7 @@ def hand_knob_trajectory(setup, seconds, rate_hz, seed=0, start=None):
     turns of one or two knobs at a time, with smooth starts and stops (a quarter of a second), and
     pauses between them. Returns (times_s, configurations, moving) where moving[i] says whether a
     knob was turning at frame i."""
-    kin = _native.Kinematics(setup)
+    kin = _native.KinematicTree(setup)
     names = kin.joints_moving("marker")
     units = {j.name: j.unit for j in setup.joints}
     rng = np.random.default_rng(seed)

@@ -51,7 +51,7 @@ std::vector<NamePair> pair_names(const CollisionWorld& w, const std::vector<std:
 }
 
 // MotionLimit with body indices and the configuration vector turned into names and a dict.
-struct NamedMotionLimit {
+struct PyMotionLimit {
   Values configuration;
   double fraction;
   bool reached;
@@ -62,8 +62,8 @@ struct NamedMotionLimit {
   int distance_queries;
 };
 
-NamedMotionLimit named_limit(const CollisionWorld& w, const MotionLimit& r) {
-  NamedMotionLimit n{named(w, r.q), r.fraction, r.reached, std::nullopt, r.distance_mm, r.exhausted,
+PyMotionLimit named_limit(const CollisionWorld& w, const MotionLimit& r) {
+  PyMotionLimit n{named(w, r.q), r.fraction, r.reached, std::nullopt, r.distance_mm, r.exhausted,
                      pair_names(w, r.start_collisions), r.distance_queries};
   if (r.stopped_a >= 0) n.stopped_by = NamePair(w.body_names()[r.stopped_a], w.body_names()[r.stopped_b]);
   return n;
@@ -121,19 +121,19 @@ void bind_collision(py::module_& m) {
       .def_readonly("point_b", &Measurement::point_b)
       .def_readonly("inside", &Measurement::inside);
 
-  py::class_<NamedMotionLimit>(m, "MotionLimit",
+  py::class_<PyMotionLimit>(m, "MotionLimit",
                                "Result of CollisionWorld.limit_motion: the furthest collision-free configuration.")
-      .def_readonly("configuration", &NamedMotionLimit::configuration, "{joint: value} to move to.")
-      .def_readonly("fraction", &NamedMotionLimit::fraction, "How far along the straight joint-space path, 0 to 1.")
-      .def_readonly("reached", &NamedMotionLimit::reached, "True if nothing stopped the motion.")
-      .def_readonly("stopped_by", &NamedMotionLimit::stopped_by, "(body_a, body_b) that stopped it, or None.")
-      .def_readonly("distance_mm", &NamedMotionLimit::distance_mm, "The stopping pair's distance where it stopped.")
-      .def_readonly("exhausted", &NamedMotionLimit::exhausted,
+      .def_readonly("configuration", &PyMotionLimit::configuration, "{joint: value} to move to.")
+      .def_readonly("fraction", &PyMotionLimit::fraction, "How far along the straight joint-space path, 0 to 1.")
+      .def_readonly("reached", &PyMotionLimit::reached, "True if nothing stopped the motion.")
+      .def_readonly("stopped_by", &PyMotionLimit::stopped_by, "(body_a, body_b) that stopped it, or None.")
+      .def_readonly("distance_mm", &PyMotionLimit::distance_mm, "The stopping pair's distance where it stopped.")
+      .def_readonly("exhausted", &PyMotionLimit::exhausted,
                     "Stopped (conservatively) because a pair needed too many steps, not at contact.")
-      .def_readonly("start_collisions", &NamedMotionLimit::start_collisions,
+      .def_readonly("start_collisions", &PyMotionLimit::start_collisions,
                     "Pairs colliding at the start: not checked, so that the motion can separate them.")
-      .def_readonly("distance_queries", &NamedMotionLimit::distance_queries)
-      .def("__repr__", [](const NamedMotionLimit& r) {
+      .def_readonly("distance_queries", &PyMotionLimit::distance_queries)
+      .def("__repr__", [](const PyMotionLimit& r) {
         return "<MotionLimit fraction=" + std::to_string(r.fraction) +
                (r.stopped_by ? " stopped by " + r.stopped_by->first + " - " + r.stopped_by->second : std::string(" reached")) +
                ">";

@@ -22,7 +22,7 @@ void bind_kinematics(py::module_& m) {
       .def_readonly("at_limit", &InverseKinematicsResult::at_limit)
       .def_readonly("configuration", &InverseKinematicsResult::q);
 
-  py::class_<KinematicTree>(m, "Kinematics",
+  py::class_<KinematicTree>(m, "KinematicTree",
                             "Forward kinematics of a set-up's joint tree. Joint values are dicts "
                             "{name: mm or degrees}; joints not named stay at home.")
       .def(py::init<const Setup&>(), py::arg("setup"))

@@ -1,4 +1,4 @@
-// semtwin.build_reference_map / semtwin.Mapper: architecture A's frame-processing core in Python.
+// semtwin.build_reference_map / semtwin.FrameMapper: the mapping's frame-processing core in Python.
 // Conversions only; the work is in mapping/.
 #include <pybind11/eigen.h>
 #include <pybind11/functional.h>
@@ -40,7 +40,7 @@ std::vector<std::uint8_t> optional_mask(const py::object& mask, int width, int h
   return to_mask(mask.cast<py::array>(), width, height);
 }
 
-// A Mapper owns its set-up, so that Python may drop the Setup it was made from.
+// A FrameMapper owns its set-up, so that Python may drop the Setup it was made from.
 struct PyMapper {
   Setup setup;
   std::unique_ptr<mapping::FrameMapper> mapper;
@@ -100,6 +100,8 @@ py::dict result_dict(const KinematicTree& tree, const mapping::FrameResult& r) {
 }
 
 void bind_mapping(py::module_& m) {
+  m.attr("HESSIAN_THRESHOLD") = mapping::kHessianThreshold;
+  m.attr("SMALL_MARKER_HESSIAN_THRESHOLD") = mapping::kSmallMarkerHessianThreshold;
   py::enum_<mapping::Dropped>(m, "Dropped", "The stage that dropped a correspondence (result['dropped_at']).")
       .value("kept", mapping::Dropped::kept)
       .value("static_point", mapping::Dropped::static_point)
@@ -137,12 +139,12 @@ void bind_mapping(py::module_& m) {
         return reference_from(setup, tree, image, marker_mask, joints, hessian_threshold);
       },
       py::arg("setup"), py::arg("image"), py::arg("marker_mask") = py::none(), py::arg("joints") = Values{},
-      py::arg("hessian_threshold") = 16.0,
+      py::arg("hessian_threshold") = mapping::kHessianThreshold,
       "The reference map of a virtual photograph taken at `joints` (the marker's pose follows from the "
       "kinematics). marker_mask (bool/uint8, the image's shape) excludes occluded marker pixels.");
 
-  py::class_<PyMapper>(m, "Mapper",
-                       "Architecture A's per-frame core: captured frame in, joint values out. process() returns a "
+  py::class_<PyMapper>(m, "FrameMapper",
+                       "The mapping's per-frame core: captured frame in, joint values out. process() returns a "
                        "dict: status (tracked / low_confidence / lost), message, joints, poses, reprojection_px, "
                        "matches, inliers and the correspondences at each filter for debugging.")
       .def(py::init([](const Setup& setup, const mapping::ReferenceMap& reference, const Values& joints,
@@ -159,13 +161,13 @@ void bind_mapping(py::module_& m) {
              options.photometric = photometric;
              options.photometric_alignment.anisotropic_blur = anisotropic_blur;
              options.photometric_alignment.response_exponent = response_exponent;
-             if (noise_bands < 1) throw InvalidInput("Mapper: noise_bands must be at least 1");
+             if (noise_bands < 1) throw InvalidInput("FrameMapper: noise_bands must be at least 1");
              options.photometric_alignment.noise_bands.bands = noise_bands;
              p->mapper = std::make_unique<mapping::FrameMapper>(p->setup, reference, configuration(tree, joints), options);
              return p;
            }),
            py::arg("setup"), py::arg("reference"), py::arg("joints") = Values{}, py::arg("frame_to_frame") = true,
-           py::arg("corner_passes") = 2, py::arg("hessian_threshold") = 16.0, py::arg("max_jump_mm") = 3.0,
+           py::arg("corner_passes") = 2, py::arg("hessian_threshold") = mapping::kHessianThreshold, py::arg("max_jump_mm") = 3.0,
            py::arg("photometric") = true, py::arg("anisotropic_blur") = true,
            py::arg("noise_bands") = mapping::NoiseBandsOptions{}.bands,
            py::arg("response_exponent") = mapping::PhotometricOptions{}.response_exponent)
@@ -184,7 +186,7 @@ void bind_mapping(py::module_& m) {
             return reference_from(p.setup, p.mapper->kinematics(), image, mask, joints, hessian_threshold);
           },
           py::arg("image"), py::arg("marker_mask") = py::none(), py::arg("joints") = Values{},
-          py::arg("hessian_threshold") = 16.0)
+          py::arg("hessian_threshold") = mapping::kHessianThreshold)
       .def(
           "process",
           [](PyMapper& p, const py::array& frame) {

@@ -53,7 +53,7 @@ void bind_sensor(py::module_& m) {
       "line jitter and interlacing, a knee, gamma, quantisation, JPEG. Deterministic per seed (the "
       "pattern per pattern_seed); returns uint8 or uint16. Defaults: sensor/ir_camera_model.hpp.");
 
-  py::class_<StaticFrameAverage>(m, "FrameAverage",
+  py::class_<StaticFrameAverage>(m, "StaticFrameAverage",
                                  "Temporal noise filter for a still scene: the running mean of the frames since "
                                  "the scene last changed (a share of pixels beyond change_sigmas of the noise "
                                  "restarts it), at most max_frames deep. Given a set-up, the frames are averaged "

@@ -1,4 +1,4 @@
-// The mapper's per-frame result as the Python dict Mapper.process() returns (bind_mapping.cpp);
+// The mapper's per-frame result as the Python dict FrameMapper.process() returns (bind_mapping.cpp);
 // the live engine's results carry the same dict.
 #pragma once
 

@@ -11,7 +11,7 @@ import pytest
 
 from semtwin import cli, sequences
 from semtwin.blender import rig as rig_module
-from semtwin.blender import track_run
+from semtwin.blender import map_run
 
 from conftest import REFERENCE
 
@@ -42,7 +42,7 @@ def mapped(tmp_path_factory):
 
     out = tmp_path_factory.mktemp("track") / "track.csv"
     blend = out.parent / "track.blend"
-    results = track_run.run_map(REFERENCE, str(frames), str(out), save_blend=str(blend), samples=128)
+    results = map_run.run_map(REFERENCE, str(frames), str(out), save_blend=str(blend), samples=128)
     rig = rig_module.find_rig(bpy.context.scene)
     return {"results": results, "csv": out, "blend": blend, "rig": rig, "kin": kin, "frames": frames}
 
@@ -105,7 +105,7 @@ def test_csv_and_keyframes(mapped):
 
 def test_registration_at_the_start_corrects_every_good_frame(mapped, tmp_path):
     said = []
-    results = track_run.run_map(REFERENCE, str(mapped["frames"]), str(tmp_path / "track.csv"), samples=128,
+    results = map_run.run_map(REFERENCE, str(mapped["frames"]), str(tmp_path / "track.csv"), samples=128,
                                 register=True, say=said.append)
     kin = mapped["kin"]
     home = kin.home()
@@ -124,8 +124,8 @@ def test_the_render_loop_refines_its_best_view_with_settled_takes(mapped, tmp_pa
     frames = tmp_path / "frames"
     frames.mkdir()
     shutil.copy(mapped["frames"] / "01_x_plus_half.png", frames / "01_x_plus_half.png")
-    results = track_run.run_map(REFERENCE, str(frames), str(tmp_path / "track.csv"), samples=64,
-                                start={"stage.x": 12.9}, render_loop=2, settled_takes=2)
+    results = map_run.run_map(REFERENCE, str(frames), str(tmp_path / "track.csv"), samples=64,
+                                start={"stage.x": 12.9}, max_renders=2, settled_takes=2)
     r = results[0]
     assert r["status"] != "lost", r["message"]
     assert 1 <= r["renders"] <= 2 and r["takes"] == 2

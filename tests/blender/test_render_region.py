@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 import pytest
 
-from semtwin import track
+from semtwin import frame_mapping
 from semtwin.conventions import grey_from_colour
 from semtwin.blender import rig as rig_module
 from semtwin.blender import render
@@ -25,7 +25,7 @@ def test_marker_box_render_equals_the_full_frame_inside_and_is_black_outside(rig
     setup, kin = rig_module.setup_of(rig)
     joints = kin.validate({"stage.x": 12.8, "stage.tilt": 3.0})
     rig_module.set_joints(rig, joints)
-    box = track.marker_pixel_box(setup, joints)
+    box = frame_mapping.marker_pixel_box(setup, joints)
     assert box is not None
     x0, y0, x1, y1 = box
     # A tenth or so of the frame: that is the saving.
@@ -45,7 +45,7 @@ def test_marker_box_render_equals_the_full_frame_inside_and_is_black_outside(rig
 
     # The whole marker (its index-pass pixels) lies inside the box, with room to spare.
     with open(full["sidecar"], encoding="utf-8") as f:
-        mask = track.marker_mask_from_index_pass(full["passes"]["index"], json.load(f))
+        mask = frame_mapping.marker_mask_from_index_pass(full["passes"]["index"], json.load(f))
     ys, xs = np.nonzero(mask)
     assert xs.size > 1000
     assert xs.min() >= x0 + 20 and xs.max() < x1 - 20 and ys.min() >= y0 + 20 and ys.max() < y1 - 20
@@ -61,7 +61,7 @@ def test_a_linear_exr_reduced_to_grey_is_the_png_of_the_same_render(rig, tmp_pat
     must hold the same grey. The chamber is not quite grey (its materials and highlights are
     tinted), so one channel of the EXR is a different picture."""
     setup, kin = rig_module.setup_of(rig)
-    box = track.marker_pixel_box(setup, kin.home())
+    box = frame_mapping.marker_pixel_box(setup, kin.home())
     png = render.render_ir(str(tmp_path / "a.png"), samples=4, seed=3, region=box, bit_depth=16)
     exr = render.render_ir(str(tmp_path / "a.exr"), samples=4, seed=3, region=box)
     encoded = cv2.imread(png["image"], cv2.IMREAD_UNCHANGED).astype(np.float64) / 65535
@@ -82,7 +82,7 @@ def test_a_linear_exr_reduced_to_grey_is_the_png_of_the_same_render(rig, tmp_pat
 
 def test_adaptive_sampling_is_deterministic_recorded_and_checked(rig, tmp_path):
     setup, kin = rig_module.setup_of(rig)
-    box = track.marker_pixel_box(setup, kin.home())
+    box = frame_mapping.marker_pixel_box(setup, kin.home())
     a = render.render_ir(str(tmp_path / "a.exr"), samples=64, seed=5, region=box, noise_threshold=0.05)
     b = render.render_ir(str(tmp_path / "b.exr"), samples=64, seed=5, region=box, noise_threshold=0.05)
     fixed = render.render_ir(str(tmp_path / "c.exr"), samples=64, seed=5, region=box)
@@ -99,7 +99,7 @@ def test_adaptive_sampling_is_deterministic_recorded_and_checked(rig, tmp_path):
 
 
 def test_the_twin_camera_renders_a_configuration_once_and_puts_the_rig_back(rig, tmp_path):
-    from semtwin.blender.track_run import TwinCamera
+    from semtwin.blender.map_run import TwinCamera
 
     setup, kin = rig_module.setup_of(rig)
     before = rig_module.joint_values(rig)
@@ -126,7 +126,7 @@ def test_the_twin_camera_renders_a_configuration_once_and_puts_the_rig_back(rig,
 
 def _marker_box_and_cubes(rig, image):
     setup, kin = rig_module.setup_of(rig)
-    x0, y0, x1, y1 = track.marker_pixel_box(setup, kin.home(), margin_px=0)
+    x0, y0, x1, y1 = frame_mapping.marker_pixel_box(setup, kin.home(), margin_px=0)
     inside = np.zeros(image.shape, bool)
     inside[y0:y1, x0:x1] = True
     return inside, inside & (image > 0.1)  # the white cubes' faces
@@ -134,7 +134,7 @@ def _marker_box_and_cubes(rig, image):
 
 def test_a_render_per_light_is_the_same_picture_with_less_noise(rig, tmp_path):
     setup, kin = rig_module.setup_of(rig)
-    box = track.marker_pixel_box(setup, kin.home())
+    box = frame_mapping.marker_pixel_box(setup, kin.home())
 
     def picture(name, seed, samples, per_light):
         out = render.render_ir(str(tmp_path / f"{name}.exr"), samples=samples, seed=seed, region=box,
@@ -173,7 +173,7 @@ def test_a_render_per_light_is_the_same_picture_with_less_noise(rig, tmp_path):
 
 def test_repeated_renders_are_the_mean_of_renders_with_their_own_seeds(rig, tmp_path):
     setup, kin = rig_module.setup_of(rig)
-    box = track.marker_pixel_box(setup, kin.home())
+    box = frame_mapping.marker_pixel_box(setup, kin.home())
     marker, _ = _marker_box_and_cubes(rig, np.ones((setup.camera.height, setup.camera.width)))
 
     def picture(name, seed, **options):
@@ -200,7 +200,7 @@ def test_repeated_renders_are_the_mean_of_renders_with_their_own_seeds(rig, tmp_
 
 def test_the_ir_camera_sees_only_the_chamber(rig, tmp_path):
     setup, kin = rig_module.setup_of(rig)
-    box = track.marker_pixel_box(setup, kin.home())
+    box = frame_mapping.marker_pixel_box(setup, kin.home())
     before = _linear(render.render_ir(str(tmp_path / "before.exr"), samples=4, region=box)["image"])
     # A stray lamp and a world, as a new file or the user's scene brings them.
     data = bpy.data.lights.new("stray", "POINT")

@@ -8,7 +8,7 @@ import numpy as np
 
 from semtwin import sequences
 from semtwin.blender import rig as rig_module
-from semtwin.blender import track_run
+from semtwin.blender import map_run
 
 from conftest import REFERENCE
 
@@ -37,9 +37,9 @@ def test_a_trajectory_through_every_stage_joint_is_followed(tmp_path):
     for kind in ("cycles", "native"):
         out = tmp_path / f"track_{kind}.csv"
         if kind == "cycles":
-            results = track_run.run_map(REFERENCE, str(frames), str(out), samples=128)
+            results = map_run.run_map(REFERENCE, str(frames), str(out), samples=128)
         else:
-            results = track_run.run_map_live(REFERENCE, str(frames), str(out))
+            results = map_run.run_map_live(REFERENCE, str(frames), str(out))
         assert all(r["status"] != "lost" for r in results), [r["message"] for r in results]
         check_track(out, trajectory, names, kind)
 

@@ -127,7 +127,7 @@ def test_error_messages_holding_bytes_that_are_not_utf8_still_reach_python(tmp_p
 
 
 # ---- joints: names and values -----------------------------------------------------------------------
-KIN = semtwin.Kinematics(SETUP)
+KIN = semtwin.KinematicTree(SETUP)
 JOINT_CASES = [
     ("unknown joint", {"stage.w": 1.0}, r"stage\.w"),
     ("NaN value", {"stage.x": math.nan}, r"stage\.x"),

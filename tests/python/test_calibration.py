@@ -72,7 +72,7 @@ def test_a_setup_at_another_resolution_is_refused_and_left_untouched(tmp_path, l
 
 def test_extrinsics_written_back_put_the_camera_where_the_record_says(tmp_path):
     original = setup_copy(tmp_path)
-    kin = semtwin.Kinematics(semtwin.load_setup(str(original)))
+    kin = semtwin.KinematicTree(semtwin.load_setup(str(original)))
     moved = np.asarray(kin.chamber_from_camera(kin.home()))
     turn = calibration.rotation_from_vector(np.radians([0.7, -1.2, 2.1]))
     moved[:3, :3] = turn @ moved[:3, :3]
@@ -80,7 +80,7 @@ def test_extrinsics_written_back_put_the_camera_where_the_record_says(tmp_path):
     record = {"kind": "extrinsics", "date": calibration.now_utc(), "mounting": "camera_fixed",
               "chamber_from_camera": moved.tolist(), "views_used": ["a.png", "b.png", "c.png"], "rms_px": 0.2}
     out = calibration.apply_to_setup(str(original), record, str(tmp_path / "moved.json"))
-    kin2 = semtwin.Kinematics(semtwin.load_setup(out))
+    kin2 = semtwin.KinematicTree(semtwin.load_setup(out))
     np.testing.assert_allclose(kin2.chamber_from_camera(kin2.home()), moved, atol=1e-9)
 
 
@@ -155,7 +155,7 @@ def test_cli_station_pose_from_twin_renders_recovers_the_true_camera(tmp_path):
     true one within the issue's bounds (0.2 %, 0.1 mm, 0.05 deg)."""
     twin = os.path.join(DATA, "twin-calibration")
     truth = semtwin.load_setup(os.path.join(twin, "board_setup.json"))
-    kin = semtwin.Kinematics(truth)
+    kin = semtwin.KinematicTree(truth)
     true_pose = np.asarray(kin.chamber_from_camera(kin.home()))
     images = sorted(glob.glob(os.path.join(twin, "board_*.png")))
     camera_json = calibration.write_json(str(tmp_path / "camera.json"), calibration.intrinsics(images, (9, 6), 2.5))
@@ -177,7 +177,7 @@ def test_cli_station_pose_from_twin_renders_recovers_the_true_camera(tmp_path):
     calibrated = semtwin.load_setup(str(tmp_path / "calibrated.json"))
     np.testing.assert_allclose(np.asarray(calibrated.camera.K)[[0, 1, 0, 1], [0, 1, 2, 2]],
                                np.asarray(truth.camera.K)[[0, 1, 0, 1], [0, 1, 2, 2]], rtol=0.002)
-    kin2 = semtwin.Kinematics(calibrated)
+    kin2 = semtwin.KinematicTree(calibrated)
     pose = np.asarray(kin2.chamber_from_camera(kin2.home()))
     assert np.linalg.norm(pose[:3, 3] - true_pose[:3, 3]) < 0.1
     turn = pose[:3, :3].T @ true_pose[:3, :3]

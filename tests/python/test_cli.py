@@ -50,7 +50,7 @@ def test_index_pass_masks_the_marker_where_its_position_pass_says(rendered):
     assert 2000 < mask.sum() < 20000  # a 10 mm marker at 101 mm: some 70 x 70 px
     # Inside the mask (away from its anti-aliased edge), the chamber positions, taken into the marker
     # frame by the C++ kinematics, lie on the 10 x 10 x 1.96 mm plate or its 1 mm cubes.
-    kin = semtwin.Kinematics(semtwin.load_setup(sidecar["setup"]))
+    kin = semtwin.KinematicTree(semtwin.load_setup(sidecar["setup"]))
     marker_from_chamber = np.linalg.inv(kin.chamber_from_frame("marker", sidecar["joints"]))
     inner = cv2.erode(mask.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
     pts = position[inner] @ marker_from_chamber[:3, :3].T + marker_from_chamber[:3, 3]

@@ -84,7 +84,7 @@ def test_reference_collisions(world):
     crossed = dict(LIFTED, **{"left.c": 8.0, "right.c": 8.0})
     assert frozenset(("left_probe", "right_probe")) in pairs(world.colliding_pairs(crossed))
     # Querying at given joints does not move the world.
-    assert world.configuration == semtwin.Kinematics(semtwin.load_setup(REFERENCE)).home()
+    assert world.configuration == semtwin.KinematicTree(semtwin.load_setup(REFERENCE)).home()
 
 
 def test_bad_joints_keep_the_last_valid_state(world):
@@ -119,7 +119,7 @@ def test_warnings_and_clearances(world):
 
 
 def test_measure(world):
-    k = semtwin.Kinematics(semtwin.load_setup(REFERENCE))
+    k = semtwin.KinematicTree(semtwin.load_setup(REFERENCE))
     q = dict(LIFTED, **{"right.c": 3.0})
     world.set_configuration(q)
     tips = world.measure("left.tip", "right.tip")

@@ -1,4 +1,4 @@
-"""The temporal noise filter (semtwin.FrameAverage) on a real photograph with simulated camera
+"""The temporal noise filter (semtwin.StaticFrameAverage) on a real photograph with simulated camera
 noise: a still scene is averaged (noise down by sqrt(N)), a moved one restarts the average."""
 import os
 
@@ -24,7 +24,7 @@ def noisy(image, sigma, seed):
 
 
 def test_a_still_scene_is_averaged_and_its_noise_falls_by_sqrt_n(boat):
-    average = semtwin.FrameAverage(max_frames=16)
+    average = semtwin.StaticFrameAverage(max_frames=16)
     for k in range(16):
         mean = average.push(noisy(boat, 6.0, k))
     assert average.count == 16 and not average.restarted
@@ -35,7 +35,7 @@ def test_a_still_scene_is_averaged_and_its_noise_falls_by_sqrt_n(boat):
 
 
 def test_a_moved_scene_restarts_the_average(boat):
-    average = semtwin.FrameAverage(max_frames=16)
+    average = semtwin.StaticFrameAverage(max_frames=16)
     for k in range(6):
         average.push(noisy(boat, 6.0, k))
     moved = np.roll(boat, 2, axis=1)  # the whole view shifted by 2 px
@@ -45,13 +45,13 @@ def test_a_moved_scene_restarts_the_average(boat):
 
 
 def test_bad_frames_are_refused():
-    average = semtwin.FrameAverage()
+    average = semtwin.StaticFrameAverage()
     with pytest.raises(ValueError):
         average.push(np.zeros((0, 0), np.uint8))
     with pytest.raises(ValueError):
         average.push(np.zeros((4, 4, 2), np.float64))
     with pytest.raises(ValueError):
-        semtwin.FrameAverage(max_frames=0)
+        semtwin.StaticFrameAverage(max_frames=0)
 
 
 def test_with_the_setup_the_average_is_taken_in_linear_radiance(boat):
@@ -62,7 +62,7 @@ def test_with_the_setup_the_average_is_taken_in_linear_radiance(boat):
     radiance = np.ascontiguousarray((boat / 255.0) ** (1 / 0.45) * 0.6, np.float32)
     camera = dict(gamma=0.45, line_jitter_px=0.0)
     truth = semtwin.simulate_ir_capture(radiance, shot_noise=0.0, read_noise=0.0, bit_depth=16, **camera) / 65535.0
-    encoded, linear = semtwin.FrameAverage(max_frames=128), semtwin.FrameAverage(max_frames=128, setup=setup)
+    encoded, linear = semtwin.StaticFrameAverage(max_frames=128), semtwin.StaticFrameAverage(max_frames=128, setup=setup)
     for k in range(128):
         frame = semtwin.simulate_ir_capture(radiance, seed=k, **camera)
         mean_encoded, mean_linear = encoded.push(frame), linear.push(frame)

@@ -65,7 +65,7 @@ def test_registering_at_home_removes_the_bias_the_twin_cannot_know(tmp_path):
     sight); after registration the frames that follow, moving, sit nearer the truth."""
     frames = first_frames(tmp_path, 40)
     _, truth = trajectories.read_truth(os.path.join(REPLAY, "truth.csv"))
-    home = _native.Kinematics(_native.load_setup(SETUP)).home()
+    home = _native.KinematicTree(_native.load_setup(SETUP)).home()
     assert all(abs(truth[j][k] - home[j]) < 1e-9 for j in truth for k in range(10))
     bias = {}
     for register in (0, 10):

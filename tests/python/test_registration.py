@@ -17,7 +17,7 @@ MARKER_JOINTS = ("stage.x", "stage.y", "stage.z", "stage.rz", "stage.tilt")
 
 @pytest.fixture(scope="module")
 def kin():
-    return semtwin.Kinematics(semtwin.load_setup(REFERENCE))
+    return semtwin.KinematicTree(semtwin.load_setup(REFERENCE))
 
 
 def _camera_from_marker(kin, joints):

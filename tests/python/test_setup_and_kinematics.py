@@ -28,7 +28,7 @@ def test_reference_camera_and_marker(setup):
 
 
 def test_forward_kinematics_in_python(setup):
-    kin = semtwin.Kinematics(setup)
+    kin = semtwin.KinematicTree(setup)
     poses = kin.forward({"stage.x": 15.0})
     np.testing.assert_allclose(poses["marker"][:3, 3], [2.5, 0.0, -15.0], atol=1e-12)
     assert poses["left.tip"].shape == (4, 4)
@@ -40,7 +40,7 @@ def test_forward_kinematics_in_python(setup):
 
 
 def test_stage_inverse_kinematics_round_trip(setup):
-    kin = semtwin.Kinematics(setup)
+    kin = semtwin.KinematicTree(setup)
     truth = kin.validate({"stage.x": 3.0, "stage.y": 20.0, "stage.z": 9.0, "stage.rz": 200.0, "stage.tilt": 30.0})
     target = kin.chamber_from_frame("marker", truth)
     values, result = kin.solve_inverse_kinematics("marker", target, ["stage.x", "stage.y", "stage.z", "stage.rz", "stage.tilt"])
@@ -50,7 +50,7 @@ def test_stage_inverse_kinematics_round_trip(setup):
 
 
 def test_bad_values_raise_value_error(setup):
-    kin = semtwin.Kinematics(setup)
+    kin = semtwin.KinematicTree(setup)
     with pytest.raises(ValueError, match="stage.z"):
         kin.check({"stage.z": 2.0})
     with pytest.raises(ValueError, match="unknown joint"):

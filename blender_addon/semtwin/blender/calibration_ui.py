@@ -68,7 +68,7 @@ def run_calibration(settings, setup_path):
     setup = _native.load_setup(setup_path)
     if not settings.joints:
         raise ValueError("choose the CSV of stage joint values (one row per image) for the camera's pose")
-    kin = _native.Kinematics(setup)
+    kin = _native.KinematicTree(setup)
     rows = [kin.validate(r) for r in calibration.read_joint_table(bpy.path.abspath(settings.joints))]
     if len(rows) != len(images):
         raise ValueError(f"{len(images)} images but {len(rows)} rows of stage joints")

@@ -1,4 +1,4 @@
-"""Architecture B in Blender: the operator puts the rig where the stage should be, *Go* makes that
+"""Control in Blender: the operator puts the rig where the stage should be, *Go* makes that
 the set-point (a wire ghost of the rig stays there), and the closed-loop controller
 (semtwin.Station, C++) drives the actuators on a worker thread while the rig shows the stage as the
 camera measures it. The panel and operators (control_ui.py) are thin wrappers over this module;

@@ -50,13 +50,13 @@ def _precision(step):
 
 
 def setup_of(rig):
-    """(Setup, Kinematics) of a rig, parsed once from the JSON text it carries."""
+    """(Setup, KinematicTree) of a rig, parsed once from the JSON text it carries."""
     text = rig[SETUP_TEXT]
     path = rig.get(SETUP_PATH, "")
     key = hash((text, path))
     if key not in _kinematics_cache:
         setup = _native.parse_setup(text, os.path.dirname(path) or ".", path or "<rig>")
-        _kinematics_cache[key] = (setup, _native.Kinematics(setup))
+        _kinematics_cache[key] = (setup, _native.KinematicTree(setup))
     return _kinematics_cache[key]
 
 
@@ -357,7 +357,7 @@ def build_rig(setup_path, scene=None):
     world.use_nodes = True
     world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
 
-    rig[LAST_GOOD] = {name: float(rig[name]) for name in _native.Kinematics(setup).joint_names}
+    rig[LAST_GOOD] = {name: float(rig[name]) for name in _native.KinematicTree(setup).joint_names}
     bpy.context.view_layer.update()
     return rig
 

@@ -22,7 +22,7 @@ namespace semtwin::control {
 struct MeasurementOptions {
   mapping::MapperOptions mapper;
   render::IrRenderOptions renderer;          // the references'
-  double reference_hessian_threshold = 4.0;  // as the live engine's: the marker is small in the view
+  double reference_hessian_threshold = mapping::kSmallMarkerHessianThreshold;  // as the live engine's
   // The start is a known configuration (the controller is told where it begins): the mapping's
   // offset there (what the frames' camera does that the twin's renders do not) is taken out of
   // every later measurement, as `semtwin map --register` does for a batch.

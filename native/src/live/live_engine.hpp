@@ -32,7 +32,7 @@ namespace semtwin::live {
 struct LiveOptions {
   mapping::MapperOptions mapper;
   render::IrRenderOptions renderer;
-  double reference_hessian_threshold = 4.0;  // the marker is small in the IR view: its weaker blobs too
+  double reference_hessian_threshold = mapping::kSmallMarkerHessianThreshold;
   // A new reference is rendered where the twin is once it is this far from the last one.
   double reference_drift_mm = 0.3;
   double reference_drift_deg = 0.5;

@@ -36,14 +36,7 @@ enum class FrameStatus { tracked, low_confidence, lost };
 const char* to_string(FrameStatus status);
 
 struct MapperOptions {
-  // Bay's 4 layers, with which the mapping was tuned and measured (docs/mapping.md); SURF's own
-  // default is 6 layers at threshold 28 since the detector change of docs/surf.md.
-  SurfOptions surf = [] {
-    SurfOptions o;
-    o.layers = 4;
-    o.hessian_threshold = 16.0;
-    return o;
-  }();
+  SurfOptions surf = mapping_surf_options();
   MatchOptions match;                 // global matching, when nothing predicts the marker's place
   GuidedMatchOptions guided;          // matching near the predicted places, while tracking
   double acquire_radius_px = 60;      // the guide's radius from a start or after a lost frame...

@@ -28,15 +28,25 @@ struct ReferenceMap {
   int detected = 0;             // features found in the render before keeping those on the marker
 };
 
+// SURF's detection threshold (Bay's scale) for the mapping's references and frames: the one
+// definition (bound as semtwin.HESSIAN_THRESHOLD).
+constexpr double kHessianThreshold = 16.0;
+// Where the marker is small in the IR view (the live engine, the controller's camera, the CLI's
+// Cycles path): its weaker blobs are taken too (bound as semtwin.SMALL_MARKER_HESSIAN_THRESHOLD).
+constexpr double kSmallMarkerHessianThreshold = 4.0;
+
+// SURF as the mapping runs it on references and frames alike: Bay's 4 layers, with which the
+// mapping was tuned and measured (docs/mapping.md), at kHessianThreshold; SURF's own default is 6
+// layers at threshold 28 since the detector change of docs/surf.md.
+inline SurfOptions mapping_surf_options() {
+  SurfOptions o;
+  o.layers = 4;
+  o.hessian_threshold = kHessianThreshold;
+  return o;
+}
+
 struct ReferenceMapOptions {
-  // Bay's 4 layers, with which the mapping was tuned and measured (docs/mapping.md); SURF's own
-  // default is 6 layers at threshold 28 since the detector change of docs/surf.md.
-  SurfOptions surf = [] {
-    SurfOptions o;
-    o.layers = 4;
-    o.hessian_threshold = 16.0;
-    return o;
-  }();
+  SurfOptions surf = mapping_surf_options();
   // A feature is kept only if the marker shows the same face all around it, this far out: a blob
   // centred on an edge has no single 3D position.
   double face_margin_px = 1.0;

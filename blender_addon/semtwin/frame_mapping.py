@@ -1,5 +1,5 @@
-"""Architecture A as a run over many frames, without Blender: reference map from a render on disk,
-frames in, one CSV row per frame out. The Blender side (semtwin.blender.track_run) adds the rig,
+"""The mapping as a run over many frames, without Blender: reference map from a render on disk,
+frames in, one CSV row per frame out. The Blender side (semtwin.blender.map_run) adds the rig,
 the reference render and keyframes on top of this."""
 
 import csv
@@ -44,7 +44,7 @@ def marker_pixel_box(setup, joints, margin_px=40):
     return _native.IrRenderer(setup).marker_box(joints, margin_px)
 
 
-def reference_from_render(setup, sidecar_path, hessian_threshold=16.0):
+def reference_from_render(setup, sidecar_path, hessian_threshold=_native.HESSIAN_THRESHOLD):
     """The reference map of a render written by `semtwin render --passes index` (its sidecar JSON
     names the image, the passes and the joints it was taken at)."""
     with open(sidecar_path, encoding="utf-8") as f:
@@ -154,10 +154,10 @@ def map_frames(mapper, source, on_result=None, render=None, max_renders=2, avera
     frame is corrected against renders of the twin (process_with_render_loop), the best view refined
     with `settled_takes` more renders of its own noise. With average > 1,
     each frame is first averaged with the frames before it while the scene stays still (up to
-    `average` of them: semtwin.FrameAverage), the temporal noise filter for a static stage, in
+    `average` of them: semtwin.StaticFrameAverage), the temporal noise filter for a static stage, in
     linear radiance through the camera's response when `setup` is given; result["averaged"] says
     how many frames went in."""
-    averager = _native.FrameAverage(max_frames=average, setup=setup) if average > 1 else None
+    averager = _native.StaticFrameAverage(max_frames=average, setup=setup) if average > 1 else None
     results = []
     started = time.perf_counter()
     for index, name, image in frames(source):

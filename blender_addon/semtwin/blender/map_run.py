@@ -10,7 +10,8 @@ import bpy
 import cv2
 import numpy as np
 
-from .. import _native, debug_images, live, track
+from .. import _native, debug_images, frame_mapping, live
+from .._native import SMALL_MARKER_HESSIAN_THRESHOLD
 from ..registration import CameraRegistration
 from . import render as render_module
 from . import rig as rig_module
@@ -61,7 +62,7 @@ class TwinCamera:
             region = None
             if self.marker_only:
                 setup, _ = rig_module.setup_of(self.rig)
-                region = track.marker_pixel_box(setup, rig_module.joint_values(self.rig))
+                region = frame_mapping.marker_pixel_box(setup, rig_module.joint_values(self.rig))
             # 16 bits: 8-bit sRGB steps are ~0.004 of radiance on the cubes' faces, as much as the
             # Monte Carlo noise left at 1024 samples.
             out = render_module.render_ir(path, passes=("index",), samples=self.samples, region=region, bit_depth=16,
@@ -70,14 +71,13 @@ class TwinCamera:
             image = cv2.imread(out["image"], cv2.IMREAD_UNCHANGED)
             with open(out["sidecar"], encoding="utf-8") as f:
                 sidecar = json.load(f)
-            mask = track.marker_mask_from_index_pass(out["passes"]["index"], sidecar)
+            mask = frame_mapping.marker_mask_from_index_pass(out["passes"]["index"], sidecar)
             self._kept = self._kept[-(self.KEPT - 1):] + [(key, (image, mask))]
             return image, mask
         finally:
             rig_module.set_joints(self.rig, before, limit_motion=False)
 
 
-HESSIAN_THRESHOLD = 4.0  # the marker is small in the IR view: take its weaker blobs too
 # The reference is rendered again where the twin is once it has moved this far from it: SURF
 # matches and the corners' patches are best between nearby views, and the photometric step needs
 # the view's own shadows and shading (against a reference 2 degrees away, 0.4 degrees are lost).
@@ -123,7 +123,7 @@ def run_map_live(setup_path, source, out_csv, save_blend=None, start=None, regis
     return results
 
 
-def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=None, render_loop=0,
+def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=None, max_renders=0,
             samples=256, average=1, noise_threshold=None, per_light=False, repeats=1, register=False, settled_takes=0,
             say=print):
     rig = rig_module.build_rig(setup_path)
@@ -134,17 +134,18 @@ def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=
     camera = TwinCamera(rig, samples, work, noise_threshold=noise_threshold, per_light=per_light, repeats=repeats)
     reference_joints = rig_module.joint_values(rig)
     image, mask = camera(reference_joints)
-    reference = _native.build_reference_map(setup, image, mask, reference_joints, HESSIAN_THRESHOLD)
+    reference = _native.build_reference_map(setup, image, mask, reference_joints, SMALL_MARKER_HESSIAN_THRESHOLD)
     say(f"reference map: {reference.size} marker features (of {reference.detected}) at "
         + ", ".join(f"{k}={v:g}" for k, v in reference_joints.items() if k in kin.joints_moving("marker")))
     if debug_dir:
         os.makedirs(debug_dir, exist_ok=True)
         cv2.imwrite(os.path.join(debug_dir, "reference_map.png"), debug_images.reference_map(image, reference))
-    mapper = _native.Mapper(setup, reference, reference_joints, hessian_threshold=HESSIAN_THRESHOLD)
+    mapper = _native.FrameMapper(setup, reference, reference_joints,
+                                 hessian_threshold=SMALL_MARKER_HESSIAN_THRESHOLD)
     state = {"reference_joints": reference_joints, "renders": 1}
     solved = mapper.solved_joints
-    writer = track.TrackWriter(out_csv, solved)
-    progress = track.Progress()
+    writer = frame_mapping.TrackWriter(out_csv, solved)
+    progress = frame_mapping.Progress()
 
     def on_result(index, name, frame, result):
         if register and result["status"] != "lost":
@@ -169,7 +170,7 @@ def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=
             if moved_mm > REFERENCE_DRIFT_MM or moved_deg > REFERENCE_DRIFT_DEG:
                 here = rig_module.joint_values(rig)
                 view, view_mask = camera(here)
-                mapper.set_reference(mapper.build_reference(view, view_mask, here, HESSIAN_THRESHOLD))
+                mapper.set_reference(mapper.build_reference(view, view_mask, here, SMALL_MARKER_HESSIAN_THRESHOLD))
                 state["reference_joints"] = here
                 state["renders"] += 1
             if save_blend:
@@ -182,8 +183,8 @@ def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=
         progress.update(index + 1, result["status"])
 
     try:
-        results = track.map_frames(mapper, source, on_result, render=camera if render_loop > 0 else None,
-                                   max_renders=render_loop, average=average, setup=setup, settled_takes=settled_takes)
+        results = frame_mapping.map_frames(mapper, source, on_result, render=camera if max_renders > 0 else None,
+                                   max_renders=max_renders, average=average, setup=setup, settled_takes=settled_takes)
     finally:
         writer.close()
         progress.close()
@@ -193,5 +194,5 @@ def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=
         bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(save_blend), check_existing=False)
         say(f"scene with keyframes: {os.path.abspath(save_blend)}")
     say(f"track: {os.path.abspath(out_csv)} ({state['renders']} reference renders)")
-    say(track.summary_line(results))
+    say(frame_mapping.summary_line(results))
     return results

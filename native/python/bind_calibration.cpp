@@ -80,6 +80,24 @@ py::array_t<double> array_of(const std::array<double, N>& a) {
   return out;
 }
 
+// The fields every board calibration reports (Intrinsics and HandEye alike): the intrinsics'
+// sigmas, the residuals, the views used and those without the board.
+template <typename Calibration>
+void put_fit(py::dict& d, const Calibration& c) {
+  d["sigma_K"] = array_of(c.sigma_K);
+  d["sigma_distortion"] = array_of(c.sigma_distortion);
+  d["rms_px"] = c.rms_px;
+  d["views_used"] = c.views_used;
+  d["views_without_board"] = c.views_without_board;
+  d["view_rms_px"] = c.view_rms_px;
+}
+
+py::list detections_of(const std::vector<BoardView>& views) {
+  py::list detections;
+  for (const auto& v : views) detections.append(view_dict(v));
+  return detections;
+}
+
 py::dict sigma_dict(const PoseSigma& s) {
   py::dict d;
   d["translation_mm"] = Eigen::Vector3d(s.translation_mm);
@@ -152,20 +170,13 @@ void bind_calibration(py::module_& m) {
         py::dict d;
         d["K"] = Eigen::Matrix3d(c.K);
         d["distortion"] = array_of(c.distortion);
-        d["sigma_K"] = array_of(c.sigma_K);
-        d["sigma_distortion"] = array_of(c.sigma_distortion);
-        d["rms_px"] = c.rms_px;
+        put_fit(d, c);
         d["image_size"] = py::make_tuple(c.image_size.width, c.image_size.height);
-        d["views_used"] = c.views_used;
-        d["views_without_board"] = c.views_without_board;
-        d["view_rms_px"] = c.view_rms_px;
         py::list poses;
         for (const auto& p : c.camera_from_board) poses.append(Eigen::Matrix4d(p.matrix()));
         d["camera_from_board"] = poses;
         d["view_spread_deg"] = c.view_spread_deg;
-        py::list detections;
-        for (const auto& v : views) detections.append(view_dict(v));
-        d["detections"] = detections;
+        d["detections"] = detections_of(views);
         return d;
       },
       py::arg("images"), py::arg("board") = std::make_pair(9, 6), py::arg("square_mm") = 25.0,
@@ -209,21 +220,14 @@ void bind_calibration(py::module_& m) {
         d["start_method"] = h.start_method;
         d["sigma_camera"] = sigma_dict(h.sigma_camera);
         d["sigma_target"] = sigma_dict(h.sigma_target);
-        d["rms_px"] = h.rms_px;
         d["K"] = Eigen::Matrix3d(h.camera.matrix());
         const auto& hd = h.camera.distortion;
         d["distortion"] = std::vector<double>{hd.k1, hd.k2, hd.p1, hd.p2, hd.k3};
         d["refine_intrinsics"] = refine_intrinsics;
-        d["sigma_K"] = array_of(h.sigma_K);
-        d["sigma_distortion"] = array_of(h.sigma_distortion);
-        d["views_used"] = h.views_used;
-        d["views_without_board"] = h.views_without_board;
-        d["view_rms_px"] = h.view_rms_px;
+        put_fit(d, h);
         d["view_translation_mm"] = h.view_translation_mm;
         d["view_rotation_deg"] = h.view_rotation_deg;
-        py::list detections;
-        for (const auto& v : detected) detections.append(view_dict(v));
-        d["detections"] = detections;
+        d["detections"] = detections_of(detected);
         return d;
       },
       py::arg("images"), py::arg("base_from_hand"), py::arg("K"), py::arg("distortion") = std::vector<double>{},

@@ -16,10 +16,13 @@
 
 #include "calibration/pose_conversions.hpp"
 #include "calibration/tag_views.hpp"
+#include "calibration/test_support.hpp"
 #include "core/error.hpp"
 
 namespace semtwin::calibration {
 namespace {
+
+using test::message_of;
 
 const std::string kDir = std::string(SEMTWIN_TEST_DATA_DIR) + "/visp-handeye/eye-in-hand/";
 const std::string kToHandDir = std::string(SEMTWIN_TEST_DATA_DIR) + "/visp-handeye/eye-to-hand/";
@@ -69,15 +72,6 @@ std::vector<HandEyeView> visp_views() {
                      read_pose_vector(kDir + "franka_pose_rPe_" + n + ".yaml")});
   }
   return views;
-}
-
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InvalidInput& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 // The RMS reprojection error of every corner through the chain camera_from_target_i =

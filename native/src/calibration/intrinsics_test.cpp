@@ -13,10 +13,13 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "calibration/test_support.hpp"
 #include "core/error.hpp"
 
 namespace semtwin::calibration {
 namespace {
+
+using test::message_of;
 
 const std::string kDir = std::string(SEMTWIN_TEST_DATA_DIR) + "/opencv-chessboards/";
 const Board kBoard{9, 6, 25.0};
@@ -42,15 +45,6 @@ std::vector<BoardView> detect_all(const std::vector<std::string>& paths, const B
 const std::vector<BoardView>& left_views() {
   static const std::vector<BoardView> views = detect_all(left_images(), kBoard, 11);
   return views;
-}
-
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InvalidInput& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 TEST(Intrinsics, LeftImagesMatchViSPAndOpenCVPublishedFigures) {

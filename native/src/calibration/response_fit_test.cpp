@@ -8,12 +8,15 @@
 #include <functional>
 #include <opencv2/imgcodecs.hpp>
 
+#include "calibration/test_support.hpp"
 #include "core/error.hpp"
 #include "image/tone_response.hpp"
 #include "sensor/ir_camera_model.hpp"
 
 namespace semtwin::calibration {
 namespace {
+
+using test::message_of;
 
 cv::Mat scene_radiance() {
   const cv::Mat encoded = cv::imread(std::string(SEMTWIN_TEST_DATA_DIR) + "/marker_render_604x576.png", cv::IMREAD_GRAYSCALE);
@@ -44,15 +47,6 @@ Bracket bracket(double gamma, const std::vector<double>& exposures, std::uint64_
     b.names.push_back("exposure_" + std::to_string(exposures[i]));
   }
   return b;
-}
-
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InvalidInput& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 TEST(ResponseFit, RecoversTheCameraModelsGammaAndBlackLevel) {

@@ -7,18 +7,12 @@
 #include <random>
 
 #include "core/error.hpp"
+#include "image/test_images.hpp"
 
 namespace semtwin {
 namespace {
 
-GrayImage random_image(int width, int height, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> grey(0.0f, 255.0f);
-  GrayImage image(width, height);
-  for (int y = 0; y < height; ++y)
-    for (int x = 0; x < width; ++x) image.at(x, y) = grey(rng);
-  return image;
-}
+using test::random_image;
 
 // The slow, obvious sum in the same fixed point.
 long long direct_box(const GrayImage& image, int bits, int x0, int y0, int x1, int y1) {

@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.hpp"
+#include "image/linear_radiance.hpp"
 #include "sensor/ir_camera_model.hpp"
 
 namespace semtwin::live {
@@ -34,12 +35,7 @@ struct Scene {
   Configuration at(const std::map<std::string, double>& v) const { return tree.quantised(tree.with(tree.home(), v)); }
   GrayImage frame(const Configuration& q, unsigned seed) const {
     const render::IrRender r = painter.render_marker_box(q);
-    cv::Mat linear(r.image.height(), r.image.width(), CV_32F);
-    for (int y = 0; y < linear.rows; ++y)
-      for (int x = 0; x < linear.cols; ++x) {
-        const double v = r.image.at(x, y) / 255.0;
-        linear.at<float>(y, x) = static_cast<float>(v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
-      }
+    const cv::Mat linear = linearised(r.image, ToneResponse::srgb());
     // A quiet camera: this tests the engine's mechanics; a single frame's noise is the live
     // benchmark's business (scripts/bench_live.py).
     IrCameraModel camera;
@@ -87,12 +83,7 @@ TEST(LiveEngine, LosslessMapsEveryFrameOfAMoveAndRendersReferencesOnTheWay) {
 
 // The camera model alone on one render: frames at rest that differ only by their noise.
 GrayImage captured(const render::IrRender& r, unsigned seed) {
-  cv::Mat linear(r.image.height(), r.image.width(), CV_32F);
-  for (int y = 0; y < linear.rows; ++y)
-    for (int x = 0; x < linear.cols; ++x) {
-      const double v = r.image.at(x, y) / 255.0;
-      linear.at<float>(y, x) = static_cast<float>(v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
-    }
+  const cv::Mat linear = linearised(r.image, ToneResponse::srgb());
   IrCameraModel camera;
   camera.seed = seed;
   const cv::Mat c = simulate_ir_capture(linear, camera);

@@ -27,6 +27,7 @@
 
 #include "geometry/estimate_pose.hpp"
 #include "geometry/homography.hpp"
+#include "geometry/oxford_pairs.hpp"
 #include "geometry/robust_homography.hpp"
 #include "geometry/synthetic_scene.hpp"
 #ifdef SEMTWIN_HAVE_VISP
@@ -314,26 +315,11 @@ void homography_synthetic() {
 // ---------------------------------------------------------------------------------------------
 // Oxford pairs with SIFT matches
 
-Eigen::Matrix3d read_matrix3(const std::string& path) {
-  std::ifstream f(path);
-  Eigen::Matrix3d H;
-  for (int i = 0; i < 9; ++i) f >> H(i / 3, i % 3);
-  if (!f) throw std::runtime_error("cannot read " + path);
-  return H;
-}
+using oxford_pairs::read_matrix3;
 
 // Mean |H x - H_true x| over a 20 px grid of image 1 whose true images fall inside image N.
 double grid_error(const Eigen::Matrix3d& H, const Eigen::Matrix3d& Ht, cv::Size s1, cv::Size sN) {
-  double sum = 0;
-  int n = 0;
-  for (int y = 0; y < s1.height; y += 20)
-    for (int x = 0; x < s1.width; x += 20) {
-      const Eigen::Vector2d t = apply_homography(Ht, {x, y});
-      if (!(t.x() >= 0 && t.y() >= 0 && t.x() < sN.width && t.y() < sN.height)) continue;
-      sum += (apply_homography(H, {x, y}) - t).norm();
-      ++n;
-    }
-  return n ? sum / n : NAN;
+  return oxford_pairs::grid_error(H, Ht, s1, sN, 20);
 }
 
 void oxford() {

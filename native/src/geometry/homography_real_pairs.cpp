@@ -34,6 +34,7 @@
 #include "features/matcher.hpp"
 #include "features/surf.hpp"
 #include "geometry/homography.hpp"
+#include "geometry/oxford_pairs.hpp"
 #include "geometry/robust_homography.hpp"
 #include "image/gray_image.hpp"
 
@@ -55,13 +56,7 @@ struct Matches {
   Eigen::Matrix2Xd src, dst;
 };
 
-Eigen::Matrix3d read_matrix3(const std::string& path) {
-  std::ifstream f(path);
-  Eigen::Matrix3d H;
-  for (int i = 0; i < 9; ++i) f >> H(i / 3, i % 3);
-  if (!f) throw std::runtime_error("cannot read " + path);
-  return H;
-}
+using oxford_pairs::read_matrix3;
 
 bool read_cached(const std::string& path, Matches* m) {
   std::ifstream f(path);
@@ -148,16 +143,7 @@ class OpenCvSift : public Detector {
 
 // Mean |H x - Ht x| over a 10 px grid of an a-sized image whose true images fall in a b-sized one.
 double one_way_error(const Eigen::Matrix3d& H, const Eigen::Matrix3d& Ht, cv::Size a, cv::Size b) {
-  double sum = 0;
-  int n = 0;
-  for (int y = 0; y < a.height; y += 10)
-    for (int x = 0; x < a.width; x += 10) {
-      const Eigen::Vector2d t = apply_homography(Ht, {x, y});
-      if (!(t.x() >= 0 && t.y() >= 0 && t.x() < b.width && t.y() < b.height)) continue;
-      sum += (apply_homography(H, {x, y}) - t).norm();
-      ++n;
-    }
-  return n ? sum / n : NAN;
+  return oxford_pairs::grid_error(H, Ht, a, b, 10);
 }
 
 double symmetric_error(const Eigen::Matrix3d& H, const Eigen::Matrix3d& Ht, cv::Size s1, cv::Size sN) {

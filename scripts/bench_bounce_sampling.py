@@ -33,7 +33,7 @@ VARIANTS = {"fixed, share 0.5": dict(bounce_rotation=False, bounce_gain=0.5),
 def depth_error_um(setup, kin, renderer, frame, q):
     truth = np.linalg.inv(kin.chamber_from_camera(q)) @ kin.chamber_from_frame("marker", q)
     image, mask, _ = renderer.render(q)
-    r = _native.Mapper(setup, _native.build_reference_map(setup, image, mask, q), q, frame_to_frame=False).process(frame)
+    r = _native.FrameMapper(setup, _native.build_reference_map(setup, image, mask, q), q, frame_to_frame=False).process(frame)
     if r["status"] == "lost":
         return None
     return 1000 * (np.array(r["camera_from_marker"])[2, 3] - truth[2, 3])
@@ -46,7 +46,7 @@ def main():
     p.add_argument("--painter", type=int, default=10, help="configurations besides home for the painter's part")
     args = p.parse_args()
     setup = _native.load_setup(SETUP)
-    kin = _native.Kinematics(setup)
+    kin = _native.KinematicTree(setup)
     home = kin.home()
     renderers = {name: _native.IrRenderer(setup, threads=2, **o) for name, o in VARIANTS.items()}
     for folder in args.cycles:

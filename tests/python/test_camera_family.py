@@ -18,7 +18,7 @@ FRAMES = 8
 @pytest.fixture(scope="module")
 def home_scene():
     setup = _native.load_setup(SETUP)
-    kin = _native.Kinematics(setup)
+    kin = _native.KinematicTree(setup)
     home = kin.home()
     scene = cv2.imread(os.path.join(DATA, "cycles_scenes", "home.exr"), cv2.IMREAD_UNCHANGED)
     assert scene is not None and scene.dtype == np.float32
@@ -33,7 +33,7 @@ def depth_errors(home_scene, gamma, fitted):
     camera = dict(trajectories.CAMERA, gamma=gamma)
     errors, statuses = [], []
     for i in range(FRAMES):
-        mapper = _native.Mapper(setup, reference, home, frame_to_frame=False, response_exponent=fitted)
+        mapper = _native.FrameMapper(setup, reference, home, frame_to_frame=False, response_exponent=fitted)
         r = mapper.process(_native.simulate_ir_capture(scene, seed=i + 1, **camera))
         statuses.append(r["status"])
         if r["status"] != "lost":

@@ -32,7 +32,7 @@ namespace semtwin::live {
 struct LiveOptions {
   mapping::MapperOptions mapper;
   render::IrRenderOptions renderer;
-  double reference_hessian_threshold = 4.0;  // the marker is small in the IR view: its weaker blobs too
+  double reference_hessian_threshold = mapping::kSmallMarkerHessianThreshold;
   // A new reference is rendered where the twin is once it is this far from the last one.
   double reference_drift_mm = 0.3;
   double reference_drift_deg = 0.5;
@@ -150,6 +150,15 @@ class LiveEngine {
   void enqueue(Pending p);
   void capture_loop(std::unique_ptr<FrameSource> source);
   void mapper_loop();
+  // mapper_loop's stages: the next frame (false: the run has ended) with the reference and the
+  // registration asked for since; the frame mapped (or why not); a reference asked for where the
+  // marker stays lost; the joints through the motion filter into shown_ (and r's sigmas); a new
+  // reference once shown_ has drifted from the last.
+  bool take_frame(Pending& p);
+  mapping::FrameResult map_frame(const Pending& p);
+  void ask_reference_when_lost();
+  void filter_joints(const mapping::FrameResult& f, double time_s, LiveResult& r);
+  void follow_with_reference();
   void reference_loop();
   mapping::ReferenceMap build_reference(const Configuration& q, double& ms) const;
   void publish(LiveResult r);

@@ -3,9 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <thread>
+#include <utility>
 
 #include "core/error.hpp"
+#include "core/parallel.hpp"
 #include "render/ray_scene.hpp"
 
 namespace semtwin::render {
@@ -159,7 +160,207 @@ double distance_to_segment(const Eigen::Vector3d& c, const Eigen::Vector3d& a, c
   return (a + t * ab - c).norm();
 }
 
+// Each light in the camera frame at configuration q.
+std::vector<PlacedLight> placed_lights(const Setup& setup, const KinematicTree& tree,
+                                       const Eigen::Isometry3d& camera_from_chamber, const Configuration& q) {
+  std::vector<PlacedLight> lights;
+  for (const Light& l : setup.lights) {
+    const Eigen::Isometry3d camera_from_light = camera_from_chamber * tree.chamber_from_body(l.body, q) * l.body_from_light;
+    PlacedLight p;
+    p.type = l.type;
+    p.position = camera_from_light.translation();
+    p.u = camera_from_light.linear().col(0);
+    p.v = camera_from_light.linear().col(1);
+    p.emit_axis = camera_from_light.linear().col(2);
+    p.power = l.power_w * kLightPowerScale * (0.299 * l.color.x() + 0.587 * l.color.y() + 0.114 * l.color.z());
+    p.size = l.size_mm;
+    lights.push_back(p);
+  }
+  return lights;
+}
+
+// Rays through pixels (z = 1: the camera's clip is on z) and the first solid each meets.
+struct PixelRays {
+  const geometry::Camera& camera;
+  double near, far;
+
+  Eigen::Vector3d operator()(double px, double py) const {
+    const Eigen::Vector2d nrm = camera.undistort(camera.normalised({px, py}));
+    return Eigen::Vector3d(nrm.x(), nrm.y(), 1.0);
+  }
+  std::optional<RayHit> first_hit(const RayScene& scene, const Eigen::Vector3d& r) const {
+    const double scale = r.norm();
+    return scene.first_hit(Eigen::Vector3d::Zero(), r / scale, far * scale, near * scale);
+  }
+};
+
+// The scene culled for one region: what primary rays can meet (the box's frustum grown by the
+// filter's reach), each light's shadow corridor and what bounces light onto the seen points.
+struct CulledScenes {
+  RayScene primary;
+  std::vector<RayScene> shadows;  // one per light
+  RayScene bounce;
+};
+
+CulledScenes cull_scenes(const RayScene& full_scene, const PixelBox& region, double reach,
+                         const std::vector<PlacedLight>& lights, const PixelRays& ray) {
+  const Eigen::Vector3d corner[4] = {ray(region.x0 - reach, region.y0 - reach), ray(region.x1 + reach, region.y0 - reach),
+                                     ray(region.x1 + reach, region.y1 + reach), ray(region.x0 - reach, region.y1 + reach)};
+  Eigen::Vector3d side[4];
+  for (int k = 0; k < 4; ++k) side[k] = corner[k].cross(corner[(k + 1) % 4]).normalized();
+  const double inward = side[0].dot(corner[2]) > 0 ? 1 : -1;
+  RayScene primary = full_scene.restricted([&](const Eigen::Vector3d& c, double radius) {
+    for (const Eigen::Vector3d& s : side)
+      if (inward * s.dot(c) < -radius) return false;
+    return true;
+  });
+  // Shadow rays run from what the box shows to each light: a corridor around the segments from
+  // the visible points' bounding sphere (found on a coarse grid of pixel centres) to the light.
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = Eigen::Vector3d::Constant(-1e300);
+  for (int y = region.y0; y < region.y1 + 3; y += 4)
+    for (int x = region.x0; x < region.x1 + 3; x += 4) {
+      const Eigen::Vector3d r = ray(std::min(x, region.x1 - 1), std::min(y, region.y1 - 1));
+      const auto hit = primary.first_hit(Eigen::Vector3d::Zero(), r.normalized(), ray.far * r.norm(), ray.near * r.norm());
+      if (hit) lo = lo.cwiseMin(hit->point), hi = hi.cwiseMax(hit->point);
+    }
+  const Eigen::Vector3d seen_centre = (lo + hi) / 2;
+  const double seen_radius = (hi - lo).allFinite() && (hi.array() >= lo.array()).all() ? (hi - lo).norm() / 2 + 2.0 : 0.0;
+  std::vector<RayScene> shadows;
+  for (const PlacedLight& l : lights)
+    shadows.push_back(full_scene.restricted([&](const Eigen::Vector3d& c, double radius) {
+      return seen_radius > 0 && distance_to_segment(c, seen_centre, l.position) < radius + seen_radius + l.size;
+    }));
+  // Light bounces off what lies near the seen points.
+  RayScene bounce = full_scene.restricted([&](const Eigen::Vector3d& c, double radius) {
+    return seen_radius > 0 && (c - seen_centre).norm() < radius + seen_radius + 5.0;
+  });
+  return CulledScenes{std::move(primary), std::move(shadows), std::move(bounce)};
+}
+
+// In [0, 1), from a hash of a sample's cell: the same render every time, and no regular grid's
+// aliasing along the edges.
+double hash_unit(std::uint32_t a, std::uint32_t b) {
+  std::uint32_t v = a * 0x9E3779B1u ^ (b + 0x7F4A7C15u) * 0x85EBCA77u;
+  v ^= v >> 15, v *= 0x2C1B3C6Du, v ^= v >> 12, v *= 0x297A2D39u, v ^= v >> 15;
+  return (v & 0xFFFFFF) / 16777216.0;
+}
+
+// The radiance on a grid n times finer than the pixels, over the region grown by the filter's reach.
+struct RadianceGrid {
+  int n, reach_px, sx0, sx1, sy0, sy1, fw, fh;
+  std::vector<float> values;
+
+  RadianceGrid(const PixelBox& region, const IrRenderOptions& o, int w, int h)
+      : n(o.pixel_samples), reach_px(static_cast<int>(std::ceil(o.filter_width_px / 2))),
+        sx0(std::max(0, region.x0 - reach_px)), sx1(std::min(w, region.x1 + reach_px)),
+        sy0(std::max(0, region.y0 - reach_px)), sy1(std::min(h, region.y1 + reach_px)),
+        fw((sx1 - sx0) * n), fh((sy1 - sy0) * n), values(static_cast<std::size_t>(fw) * fh, 0.0f) {}
+};
+
+// Rows [y_begin, y_end) of the grid, each sample jittered inside its cell. A pixel's samples on one
+// face share one shading, with every light sample: shading varies slowly across a pixel, while
+// which face a sample sees is what makes the edges.
+void sample_radiance(RadianceGrid& grid, int y_begin, int y_end, const RayScene& scene, const Shader& shader,
+                     const PixelRays& ray, const IrRenderOptions& options) {
+  struct Shaded {
+    int body, material;
+    Eigen::Vector3d normal;
+    double radiance;
+  };
+  const int n = grid.n;
+  for (int y = y_begin; y < y_end; ++y)
+    for (int x = grid.sx0; x < grid.sx1; ++x) {
+      Shaded shaded[kMaxGroups];
+      int groups = 0;
+      // m x m jittered samples a cell: one on a single face; an edge pixel's (more than one
+      // face among its first samples) are taken again m = edge_samples times finer.
+      for (int pass = 0; pass < 2; ++pass) {
+        const int m = pass == 0 ? 1 : options.edge_samples;
+        if (pass == 1 && (groups <= 1 || m <= 1)) break;
+        for (int j = 0; j < n; ++j)
+          for (int i = 0; i < n; ++i) {
+            const int fx = (x - grid.sx0) * n + i, fy = (y - grid.sy0) * n + j;
+            double sum = 0;
+            for (int b = 0; b < m; ++b)
+              for (int a = 0; a < m; ++a) {
+                const std::uint32_t key = static_cast<std::uint32_t>(fx * m + a), row = static_cast<std::uint32_t>(fy * m + b);
+                const double px = x - 0.5 + (i + (a + hash_unit(key, 2 * row + 4 * pass)) / m) / n;
+                const double py = y - 0.5 + (j + (b + hash_unit(key, 2 * row + 1 + 4 * pass)) / m) / n;
+                const auto hit = ray.first_hit(scene, ray(px, py));
+                if (!hit) continue;
+                int g = 0;
+                while (g < groups && !(shaded[g].body == hit->body && shaded[g].material == hit->material &&
+                                       shaded[g].normal.dot(hit->normal) > 0.999))
+                  ++g;
+                if (g == groups) {
+                  if (groups == kMaxGroups) g = groups - 1;  // more faces than that in one pixel: share the last
+                  else {
+                    // The bounce's shift from a hash of the pixel and the face: the same render every
+                    // time, and a region's pixels as the full frame's.
+                    double su = 0.5, sv = 0.5;
+                    if (options.bounce_rotation) {
+                      const std::uint32_t px_key = static_cast<std::uint32_t>(x), py_key = static_cast<std::uint32_t>(y);
+                      su = hash_unit(px_key, 2 * py_key + 8 * (groups + 1) + 1000003u);
+                      sv = hash_unit(px_key, 2 * py_key + 1 + 8 * (groups + 1) + 1000003u);
+                    }
+                    shaded[groups++] = {hit->body, hit->material, hit->normal, shader.radiance(*hit, su, sv)};
+                  }
+                }
+                sum += shaded[g].radiance;
+              }
+            grid.values[static_cast<std::size_t>(fy) * grid.fw + fx] = static_cast<float>(sum / (m * m));
+          }
+      }
+    }
+}
+
+// The Blackman-Harris filter over its full width, separable: each grid cell's offset from a
+// pixel's first cell and its normalised weight.
+struct FilterTap {
+  int offset;
+  double weight;
+};
+
+std::vector<FilterTap> filter_taps(double width_px, int n, int reach_px) {
+  std::vector<FilterTap> taps;
+  double sum = 0;
+  for (int k = -reach_px * n - n; k <= reach_px * n + n; ++k) {
+    const double d = (k + 0.5) / n - 0.5;  // sample cell k's centre, from the pixel's centre
+    if (std::abs(d) >= width_px / 2) continue;
+    taps.push_back({k, blackman_harris(d, width_px)});
+    sum += taps.back().weight;
+  }
+  for (FilterTap& t : taps) t.weight /= sum;
+  return taps;
+}
+
+// Rows [y_begin, y_end) of the region's pixels: the grid filtered and decimated, sRGB-encoded, and
+// whether the pixel's centre sees the marker.
+void filter_to_pixels(const RadianceGrid& grid, const std::vector<FilterTap>& taps, int y_begin, int y_end,
+                      const PixelBox& region, const RayScene& scene, const PixelRays& ray, int marker_body, IrRender& out) {
+  const int w = out.image.width();
+  for (int y = y_begin; y < y_end; ++y)
+    for (int x = region.x0; x < region.x1; ++x) {
+      double value = 0, weight = 0;
+      for (const FilterTap& ty : taps) {
+        const int fy = (y - grid.sy0) * grid.n + ty.offset;
+        if (fy < 0 || fy >= grid.fh) continue;
+        for (const FilterTap& tx : taps) {
+          const int fx = (x - grid.sx0) * grid.n + tx.offset;
+          if (fx < 0 || fx >= grid.fw) continue;
+          value += ty.weight * tx.weight * grid.values[static_cast<std::size_t>(fy) * grid.fw + fx];
+          weight += ty.weight * tx.weight;
+        }
+      }
+      out.image.at(x, y) = static_cast<float>(255.0 * srgb_encode(weight > 0 ? value / weight : 0));
+      const Eigen::Vector3d r = ray(x, y);
+      const auto centre = scene.first_hit(Eigen::Vector3d::Zero(), r.normalized(), ray.far * r.norm(), ray.near * r.norm());
+      out.marker_mask[static_cast<std::size_t>(y) * w + x] = centre && centre->body == marker_body;
+    }
+}
+
 }  // namespace
+
 
 IrRenderer::IrRenderer(const Setup& setup, const IrRenderOptions& options)
     : setup_(setup), tree_(setup), options_(options) {
@@ -216,177 +417,26 @@ IrRender IrRenderer::render(const Configuration& q_in, const PixelBox& region) c
   std::vector<Eigen::Isometry3d> camera_from_bodies;
   for (const Body& b : setup_.bodies) camera_from_bodies.push_back(camera_from_chamber * tree_.chamber_from_body(b.name, q));
   const RayScene full_scene(setup_, camera_from_bodies);
-  std::vector<PlacedLight> lights;
-  for (const Light& l : setup_.lights) {
-    const Eigen::Isometry3d camera_from_light = camera_from_chamber * tree_.chamber_from_body(l.body, q) * l.body_from_light;
-    PlacedLight p;
-    p.type = l.type;
-    p.position = camera_from_light.translation();
-    p.u = camera_from_light.linear().col(0);
-    p.v = camera_from_light.linear().col(1);
-    p.emit_axis = camera_from_light.linear().col(2);
-    p.power = l.power_w * kLightPowerScale * (0.299 * l.color.x() + 0.587 * l.color.y() + 0.114 * l.color.z());
-    p.size = l.size_mm;
-    lights.push_back(p);
-  }
-  const double far = setup_.camera.clip_end_mm, near = setup_.camera.clip_start_mm;
-  auto ray = [&](double px, double py) {  // through a pixel, z = 1 (the camera's clip is on z)
-    const Eigen::Vector2d nrm = camera_.undistort(camera_.normalised({px, py}));
-    return Eigen::Vector3d(nrm.x(), nrm.y(), 1.0);
-  };
-  // Primary rays meet only solids inside the box's frustum (grown by the filter's reach).
-  const double reach = options_.filter_width_px;
-  const Eigen::Vector3d corner[4] = {ray(region.x0 - reach, region.y0 - reach), ray(region.x1 + reach, region.y0 - reach),
-                                     ray(region.x1 + reach, region.y1 + reach), ray(region.x0 - reach, region.y1 + reach)};
-  Eigen::Vector3d side[4];
-  for (int k = 0; k < 4; ++k) side[k] = corner[k].cross(corner[(k + 1) % 4]).normalized();
-  const double inward = side[0].dot(corner[2]) > 0 ? 1 : -1;
-  const RayScene scene = full_scene.restricted([&](const Eigen::Vector3d& c, double radius) {
-    for (const Eigen::Vector3d& s : side)
-      if (inward * s.dot(c) < -radius) return false;
-    return true;
-  });
-  // Shadow rays run from what the box shows to each light: a corridor around the segments from
-  // the visible points' bounding sphere (found on a coarse grid of pixel centres) to the light.
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = Eigen::Vector3d::Constant(-1e300);
-  for (int y = region.y0; y < region.y1 + 3; y += 4)
-    for (int x = region.x0; x < region.x1 + 3; x += 4) {
-      const Eigen::Vector3d r = ray(std::min(x, region.x1 - 1), std::min(y, region.y1 - 1));
-      const auto hit = scene.first_hit(Eigen::Vector3d::Zero(), r.normalized(), far * r.norm(), near * r.norm());
-      if (hit) lo = lo.cwiseMin(hit->point), hi = hi.cwiseMax(hit->point);
-    }
-  std::vector<RayScene> shadow_scenes;
-  const Eigen::Vector3d seen_centre = (lo + hi) / 2;
-  const double seen_radius = (hi - lo).allFinite() && (hi.array() >= lo.array()).all() ? (hi - lo).norm() / 2 + 2.0 : 0.0;
-  for (const PlacedLight& l : lights)
-    shadow_scenes.push_back(full_scene.restricted([&](const Eigen::Vector3d& c, double radius) {
-      return seen_radius > 0 && distance_to_segment(c, seen_centre, l.position) < radius + seen_radius + l.size;
-    }));
-  // Light bounces off what lies near the seen points.
-  const RayScene bounce_scene = full_scene.restricted([&](const Eigen::Vector3d& c, double radius) {
-    return seen_radius > 0 && (c - seen_centre).norm() < radius + seen_radius + 5.0;
-  });
-  Shader shader{setup_, shadow_scenes, lights, options_.light_samples};
-  shader.bounce_scene = &bounce_scene;
+  const std::vector<PlacedLight> lights = placed_lights(setup_, tree_, camera_from_chamber, q);
+  const PixelRays rays{camera_, setup_.camera.clip_start_mm, setup_.camera.clip_end_mm};
+  const CulledScenes scenes = cull_scenes(full_scene, region, options_.filter_width_px, lights, rays);
+  Shader shader{setup_, scenes.shadows, lights, options_.light_samples};
+  shader.bounce_scene = &scenes.bounce;
   shader.bounce_strata = options_.bounce_samples;
   shader.bounce_gain = options_.bounce_gain;
 
-  // The radiance on a grid n times finer than the pixels, each sample jittered inside its cell
-  // (a fixed hash: the same render every time, and no regular grid's aliasing along the
-  // edges), then the pixel filter and decimation. A pixel's samples on one face share one
-  // shading, with every light sample: shading varies slowly across a pixel, while which face a
-  // sample sees is what makes the edges.
-  const int n = options_.pixel_samples;
-  const int reach_px = static_cast<int>(std::ceil(options_.filter_width_px / 2));
-  const int sx0 = std::max(0, region.x0 - reach_px), sx1 = std::min(w, region.x1 + reach_px);
-  const int sy0 = std::max(0, region.y0 - reach_px), sy1 = std::min(h, region.y1 + reach_px);
-  const int fw = (sx1 - sx0) * n, fh = (sy1 - sy0) * n;
-  std::vector<float> fine(static_cast<std::size_t>(fw) * fh, 0.0f);
+  RadianceGrid grid(region, options_, w, h);
+  parallel_for(grid.sy1 - grid.sy0, options_.threads, [&](int begin, int end) {
+    sample_radiance(grid, grid.sy0 + begin, grid.sy0 + end, scenes.primary, shader, rays, options_);
+  });
   IrRender out;
   out.image = GrayImage(w, h, 0.0f);
   out.marker_mask.assign(static_cast<std::size_t>(w) * h, 0);
   out.region = region;
-  auto jitter = [](std::uint32_t a, std::uint32_t b) {  // in [0, 1), from a hash of the sample's cell
-    std::uint32_t v = a * 0x9E3779B1u ^ (b + 0x7F4A7C15u) * 0x85EBCA77u;
-    v ^= v >> 15, v *= 0x2C1B3C6Du, v ^= v >> 12, v *= 0x297A2D39u, v ^= v >> 15;
-    return (v & 0xFFFFFF) / 16777216.0;
-  };
-  auto sample_rows = [&](int y_begin, int y_end) {
-    struct Shaded {
-      int body, material;
-      Eigen::Vector3d normal;
-      double radiance;
-    };
-    for (int y = y_begin; y < y_end; ++y)
-      for (int x = sx0; x < sx1; ++x) {
-        Shaded shaded[kMaxGroups];
-        int groups = 0;
-        // m x m jittered samples a cell: one on a single face; an edge pixel's (more than one
-        // face among its first samples) are taken again m = edge_samples times finer.
-        for (int pass = 0; pass < 2; ++pass) {
-          const int m = pass == 0 ? 1 : options_.edge_samples;
-          if (pass == 1 && (groups <= 1 || m <= 1)) break;
-          for (int j = 0; j < n; ++j)
-            for (int i = 0; i < n; ++i) {
-              const int fx = (x - sx0) * n + i, fy = (y - sy0) * n + j;
-              double sum = 0;
-              for (int b = 0; b < m; ++b)
-                for (int a = 0; a < m; ++a) {
-                  const std::uint32_t key = static_cast<std::uint32_t>(fx * m + a), row = static_cast<std::uint32_t>(fy * m + b);
-                  const double px = x - 0.5 + (i + (a + jitter(key, 2 * row + 4 * pass)) / m) / n;
-                  const double py = y - 0.5 + (j + (b + jitter(key, 2 * row + 1 + 4 * pass)) / m) / n;
-                  const Eigen::Vector3d r = ray(px, py);
-                  const double scale = r.norm();
-                  const auto hit = scene.first_hit(Eigen::Vector3d::Zero(), r / scale, far * scale, near * scale);
-                  if (!hit) continue;
-                  int g = 0;
-                  while (g < groups && !(shaded[g].body == hit->body && shaded[g].material == hit->material &&
-                                         shaded[g].normal.dot(hit->normal) > 0.999))
-                    ++g;
-                  if (g == groups) {
-                    if (groups == kMaxGroups) g = groups - 1;  // more faces than that in one pixel: share the last
-                    else {
-                      // The bounce's shift from a hash of the pixel and the face: the same render every
-                      // time, and a region's pixels as the full frame's.
-                      double su = 0.5, sv = 0.5;
-                      if (options_.bounce_rotation) {
-                        const std::uint32_t px_key = static_cast<std::uint32_t>(x), py_key = static_cast<std::uint32_t>(y);
-                        su = jitter(px_key, 2 * py_key + 8 * (groups + 1) + 1000003u);
-                        sv = jitter(px_key, 2 * py_key + 1 + 8 * (groups + 1) + 1000003u);
-                      }
-                      shaded[groups++] = {hit->body, hit->material, hit->normal, shader.radiance(*hit, su, sv)};
-                    }
-                  }
-                  sum += shaded[g].radiance;
-                }
-              fine[static_cast<std::size_t>(fy) * fw + fx] = static_cast<float>(sum / (m * m));
-            }
-        }
-      }
-  };
-  auto filter_rows = [&](int y_begin, int y_end) {
-    // Blackman-Harris over the filter's width, separable, centred on each pixel's centre.
-    const double half = options_.filter_width_px / 2;
-    std::vector<double> taps;
-    std::vector<int> offsets;
-    double sum = 0;
-    for (int k = -reach_px * n - n; k <= reach_px * n + n; ++k) {
-      const double d = (k + 0.5) / n - 0.5;  // sample cell k's centre, from the pixel's centre
-      if (std::abs(d) >= half) continue;
-      offsets.push_back(k);
-      taps.push_back(blackman_harris(d, options_.filter_width_px));
-      sum += taps.back();
-    }
-    for (double& t : taps) t /= sum;
-    for (int y = y_begin; y < y_end; ++y)
-      for (int x = region.x0; x < region.x1; ++x) {
-        double value = 0, weight = 0;
-        for (std::size_t a = 0; a < taps.size(); ++a) {
-          const int fy = (y - sy0) * n + offsets[a];
-          if (fy < 0 || fy >= fh) continue;
-          for (std::size_t b = 0; b < taps.size(); ++b) {
-            const int fx = (x - sx0) * n + offsets[b];
-            if (fx < 0 || fx >= fw) continue;
-            value += taps[a] * taps[b] * fine[static_cast<std::size_t>(fy) * fw + fx];
-            weight += taps[a] * taps[b];
-          }
-        }
-        out.image.at(x, y) = static_cast<float>(255.0 * srgb_encode(weight > 0 ? value / weight : 0));
-        const Eigen::Vector3d r = ray(x, y);
-        const auto centre = scene.first_hit(Eigen::Vector3d::Zero(), r.normalized(), far * r.norm(), near * r.norm());
-        out.marker_mask[static_cast<std::size_t>(y) * w + x] = centre && centre->body == marker_body_;
-      }
-  };
-  auto in_parallel = [&](auto work, int begin, int end) {
-    const int threads = std::min(options_.threads, end - begin);
-    if (threads <= 1) return work(begin, end);
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t)
-      pool.emplace_back(work, begin + (end - begin) * t / threads, begin + (end - begin) * (t + 1) / threads);
-    for (std::thread& t : pool) t.join();
-  };
-  in_parallel(sample_rows, sy0, sy1);
-  in_parallel(filter_rows, region.y0, region.y1);
+  const std::vector<FilterTap> taps = filter_taps(options_.filter_width_px, grid.n, grid.reach_px);
+  parallel_for(region.y1 - region.y0, options_.threads, [&](int begin, int end) {
+    filter_to_pixels(grid, taps, region.y0 + begin, region.y0 + end, region, scenes.primary, rays, marker_body_, out);
+  });
   return out;
 }
 

@@ -1,7 +1,8 @@
-target_sources(semtwin_core PRIVATE camera.cpp point_checks.cpp pose.cpp homography.cpp robust_homography.cpp
+target_sources(semtwin_core PRIVATE camera.cpp point_checks.cpp pose.cpp homography.cpp grid_error.cpp robust_homography.cpp
                                     sampson_refinement.cpp
                                     posit.cpp refine_pose.cpp estimate_pose.cpp)
-semtwin_add_test(geometry_test camera_test.cpp point_checks_test.cpp homography_test.cpp robust_homography_test.cpp
+semtwin_add_test(geometry_test camera_test.cpp point_checks_test.cpp homography_test.cpp grid_error_test.cpp
+                 robust_homography_test.cpp
                  robust_homography_real_pairs_test.cpp sampson_refinement_test.cpp
                  posit_test.cpp refine_pose_test.cpp estimate_pose_test.cpp)
 

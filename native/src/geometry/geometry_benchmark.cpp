@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "geometry/estimate_pose.hpp"
+#include "geometry/grid_error.hpp"
 #include "geometry/homography.hpp"
 #include "geometry/robust_homography.hpp"
 #include "geometry/synthetic_scene.hpp"
@@ -324,16 +325,7 @@ Eigen::Matrix3d read_matrix3(const std::string& path) {
 
 // Mean |H x - H_true x| over a 20 px grid of image 1 whose true images fall inside image N.
 double grid_error(const Eigen::Matrix3d& H, const Eigen::Matrix3d& Ht, cv::Size s1, cv::Size sN) {
-  double sum = 0;
-  int n = 0;
-  for (int y = 0; y < s1.height; y += 20)
-    for (int x = 0; x < s1.width; x += 20) {
-      const Eigen::Vector2d t = apply_homography(Ht, {x, y});
-      if (!(t.x() >= 0 && t.y() >= 0 && t.x() < sN.width && t.y() < sN.height)) continue;
-      sum += (apply_homography(H, {x, y}) - t).norm();
-      ++n;
-    }
-  return n ? sum / n : NAN;
+  return grid_transfer_error(H, Ht, {s1.width, s1.height}, {sN.width, sN.height}, 20);
 }
 
 void oxford() {

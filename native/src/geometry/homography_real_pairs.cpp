@@ -33,6 +33,7 @@
 
 #include "features/matcher.hpp"
 #include "features/surf.hpp"
+#include "geometry/grid_error.hpp"
 #include "geometry/homography.hpp"
 #include "geometry/robust_homography.hpp"
 #include "image/gray_image.hpp"
@@ -146,24 +147,8 @@ class OpenCvSift : public Detector {
   std::vector<cv::Mat> descriptors_;
 };
 
-// Mean |H x - Ht x| over a 10 px grid of an a-sized image whose true images fall in a b-sized one.
-double one_way_error(const Eigen::Matrix3d& H, const Eigen::Matrix3d& Ht, cv::Size a, cv::Size b) {
-  double sum = 0;
-  int n = 0;
-  for (int y = 0; y < a.height; y += 10)
-    for (int x = 0; x < a.width; x += 10) {
-      const Eigen::Vector2d t = apply_homography(Ht, {x, y});
-      if (!(t.x() >= 0 && t.y() >= 0 && t.x() < b.width && t.y() < b.height)) continue;
-      sum += (apply_homography(H, {x, y}) - t).norm();
-      ++n;
-    }
-  return n ? sum / n : NAN;
-}
-
 double symmetric_error(const Eigen::Matrix3d& H, const Eigen::Matrix3d& Ht, cv::Size s1, cv::Size sN) {
-  if (!H.allFinite() || std::abs(H.determinant()) < 1e-12) return INFINITY;
-  const double e = 0.5 * (one_way_error(H, Ht, s1, sN) + one_way_error(H.inverse(), Ht.inverse(), sN, s1));
-  return std::isfinite(e) ? e : INFINITY;
+  return symmetric_grid_error(H, Ht, {s1.width, s1.height}, {sN.width, sN.height}, 10);
 }
 
 struct Method {

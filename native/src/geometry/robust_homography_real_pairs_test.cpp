@@ -4,15 +4,13 @@
 // (homography_real_pairs, docs/geometry.md; OpenCV is not run here, its figures are stated).
 #include <gtest/gtest.h>
 
-#include <Eigen/LU>
-
 #include <cstdio>
 #include <fstream>
 #include <string>
 
 #include "features/matcher.hpp"
 #include "features/surf.hpp"
-#include "geometry/homography.hpp"
+#include "geometry/grid_error.hpp"
 #include "geometry/robust_homography.hpp"
 #include "image/gray_image.hpp"
 
@@ -20,20 +18,6 @@ namespace semtwin::geometry {
 namespace {
 
 std::string oxford(const std::string& name) { return std::string(SEMTWIN_TEST_DATA_DIR "/oxford/") + name; }
-
-// Mean |H x - Ht x| over a 10 px grid of the a-sized image whose true images fall in the b-sized one.
-double one_way_error(const Eigen::Matrix3d& H, const Eigen::Matrix3d& Ht, int aw, int ah, int bw, int bh) {
-  double sum = 0;
-  int n = 0;
-  for (int y = 0; y < ah; y += 10)
-    for (int x = 0; x < aw; x += 10) {
-      const Eigen::Vector2d t = apply_homography(Ht, Eigen::Vector2d(x, y));
-      if (!(t.x() >= 0 && t.y() >= 0 && t.x() < bw && t.y() < bh)) continue;
-      sum += (apply_homography(H, Eigen::Vector2d(x, y)) - t).norm();
-      ++n;
-    }
-  return sum / n;
-}
 
 TEST(RobustHomographyRealPairs, SurfMatchesGiveTheTrueHomography) {
   struct Case {
@@ -64,9 +48,7 @@ TEST(RobustHomographyRealPairs, SurfMatchesGiveTheTrueHomography) {
     ASSERT_TRUE(bool(f)) << c.seq;
     const RobustHomography r = find_homography(src, dst);
     ASSERT_TRUE(r.found) << c.seq << " 1->" << c.j;
-    const double e = 0.5 * (one_way_error(r.H, Ht, im1.width(), im1.height(), imj.width(), imj.height()) +
-                            one_way_error(r.H.inverse(), Ht.inverse(), imj.width(), imj.height(), im1.width(),
-                                          im1.height()));
+    const double e = symmetric_grid_error(r.H, Ht, {im1.width(), im1.height()}, {imj.width(), imj.height()}, 10);
     std::printf("  %-5s 1->%d: %zu SURF matches, %d inliers, symmetric transfer error %.3f px (best OpenCV %.3f)\n",
                 c.seq, c.j, m.size(), r.num_inliers, e, c.opencv_best_px);
     EXPECT_LT(e, c.bound_px) << c.seq << " 1->" << c.j;

@@ -143,7 +143,11 @@ struct Score {
   bool rejected = false;  // stopped by the bail-out or the SPRT
 };
 
-Score msac_score(const Eigen::Matrix3d& H, const Columns& P, double thr2, double bail, const Sprt& sprt = {}) {
+// kStore: each match's squared error (thr2 for one behind the camera) goes to e2_out[k], in the
+// columns' order, for the local optimisation's next least-squares step.
+template <bool kStore>
+Score msac_score_impl(const Eigen::Matrix3d& H, const Columns& P, double thr2, double bail, const Sprt& sprt,
+                      double* e2_out) {
   const double thr = std::sqrt(thr2), inv_thr = 1.0 / thr, tight2 = 0.5 * thr2;
   const double h0 = H(0, 0), h1 = H(0, 1), h2 = H(0, 2), h3 = H(1, 0), h4 = H(1, 1), h5 = H(1, 2), h6 = H(2, 0),
                h7 = H(2, 1), h8 = H(2, 2);
@@ -165,6 +169,7 @@ Score msac_score(const Eigen::Matrix3d& H, const Columns& P, double thr2, double
       const double u = (h0 * x + h1 * y + h2) * iw - U[i], v = (h3 * x + h4 * y + h5) * iw - V[i];
       // Behind the camera (w <= 0) or not finite: an outlier.
       const double e2 = w > 0 ? u * u + v * v : thr2;
+      if constexpr (kStore) e2_out[i] = e2;
       const double e2c = e2 < thr2 ? e2 : thr2;
       const double q = 1 - std::sqrt(e2c) * inv_thr;
       block += 1 - q * q;
@@ -191,6 +196,10 @@ Score msac_score(const Eigen::Matrix3d& H, const Columns& P, double thr2, double
   s.cost = cost;
   s.tight = n_tight;
   return s;
+}
+
+Score msac_score(const Eigen::Matrix3d& H, const Columns& P, double thr2, double bail, const Sprt& sprt = {}) {
+  return msac_score_impl<false>(H, P, thr2, bail, sprt, nullptr);
 }
 
 double msac_cost(const Eigen::Matrix3d& H, const Columns& P, double thr2, double bail, int* inliers,
@@ -266,19 +275,20 @@ bool least_squares_dlt(const Eigen::Matrix2Xd& s, const Eigen::Matrix2Xd& d, con
 // floored at t / 20), and by 1 / w^2 with w = H's third row applied to the point, which turns the
 // algebraic residual into the transfer error. Points at or beyond t get no weight, so the step
 // cannot reach out to matches the score counts as outliers. False with fewer than 8 such points.
-bool reweighted_dlt(const Eigen::Matrix2Xd& s, const Eigen::Matrix2Xd& d, const Eigen::Matrix3d& H, double thr2,
+// The matches' squared errors e2 under H come from the scoring pass (msac_score_impl<true>), in
+// the columns' order.
+bool reweighted_dlt(const Columns& P, const std::vector<double>& e2, const Eigen::Matrix3d& H, double thr2,
                     Eigen::Matrix3d* out) {
-  const double thr = std::sqrt(thr2);
+  const double thr = std::sqrt(thr2), e_min = 0.05 * thr;
   DltSums sums;
-  for (Eigen::Index i = 0; i < s.cols(); ++i) {
-    const double e2 = transfer_sq(H, s.col(i), d.col(i));
-    if (!(e2 < thr2)) continue;
-    const double x = s(0, i), y = s(1, i);
+  for (std::size_t k = 0; k < e2.size(); ++k) {
+    if (!(e2[k] < thr2)) continue;
+    const double x = P.x[k], y = P.y[k];
     const double w = H(2, 0) * x + H(2, 1) * y + H(2, 2);
-    const double e = std::max(std::sqrt(e2), 0.05 * thr);
+    const double e = std::max(std::sqrt(e2[k]), e_min);
     const double k2 = (thr / e - 1) / (w * w);
     if (!(k2 > 0)) continue;
-    sums.add(k2, x, y, d(0, i), d(1, i));
+    sums.add(k2, x, y, P.u[k], P.v[k]);
   }
   return sums.used >= 8 && sums.solve(out);
 }
@@ -427,10 +437,30 @@ class SampleSearch {
     }
     if (!(sc.cost < lo_bound)) return;
     if (sc.cost < best_sample_cost_) best_sample_cost_ = sc.cost, best_sample_inliers_ = sc.inliers;
+    const bool same_basin = agrees_with_best(H);  // with the best before this sample
     if (sc.cost < best_.cost) best_ = {H, sc.cost, sc.inliers, sc.tight};
-    if (o_.local_optimisation && sc.inliers >= 8) local_optimise({H, sc.cost, sc.inliers, sc.tight});
+    if (o_.local_optimisation && sc.inliers >= 8 && !same_basin) local_optimise({H, sc.cost, sc.inliers, sc.tight});
     update_needed();
     update_sprt();
+  }
+
+  // A sample model that maps each corner of the source points' bounding box to within t of where
+  // the best model maps it is in the best model's basin: its local optimisation would end where
+  // the best's did, and is skipped. (Local optimisation was about half the time per call; within
+  // t/2 it is skipped less often, within 2t it loses accuracy: SURF median 0.334 -> 0.361 px.)
+  bool agrees_with_best(const Eigen::Matrix3d& H) const {
+    if (!std::isfinite(best_.cost)) return false;
+    const double lim2 = thr2_;
+    for (const Eigen::Vector2d& c : corners_) {
+      const Eigen::Vector3d a = H * c.homogeneous(), b = best_.H * c.homogeneous();
+      if (!(a.z() > 0 && b.z() > 0)) return false;
+      if (!((a.hnormalized() - b.hnormalized()).squaredNorm() < lim2)) return false;
+    }
+    return true;
+  }
+  static std::vector<Eigen::Vector2d> box_corners(const Eigen::Matrix2Xd& s) {
+    const Eigen::Vector2d lo = s.rowwise().minCoeff(), hi = s.rowwise().maxCoeff();
+    return {lo, {hi.x(), lo.y()}, {lo.x(), hi.y()}, hi};
   }
 
   // The iteration count: enough samples to draw, with the given confidence, one whose 4 matches
@@ -466,16 +496,19 @@ class SampleSearch {
   // each step kept only while the score falls. (Plain least squares over everything within 3t,
   // shrinking to t, as in LO-RANSAC, reaches matches the score rejects: on Oxford graf 1->3 it
   // bends the model to take in a second group of matches 4-8 px off the true homography.)
+  // Each step's errors come from the scoring pass of the model before it (one pass over the
+  // matches a step, not two).
   void local_optimise(Hypothesis h) {
     h.inliers = 0;
+    msac_score_impl<true>(h.H, cols_, thr2_, std::numeric_limits<double>::infinity(), {}, e2_.data());
     for (int pass = 0; pass < 3; ++pass) {
       Eigen::Matrix3d Hn;
-      if (!reweighted_dlt(s_, d_, h.H, thr2_, &Hn)) break;
-      int in_n = 0, tight_n = 0;
-      const double cn = msac_cost(Hn, cols_, thr2_, h.cost, &in_n, &tight_n);
-      if (!(cn < h.cost)) break;
-      const bool small = h.cost - cn < 1e-3 * h.cost;
-      h = {Hn, cn, in_n, tight_n};
+      if (!reweighted_dlt(cols_, e2_, h.H, thr2_, &Hn)) break;
+      const Score sc = msac_score_impl<true>(Hn, cols_, thr2_, h.cost, {}, e2_next_.data());
+      if (sc.rejected || !(sc.cost < h.cost)) break;
+      const bool small = h.cost - sc.cost < 1e-3 * h.cost;
+      h = {Hn, sc.cost, sc.inliers, sc.tight};
+      e2_.swap(e2_next_);
       if (small) break;
     }
     if (h.cost < best_.cost) best_ = h;
@@ -496,6 +529,8 @@ class SampleSearch {
   double delta_sum_ = 0.04, delta_models_ = 4;
   int best_sample_inliers_ = 0;
   double best_sample_cost_ = std::numeric_limits<double>::infinity();
+  std::vector<double> e2_ = std::vector<double>(n_), e2_next_ = std::vector<double>(n_);  // local optimisation's errors
+  const std::vector<Eigen::Vector2d> corners_ = box_corners(s_);
 };
 
 // The best model refitted by least-squares DLT on its inliers, twice (the second time on the

@@ -11,7 +11,9 @@
 //    ratio seen in rejected models, A = 1000);
 //  - every sample that beats the best sample so far (or comes within lo_margin of it) is locally optimised by re-weighted least
 //    squares on that same cost, steps kept while the cost falls (LO-RANSAC, Chum, Matas, Kittler
-//    2003, with the optimisation of MAGSAC-like scores); each least-squares DLT there minimises
+//    2003, with the optimisation of MAGSAC-like scores), unless the sample's model maps the corners
+//    of the source points' bounding box to within t of the best model (the same basin: its
+//    optimisation would end there too); each least-squares DLT there minimises
 //    the algebraic error under |third row of H| = 1, which reduces to a 3 x 3 eigenproblem;
 //  - the number of iterations adapts to the fraction w of matches within t / sqrt(2) of the best
 //    model: log(1 - confidence) / log(1 - w^4);

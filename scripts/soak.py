@@ -277,6 +277,16 @@ def figures(samples, key):
     return {"start": values[0], "peak": max(values), "end": values[-1]}
 
 
+def json_value(value):
+    """What json cannot write by itself: numpy arrays (engine.stats() holds vectors, e.g.
+    registration_offset_mm) as lists, numpy scalars as numbers."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"cannot write {type(value).__name__} to the soak report")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--frames", type=int, default=10000)
@@ -313,7 +323,7 @@ def main():
                   f"resident MB {figures(b['samples'], 'rss_mb')}; descriptors {figures(b['samples'], 'fds')}; "
                   f"threads {figures(b['samples'], 'threads')}; {b['problem_count']} problems", flush=True)
     with open(os.path.join(args.out, "soak.json"), "w") as f:
-        json.dump(report, f, indent=1, default=float)
+        json.dump(report, f, indent=1, default=json_value)
     print(f"report: {os.path.join(args.out, 'soak.json')}")
     failed = any(report.get(part, {}).get("problem_count") for part in ("engine", "batch"))
     failed = failed or report.get("batch", {}).get("exit_code", 0) != 0

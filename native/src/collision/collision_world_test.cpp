@@ -10,6 +10,7 @@
 
 #include "collision/test_scene.hpp"
 #include "core/error.hpp"
+#include "core/scratch_dir.hpp"
 
 namespace semtwin {
 namespace {
@@ -111,7 +112,7 @@ TEST(CollisionWorld, CylinderConeAndTruncatedConeAboveAFloor) {
 // A mesh cube (2 mm, from an OBJ file) against spheres before and after it in the body list, a box
 // and another mesh: distances and closest points as for the solid cube.
 TEST(CollisionWorld, MeshesFromFilesMeasureLikeTheSolid) {
-  const auto dir = std::filesystem::temp_directory_path() / "semtwin_collision_world_test";
+  const auto dir = scratch_dir("semtwin_collision_world_test");
   std::filesystem::create_directories(dir);
   const std::string cube = (dir / "cube.obj").string();
   {
@@ -147,7 +148,7 @@ TEST(CollisionWorld, MeshesFromFilesMeasureLikeTheSolid) {
 }
 
 TEST(CollisionWorld, AnUnreadableMeshIsAnErrorNamingTheBody) {
-  const auto path = std::filesystem::temp_directory_path() / "semtwin_collision_world_test" / "broken.stl";
+  const auto path = scratch_dir("semtwin_collision_world_test") / "broken.stl";
   std::filesystem::create_directories(path.parent_path());
   std::ofstream(path) << "this is no mesh";
   json s = test::scene();

@@ -9,12 +9,13 @@
 #include <limits>
 
 #include "core/error.hpp"
+#include "core/scratch_dir.hpp"
 
 namespace semtwin {
 namespace {
 
 std::string temp_file(const std::string& name, const std::string& contents) {
-  const auto dir = std::filesystem::temp_directory_path() / "semtwin_mesh_loader_test";
+  const auto dir = scratch_dir("semtwin_mesh_loader_test");
   std::filesystem::create_directories(dir);
   const std::string path = (dir / name).string();
   std::ofstream(path, std::ios::binary) << contents;

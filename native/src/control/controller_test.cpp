@@ -10,6 +10,7 @@
 #include "control/simulated_camera.hpp"
 #include "control/simulated_plant.hpp"
 #include "core/error.hpp"
+#include "core/scratch_dir.hpp"
 #include "setup/json_reader.hpp"
 
 namespace semtwin::control {
@@ -63,7 +64,7 @@ ControlOptions options(const std::string& log) {
 }
 
 std::string temp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("semtwin_control_test_" + name)).string();
+  return (scratch_dir("semtwin_control_test") .concat("_" + name)).string();
 }
 
 TEST(Controller, StopsAtTheLimitersConfigurationAndNamesThePair) {

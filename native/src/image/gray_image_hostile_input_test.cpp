@@ -12,13 +12,14 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/scratch_dir.hpp"
 #include "image/gray_image.hpp"
 
 namespace semtwin {
 namespace {
 
 std::string temp_path(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / "semtwin_gray_image_hostile_test";
+  const auto dir = scratch_dir("semtwin_gray_image_hostile_test");
   std::filesystem::create_directories(dir);
   return (dir / name).string();
 }

@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.hpp"
+#include "core/scratch_dir.hpp"
 #include "sensor/ir_camera_model.hpp"
 
 namespace semtwin::live {
@@ -160,9 +161,18 @@ TEST(LiveEngine, BadFramesAreLostWithTheirReasonAndNeverMoveTheTwin) {
   EXPECT_EQ(results[2].joints, results[0].joints);
 }
 
+// Regression: the folder replay test used one fixed folder under /tmp; a second run of live_test at
+// the same time (the sanitizer build beside the normal one, or another checkout on the machine)
+// deleted it while this one was replaying from it ("no such file, folder or device").
+TEST(ScratchDir, IsNamedAfterThisProcess) {
+  const fs::path d = scratch_dir("semtwin_live_folder_test");
+  EXPECT_EQ(d.parent_path(), fs::temp_directory_path());
+  EXPECT_EQ(d.filename().string(), "semtwin_live_folder_test_" + std::to_string(long(::getpid())));
+}
+
 TEST(LiveEngine, ReplaysAFolderAtItsRateAndSaysWhenItEnds) {
   const Scene s;
-  const fs::path dir = fs::temp_directory_path() / "semtwin_live_folder_test";
+  const fs::path dir = scratch_dir("semtwin_live_folder_test");
   fs::remove_all(dir);
   fs::create_directories(dir);
   for (int k = 0; k < 12; ++k) {

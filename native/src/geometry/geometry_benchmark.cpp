@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "geometry/estimate_pose.hpp"
+#include "geometry/grid_error.hpp"
 #include "geometry/homography.hpp"
 #include "geometry/oxford_pairs.hpp"
 #include "geometry/robust_homography.hpp"
@@ -319,7 +320,7 @@ using oxford_pairs::read_matrix3;
 
 // Mean |H x - H_true x| over a 20 px grid of image 1 whose true images fall inside image N.
 double grid_error(const Eigen::Matrix3d& H, const Eigen::Matrix3d& Ht, cv::Size s1, cv::Size sN) {
-  return oxford_pairs::grid_error(H, Ht, s1, sN, 20);
+  return grid_transfer_error(H, Ht, {s1.width, s1.height}, {sN.width, sN.height}, 20);
 }
 
 void oxford() {

@@ -88,9 +88,9 @@ struct PhotometricOptions {
   // The camera's response beyond frame_response: the linearised frame raised to a power fitted
   // with the rest (a camera of gamma 0.5 read through the set-up's 0.45 needs 0.9). Left out, a
   // wrong gamma reads as depth (0.06 mm at 0.5 and 0.15 mm at 0.38 along the line of sight). On by
-  // default: over 20 drawn cameras on Cycles scenes the home depth bias's spread halves (sd 139 ->
-  // 76 um) and stops following the gamma (docs/results.md); the Cycles-reference path of
-  // `semtwin map` turns it off (blender/track_run.py).
+  // default: over 20 drawn cameras on Cycles scenes the home depth bias's spread halves (sd 150 ->
+  // 70 um) and stops following the gamma, for a noisier frame (scatter 66 -> 84 um; docs/results.md);
+  // the Cycles-reference path of `semtwin map` turns it off (blender/map_run.py).
   bool response_exponent = true;
   // Where the exponent starts, and is held when not fitted: the camera's, as far as it is known.
   double initial_response_exponent = 1;

@@ -10,6 +10,7 @@
 
 #include "core/error.hpp"
 #include "geometry/homography.hpp"
+#include "geometry/homography_levenberg_marquardt.hpp"
 #include "geometry/sampson_refinement.hpp"
 
 namespace semtwin::geometry {
@@ -305,8 +306,8 @@ void check_inputs(const Eigen::Matrix2Xd& src, const Eigen::Matrix2Xd& dst) {
 Eigen::Matrix3d refine_homography(const Eigen::Matrix3d& H0, const Eigen::Matrix2Xd& src, const Eigen::Matrix2Xd& dst,
                                   int iterations) {
   check_inputs(src, dst);
-  using Mat8 = Eigen::Matrix<double, 8, 8>;
-  using Vec8 = Eigen::Matrix<double, 8, 1>;
+  using Mat8 = HomographyNormalMatrix;
+  using Vec8 = HomographyNormalVector;
   Eigen::Matrix3d H = normalise_homography(H0);
   auto linearise = [&](const Eigen::Matrix3d& h, Mat8* JtJ, Vec8* Jtr) {
     double cost = 0;
@@ -329,36 +330,11 @@ Eigen::Matrix3d refine_homography(const Eigen::Matrix3d& H0, const Eigen::Matrix
     if (JtJ) mirror<8>(JtJ);
     return cost;
   };
-  Mat8 JtJ;
-  Vec8 Jtr;
-  double cost = linearise(H, &JtJ, &Jtr);
-  double lambda = 1e-4;
-  for (int it = 0; it < iterations; ++it) {
-    Mat8 A = JtJ;
-    A.diagonal() *= (1 + lambda);
-    const Vec8 step = A.ldlt().solve(-Jtr);
-    if (!step.allFinite()) break;
-    // The decrease the linear model predicts for this step: below 1e-8 of the cost the fit is
-    // within a few thousandths of its standard error of the optimum, and the step is not worth a
-    // pass over the points.
-    const double predicted = -(step.dot(Jtr) + 0.5 * step.dot(JtJ * step));
-    if (predicted < 1e-8 * cost) break;
-    Eigen::Matrix3d Hn = H;
-    for (int k = 0; k < 8; ++k) Hn(k / 3, k % 3) += step(k);
-    Mat8 JtJn;
-    Vec8 Jtrn;
-    const double cn = linearise(Hn, &JtJn, &Jtrn);
-    if (cn < cost) {
-      const double gain = cost - cn;
-      H = Hn, JtJ = JtJn, Jtr = Jtrn, cost = cn;
-      lambda = std::max(lambda * 0.1, 1e-10);
-      if (gain < 1e-8 * (cost + 1e-300)) break;
-    } else {
-      lambda *= 10;
-      if (lambda > 1e6) break;
-    }
-  }
-  return H;
+  // A step predicted to gain under 1e-8 of the cost leaves the fit within a few thousandths of its
+  // standard error of the optimum: not worth a pass over the points.
+  const auto fitted =
+      levenberg_marquardt_homography(H, linearise, [](double c) { return 1e-8 * (c + 1e-300); }, 1.0, iterations);
+  return fitted ? *fitted : H;
 }
 
 namespace {

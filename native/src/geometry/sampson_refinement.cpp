@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "geometry/homography.hpp"
+#include "geometry/homography_levenberg_marquardt.hpp"
 
 namespace semtwin::geometry {
 
@@ -103,8 +104,8 @@ Eigen::VectorXd sampson_squared_errors(const Eigen::Matrix3d& H, const Eigen::Ma
 Eigen::Matrix3d refine_homography_sampson(const Eigen::Matrix3d& H0, const Eigen::Matrix2Xd& src,
                                           const Eigen::Matrix2Xd& dst, double src_scale, double dst_scale,
                                           int iterations) {
-  using Mat8 = Eigen::Matrix<double, 8, 8>;
-  using Vec8 = Eigen::Matrix<double, 8, 1>;
+  using Mat8 = HomographyNormalMatrix;
+  using Vec8 = HomographyNormalVector;
   // A pixel is `scale` units of the scaled frame: derivatives by a pixel are scale times larger.
   const double ks = src_scale, kd = dst_scale;
   Eigen::Matrix3d H = normalise_homography(H0);
@@ -122,40 +123,15 @@ Eigen::Matrix3d refine_homography_sampson(const Eigen::Matrix3d& H0, const Eigen
     if (JtJ) sums.assemble(JtJ, Jtr);
     return cost;
   };
-  Mat8 JtJ;
-  Vec8 Jtr;
-  double cost = linearise(H, &JtJ, &Jtr);
-  if (!std::isfinite(cost)) return H0;
   // The cost is a sum of n squared errors of about cost / n each; a change of less than a
-  // thousandth of one of them moves H by a few hundredths of its standard error at most.
-  auto negligible = [&]() { return 1e-3 * cost / double(src.cols()); };
-  double lambda = 1e-4;
-  for (int it = 0; it < iterations; ++it) {
-    Mat8 A = JtJ;
-    A.diagonal() *= (1 + lambda);
-    const Vec8 step = A.ldlt().solve(-Jtr);
-    if (!step.allFinite()) break;
-    const double predicted = -(step.dot(Jtr) + 0.5 * step.dot(JtJ * step));
-    if (predicted < negligible()) break;
-    Eigen::Matrix3d Hn = H;
-    for (int k = 0; k < 8; ++k) Hn(k / 3, k % 3) += step(k);
-    // The trial is scored without derivatives (most trials are the last: from a least-squares
-    // start, Gauss-Newton is within the noise after one step); they are computed only to go on.
-    const double cn = linearise(Hn, nullptr, nullptr);
-    if (cn < cost) {
-      const double gain = cost - cn;
-      H = Hn, cost = cn;
-      lambda = std::max(lambda * 0.1, 1e-10);
-      // Near the optimum each step gains about the square of the last one's share: a step that
-      // gained under 10 negligible units leaves less than one for the next.
-      if (gain < 10 * negligible() || it + 1 == iterations) break;
-      cost = linearise(H, &JtJ, &Jtr);
-    } else {
-      lambda *= 10;
-      if (lambda > 1e6) break;
-    }
-  }
-  return H;
+  // thousandth of one of them moves H by a few hundredths of its standard error at most. Near the
+  // optimum each step gains about the square of the last one's share: a step that gained under 10
+  // such units leaves less than one for the next. (From a least-squares start, Gauss-Newton is
+  // within the noise after one step: the trials are scored without derivatives.)
+  const double n = double(src.cols());
+  const auto fitted =
+      levenberg_marquardt_homography(H, linearise, [n](double c) { return 1e-3 * c / n; }, 10.0, iterations);
+  return fitted ? *fitted : H0;
 }
 
 }  // namespace semtwin::geometry

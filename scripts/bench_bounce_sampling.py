@@ -23,7 +23,7 @@ sys.path.insert(0, os.path.join(ROOT, "blender_addon"))
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
-from semtwin import _native, trajectories  # noqa: E402
+from semtwin import _native, conventions, trajectories  # noqa: E402
 
 SETUP = os.path.join(ROOT, "scenes", "hitachi_s4500.json")
 VARIANTS = {"fixed, share 0.5": dict(bounce_rotation=False, bounce_gain=0.5),
@@ -81,7 +81,7 @@ def main():
         z = []
         for q in configs:
             image = painter.render(q, region=trajectories._grown_box(painter, q, 90, setup))[0]
-            linear = np.where(image <= 0.04045, image / 12.92, ((image + 0.055) / 1.055) ** 2.4).astype(np.float32)
+            linear = conventions.linear_from_srgb(image)
             z.append(depth_error_um(setup, kin, renderers[name], _native.simulate_ir_capture(linear, seed=1, **quiet), q))
         z = np.array([v for v in z if v is not None])
         print(f"painter: {name:18s} home {z[0]:+6.0f} um; {len(z) - 1} others, after taking home off: "

@@ -49,10 +49,6 @@ def draw_camera(rng):
     return c
 
 
-def linear_of(image):
-    """The painter's sRGB render as linear radiance."""
-    return np.where(image <= 0.04045, image / 12.92, ((image + 0.055) / 1.055) ** 2.4).astype(np.float32)
-
 
 def cycles_scenes(positions, folder, samples):
     """{label: linear radiance} of Cycles renders at the positions (rendered once, then read back)."""
@@ -107,7 +103,7 @@ def main():
         scenes = {}
         for label, q in positions.items():
             image, _, box = painter.render(q, region=trajectories._grown_box(painter, q, 90, setup))
-            scenes[label] = linear_of(image)
+            scenes[label] = conventions.linear_from_srgb(image)
     rng = np.random.default_rng(args.seed)
     rows = []
     for c in range(args.cameras):

@@ -20,13 +20,10 @@ sys.path.insert(0, os.path.join(ROOT, "blender_addon"))
 
 import numpy as np  # noqa: E402
 
-from semtwin import _native, trajectories  # noqa: E402
+from semtwin import _native, conventions, trajectories  # noqa: E402
 
 SETUP = os.path.join(ROOT, "scenes", "hitachi_s4500.json")
 
-
-def linear_of(image):
-    return np.where(image <= 0.04045, image / 12.92, ((image + 0.055) / 1.055) ** 2.4).astype(np.float32)
 
 
 def main():
@@ -46,7 +43,7 @@ def main():
     image, mask, _ = reference.render(home, region=trajectories._grown_box(reference, home, 90, setup))
     reference_map = _native.build_reference_map(setup, image, mask, home)
     painter = _native.IrRenderer(setup, **trajectories.PAINTER)
-    scene = linear_of(painter.render(home, region=trajectories._grown_box(painter, home, 90, setup))[0])
+    scene = conventions.linear_from_srgb(painter.render(home, region=trajectories._grown_box(painter, home, 90, setup))[0])
     for change in cameras:
         camera = dict(trajectories.CAMERA, **change)
         for fitted in (True, False):

@@ -116,3 +116,10 @@ def grey_from_colour(image, order="RGB"):
     r, g, b = LUMA_REC709
     weights = np.array([r, g, b] if order == "RGB" else [b, g, r], dtype=np.float32)
     return np.ascontiguousarray(image[..., :3].astype(np.float32) @ weights)
+
+
+def linear_from_srgb(image):
+    """Linear radiance (float32) from sRGB-encoded values in [0, 1], e.g. the native renderer's
+    image: the IEC 61966-2-1 curve."""
+    image = np.asarray(image)
+    return np.where(image <= 0.04045, image / 12.92, ((image + 0.055) / 1.055) ** 2.4).astype(np.float32)

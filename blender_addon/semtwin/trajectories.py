@@ -9,7 +9,7 @@ import os
 
 import numpy as np
 
-from . import _native
+from . import _native, conventions
 
 # Hand-knob speeds (per second) and how long a turn lasts.
 KNOB_SPEED = {"mm": 0.5, "deg": 2.0}
@@ -98,7 +98,7 @@ def render_frames(setup, configurations, out_dir, seed=0, camera=None, margin_px
     paths = []
     for i, c in enumerate(configurations):
         image, _, box = painter.render(c, region=_grown_box(painter, c, margin_px, setup))
-        linear = np.where(image <= 0.04045, image / 12.92, ((image + 0.055) / 1.055) ** 2.4).astype(np.float32)
+        linear = conventions.linear_from_srgb(image)
         frame = _native.simulate_ir_capture(linear, seed=seed * 100000 + i + 1, **model)
         path = os.path.join(out_dir, f"frame_{i:04d}.png")
         import cv2

@@ -321,7 +321,9 @@ void LiveEngine::filter_joints(const mapping::FrameResult& f, double time_s, Liv
   r.raw_sigma = R.diagonal().cwiseSqrt();
   Configuration shown = f.joints;
   if (options_.filter) {
-    filter_.update(time_s, z, R);
+    if (start_at_registration_ > 0) filter_.start_at_rest(time_s, z, R / start_at_registration_);
+    else filter_.update(time_s, z, R);
+    start_at_registration_ = 0;
     const Eigen::VectorXd x = filter_.position();
     for (Eigen::Index k = 0; k < n; ++k) {
       const Joint& j = tree_.joint(solved_index_[k]);
@@ -378,7 +380,7 @@ void LiveEngine::collect_registration(mapping::FrameResult& f) {
   // The reference map keeps its own render's pose: it serves the corrected camera as it is.
   mapper_ = std::make_unique<mapping::FrameMapper>(reg.setup, current_reference_, registering_->known, options_.mapper);
   camera_correction_ = reg.correction;
-  filter_.reset();
+  start_at_registration_ = reg.frames;
   // This frame, as the others collected, stood at the known configuration: it starts the twin there.
   f.joints = registering_->known;
   registering_.reset();

@@ -177,6 +177,7 @@ class LiveEngine {
   std::vector<std::string> solved_;
   std::vector<int> solved_index_;
   MotionFilter filter_;
+  int start_at_registration_ = 0;  // > 0: the next frame starts the filter at the registered configuration
   Configuration shown_;
   Configuration reference_q_;
   int lost_in_a_row_ = 0;  // the mapper thread's

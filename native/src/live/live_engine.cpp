@@ -91,7 +91,6 @@ LiveEngine::LiveEngine(const Setup& setup, const Configuration& start, const Liv
   filter_ = MotionFilter(filter_options(tree_, solved_index_, options_));
   double ms = 0;
   mapping::ReferenceMap map = build_reference(reference_q_, ms);
-  current_reference_ = map;
   mapper_ = std::make_unique<mapping::FrameMapper>(setup_, std::move(map), reference_q_, options_.mapper);
   stats_.references = 1;
   stats_.reference_ms = ms;
@@ -266,7 +265,6 @@ bool LiveEngine::take_frame(Pending& p) {
   mapping_busy_ = true;
   frame_taken_.notify_all();
   if (reference_ready_) {
-    current_reference_ = reference_ready_->first;
     mapper_->set_reference(std::move(reference_ready_->first));
     reference_q_ = reference_ready_->second;
     reference_ready_.reset();
@@ -343,8 +341,7 @@ void LiveEngine::follow_with_reference() {
     return;
   if (options_.lossless) {
     double ms = 0;
-    current_reference_ = build_reference(shown_, ms);
-    mapper_->set_reference(current_reference_);
+    mapper_->set_reference(build_reference(shown_, ms));
     reference_q_ = shown_;
     std::lock_guard<std::mutex> lock(mutex_);
     ++stats_.references;
@@ -378,7 +375,7 @@ void LiveEngine::collect_registration(mapping::FrameResult& f) {
   }
   const CameraRegistration reg = register_camera(setup_, registering_->known, registering_->measured);
   // The reference map keeps its own render's pose: it serves the corrected camera as it is.
-  mapper_ = std::make_unique<mapping::FrameMapper>(reg.setup, current_reference_, registering_->known, options_.mapper);
+  mapper_->move_camera(reg.setup, registering_->known);
   camera_correction_ = reg.correction;
   start_at_registration_ = reg.frames;
   // This frame, as the others collected, stood at the known configuration: it starts the twin there.

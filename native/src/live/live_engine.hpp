@@ -181,7 +181,6 @@ class LiveEngine {
   Configuration shown_;
   Configuration reference_q_;
   int lost_in_a_row_ = 0;  // the mapper thread's
-  mapping::ReferenceMap current_reference_;  // the mapper's, kept to start a registered mapper on
   struct PendingRegistration {
     Configuration known;
     int frames = 0;

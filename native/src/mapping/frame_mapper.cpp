@@ -83,6 +83,15 @@ void FrameMapper::reset(const Configuration& joints) {
   state_.radius_px = options_.acquire_radius_px;
 }
 
+void FrameMapper::move_camera(const Setup& registered, const Configuration& known) {
+  KinematicTree tree(registered);
+  const Configuration q = tree.validated(known);
+  tree_ = std::move(tree);
+  camera_ = camera_of(registered);
+  state_.joints = q;
+  state_.jump.reset();
+}
+
 geometry::Pose FrameMapper::kinematic_pose(const Configuration& q) const {
   const Eigen::Isometry3d t = tree_.camera_from_frame("marker", q);
   return {t.linear(), t.translation()};

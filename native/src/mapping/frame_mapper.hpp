@@ -126,6 +126,10 @@ class FrameMapper {
   void set_reference(ReferenceMap map);
   // Forget the tracking state and start again from a known configuration.
   void reset(const Configuration& joints);
+  // The camera's pose corrected (a camera registration, `registered` differing from the set-up
+  // only there), the set-up standing at `known`: what the frames taught of the camera itself
+  // (its response, its blur) and the last frame's features are kept, the joints start at `known`.
+  void move_camera(const Setup& registered, const Configuration& known);
 
   FrameResult process(const GrayImage& frame);
 

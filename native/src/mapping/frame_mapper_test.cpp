@@ -114,5 +114,33 @@ TEST(FrameMapper, RestoredStateMapsAFrameAgainAlike) {
   EXPECT_EQ(mapper.configuration(), first.joints);
 }
 
+TEST(FrameMapper, AMovedCameraKeepsWhatTheFramesTaughtOfTheCamera) {
+  const Rig rig;
+  const Configuration home = rig.tree.home();
+  MapperOptions o;
+  o.response_learning_frames = 2;  // the response is learnt from two frames, then held
+  FrameMapper mapper(rig.setup, rig.map_at(home), home, o);
+  for (unsigned k = 1; k <= 2; ++k) {
+    const FrameResult r = mapper.process(rig.frame(home, 2.0, k));
+    ASSERT_NE(r.status, FrameStatus::lost) << r.message;
+    ASSERT_TRUE(r.response_fitted);
+  }
+  semtwin::Setup moved = rig.setup;  // a registration's correction: the camera 50 um aside
+  Eigen::Isometry3d correction = Eigen::Isometry3d::Identity();
+  correction.translation() = Eigen::Vector3d(0.05, 0, 0);
+  moved.camera.body_from_camera = moved.camera.body_from_camera * correction;
+  const geometry::Pose before = mapper.kinematic_pose(home);
+  mapper.move_camera(moved, home);
+  EXPECT_EQ(mapper.configuration(), home);
+  // The marker, seen from the moved camera, sits 50 um the other way.
+  EXPECT_NEAR((mapper.kinematic_pose(home).t - before.t - Eigen::Vector3d(-0.05, 0, 0)).norm(), 0, 1e-9);
+  const GrayImage next = rig.frame(home, 2.0, 3);
+  const FrameResult held = mapper.process(next);
+  ASSERT_NE(held.status, FrameStatus::lost) << held.message;
+  EXPECT_FALSE(held.response_fitted);  // the response learnt before the move is the camera's still
+  FrameMapper fresh(moved, rig.map_at(home), home, o);
+  EXPECT_TRUE(fresh.process(next).response_fitted);  // a new mapper would learn it again
+}
+
 }  // namespace
 }  // namespace semtwin::mapping

@@ -202,18 +202,26 @@ struct CulledScenes {
   RayScene bounce;
 };
 
-CulledScenes cull_scenes(const RayScene& full_scene, const PixelBox& region, double reach,
-                         const std::vector<PlacedLight>& lights, const PixelRays& ray) {
-  const Eigen::Vector3d corner[4] = {ray(region.x0 - reach, region.y0 - reach), ray(region.x1 + reach, region.y0 - reach),
-                                     ray(region.x1 + reach, region.y1 + reach), ray(region.x0 - reach, region.y1 + reach)};
+// What rays through the pixel box [x0, x1) x [y0, y1) can meet: the solids whose bounding spheres
+// reach into its frustum (the four corner rays' planes). Exact for a pinhole; `grow_px` covers a
+// lens's curvature of the box's sides.
+RayScene frustum_scene(const RayScene& scene, const PixelRays& ray, double x0, double y0, double x1, double y1,
+                       double grow_px) {
+  const Eigen::Vector3d corner[4] = {ray(x0 - grow_px, y0 - grow_px), ray(x1 + grow_px, y0 - grow_px),
+                                     ray(x1 + grow_px, y1 + grow_px), ray(x0 - grow_px, y1 + grow_px)};
   Eigen::Vector3d side[4];
   for (int k = 0; k < 4; ++k) side[k] = corner[k].cross(corner[(k + 1) % 4]).normalized();
   const double inward = side[0].dot(corner[2]) > 0 ? 1 : -1;
-  RayScene primary = full_scene.restricted([&](const Eigen::Vector3d& c, double radius) {
+  return scene.restricted([&](const Eigen::Vector3d& c, double radius) {
     for (const Eigen::Vector3d& s : side)
       if (inward * s.dot(c) < -radius) return false;
     return true;
   });
+}
+
+CulledScenes cull_scenes(const RayScene& full_scene, const PixelBox& region, double reach,
+                         const std::vector<PlacedLight>& lights, const PixelRays& ray) {
+  RayScene primary = frustum_scene(full_scene, ray, region.x0, region.y0, region.x1, region.y1, reach);
   // Shadow rays run from what the box shows to each light: a corridor around the segments from
   // the visible points' bounding sphere (found on a coarse grid of pixel centres) to the light.
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = Eigen::Vector3d::Constant(-1e300);
@@ -257,60 +265,72 @@ struct RadianceGrid {
         fw((sx1 - sx0) * n), fh((sy1 - sy0) * n), values(static_cast<std::size_t>(fw) * fh, 0.0f) {}
 };
 
-// Rows [y_begin, y_end) of the grid, each sample jittered inside its cell. A pixel's samples on one
+// One pixel's cells of the grid, each sample jittered inside its cell. A pixel's samples on one
 // face share one shading, with every light sample: shading varies slowly across a pixel, while
 // which face a sample sees is what makes the edges.
-void sample_radiance(RadianceGrid& grid, int y_begin, int y_end, const RayScene& scene, const Shader& shader,
-                     const PixelRays& ray, const IrRenderOptions& options) {
+void sample_pixel(RadianceGrid& grid, int x, int y, const RayScene& scene, const Shader& shader, const PixelRays& ray,
+                  const IrRenderOptions& options) {
   struct Shaded {
     int body, material;
     Eigen::Vector3d normal;
     double radiance;
   };
   const int n = grid.n;
-  for (int y = y_begin; y < y_end; ++y)
-    for (int x = grid.sx0; x < grid.sx1; ++x) {
-      Shaded shaded[kMaxGroups];
-      int groups = 0;
-      // m x m jittered samples a cell: one on a single face; an edge pixel's (more than one
-      // face among its first samples) are taken again m = edge_samples times finer.
-      for (int pass = 0; pass < 2; ++pass) {
-        const int m = pass == 0 ? 1 : options.edge_samples;
-        if (pass == 1 && (groups <= 1 || m <= 1)) break;
-        for (int j = 0; j < n; ++j)
-          for (int i = 0; i < n; ++i) {
-            const int fx = (x - grid.sx0) * n + i, fy = (y - grid.sy0) * n + j;
-            double sum = 0;
-            for (int b = 0; b < m; ++b)
-              for (int a = 0; a < m; ++a) {
-                const std::uint32_t key = static_cast<std::uint32_t>(fx * m + a), row = static_cast<std::uint32_t>(fy * m + b);
-                const double px = x - 0.5 + (i + (a + hash_unit(key, 2 * row + 4 * pass)) / m) / n;
-                const double py = y - 0.5 + (j + (b + hash_unit(key, 2 * row + 1 + 4 * pass)) / m) / n;
-                const auto hit = ray.first_hit(scene, ray(px, py));
-                if (!hit) continue;
-                int g = 0;
-                while (g < groups && !(shaded[g].body == hit->body && shaded[g].material == hit->material &&
-                                       shaded[g].normal.dot(hit->normal) > 0.999))
-                  ++g;
-                if (g == groups) {
-                  if (groups == kMaxGroups) g = groups - 1;  // more faces than that in one pixel: share the last
-                  else {
-                    // The bounce's shift from a hash of the pixel and the face: the same render every
-                    // time, and a region's pixels as the full frame's.
-                    double su = 0.5, sv = 0.5;
-                    if (options.bounce_rotation) {
-                      const std::uint32_t px_key = static_cast<std::uint32_t>(x), py_key = static_cast<std::uint32_t>(y);
-                      su = hash_unit(px_key, 2 * py_key + 8 * (groups + 1) + 1000003u);
-                      sv = hash_unit(px_key, 2 * py_key + 1 + 8 * (groups + 1) + 1000003u);
-                    }
-                    shaded[groups++] = {hit->body, hit->material, hit->normal, shader.radiance(*hit, su, sv)};
-                  }
+  Shaded shaded[kMaxGroups];
+  int groups = 0;
+  // m x m jittered samples a cell: one on a single face; an edge pixel's (more than one
+  // face among its first samples) are taken again m = edge_samples times finer.
+  for (int pass = 0; pass < 2; ++pass) {
+    const int m = pass == 0 ? 1 : options.edge_samples;
+    if (pass == 1 && (groups <= 1 || m <= 1)) break;
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const int fx = (x - grid.sx0) * n + i, fy = (y - grid.sy0) * n + j;
+        double sum = 0;
+        for (int b = 0; b < m; ++b)
+          for (int a = 0; a < m; ++a) {
+            const std::uint32_t key = static_cast<std::uint32_t>(fx * m + a), row = static_cast<std::uint32_t>(fy * m + b);
+            const double px = x - 0.5 + (i + (a + hash_unit(key, 2 * row + 4 * pass)) / m) / n;
+            const double py = y - 0.5 + (j + (b + hash_unit(key, 2 * row + 1 + 4 * pass)) / m) / n;
+            const auto hit = ray.first_hit(scene, ray(px, py));
+            if (!hit) continue;
+            int g = 0;
+            while (g < groups && !(shaded[g].body == hit->body && shaded[g].material == hit->material &&
+                                   shaded[g].normal.dot(hit->normal) > 0.999))
+              ++g;
+            if (g == groups) {
+              if (groups == kMaxGroups) g = groups - 1;  // more faces than that in one pixel: share the last
+              else {
+                // The bounce's shift from a hash of the pixel and the face: the same render every
+                // time, and a region's pixels as the full frame's.
+                double su = 0.5, sv = 0.5;
+                if (options.bounce_rotation) {
+                  const std::uint32_t px_key = static_cast<std::uint32_t>(x), py_key = static_cast<std::uint32_t>(y);
+                  su = hash_unit(px_key, 2 * py_key + 8 * (groups + 1) + 1000003u);
+                  sv = hash_unit(px_key, 2 * py_key + 1 + 8 * (groups + 1) + 1000003u);
                 }
-                sum += shaded[g].radiance;
+                shaded[groups++] = {hit->body, hit->material, hit->normal, shader.radiance(*hit, su, sv)};
               }
-            grid.values[static_cast<std::size_t>(fy) * grid.fw + fx] = static_cast<float>(sum / (m * m));
+            }
+            sum += shaded[g].radiance;
           }
+        grid.values[static_cast<std::size_t>(fy) * grid.fw + fx] = static_cast<float>(sum / (m * m));
       }
+  }
+}
+
+// Rows [y_begin, y_end) of the grid, tile by tile: a tile's rays test only the solids in its own
+// frustum (a marker's cube spans a few tiles; the region's frustum holds all of them).
+void sample_radiance(RadianceGrid& grid, int y_begin, int y_end, const RayScene& scene, const Shader& shader,
+                     const PixelRays& ray, const IrRenderOptions& options) {
+  constexpr int kTile = 16;
+  for (int ty = y_begin; ty < y_end; ty += kTile)
+    for (int tx = grid.sx0; tx < grid.sx1; tx += kTile) {
+      const int ty1 = std::min(ty + kTile, y_end), tx1 = std::min(tx + kTile, grid.sx1);
+      // Samples lie within half a pixel of their pixel's centre.
+      const RayScene tile = frustum_scene(scene, ray, tx - 0.5, ty - 0.5, tx1 - 0.5, ty1 - 0.5, 2.0);
+      for (int y = ty; y < ty1; ++y)
+        for (int x = tx; x < tx1; ++x) sample_pixel(grid, x, y, tile, shader, ray, options);
     }
 }
 

@@ -18,6 +18,7 @@ constexpr double kPi = 3.14159265358979323846;
 // light's watts mean what they would at metre scale, and so does this renderer.
 constexpr double kLightPowerScale = 1e6;
 constexpr int kMaxGroups = 6;  // faces shaded apart within one pixel
+constexpr double kBounceReachMm = 50.0;  // how far a bounce ray looks for what lights it
 
 double blackman_harris(double x, double width) {
   const double v = 2 * kPi * (x / width + 0.5);
@@ -96,7 +97,7 @@ struct Shader {
         for (int i = 0; i < nb; ++i) {
           const double u = (i + shift_u) / nb, v = (j + shift_v) / nb, r = std::sqrt(u), phi = 2 * kPi * v;
           const Eigen::Vector3d w = r * std::cos(phi) * t + r * std::sin(phi) * b + std::sqrt(std::max(0.0, 1 - u)) * n;
-          const auto h = bounce_scene->first_hit(hit.point + 1e-6 * n, w, 50.0, 1e-6);
+          const auto h = bounce_scene->first_hit(hit.point + 1e-6 * n, w, kBounceReachMm, 1e-6);
           if (h) sum += direct(*h, -w, 1);
         }
       total += bounce_gain * surface.albedo * (1 - surface.metallic) * sum / (nb * nb);
@@ -235,13 +236,22 @@ CulledScenes cull_scenes(const RayScene& full_scene, const PixelBox& region, dou
   const double seen_radius = (hi - lo).allFinite() && (hi.array() >= lo.array()).all() ? (hi - lo).norm() / 2 + 2.0 : 0.0;
   std::vector<RayScene> shadows;
   for (const PlacedLight& l : lights)
-    shadows.push_back(full_scene.restricted([&](const Eigen::Vector3d& c, double radius) {
-      return seen_radius > 0 && distance_to_segment(c, seen_centre, l.position) < radius + seen_radius + l.size;
-    }));
+    shadows.push_back(full_scene
+                          .restricted([&](const Eigen::Vector3d& c, double radius) {
+                            return seen_radius > 0 &&
+                                   distance_to_segment(c, seen_centre, l.position) < radius + seen_radius + l.size;
+                          })
+                          // A shadow ray's every point lies this near the seen points' centre (it
+                          // starts at a seen point or where a bounce ray from one ended).
+                          .within(seen_centre, std::max(seen_radius + kBounceReachMm,
+                                                        (l.position - seen_centre).norm() + l.size)));
   // Light bounces off what lies near the seen points.
-  RayScene bounce = full_scene.restricted([&](const Eigen::Vector3d& c, double radius) {
-    return seen_radius > 0 && (c - seen_centre).norm() < radius + seen_radius + 5.0;
-  });
+  // (Bounce rays end within kBounceReachMm: solids further from every seen point cannot be met.)
+  RayScene bounce = full_scene
+                        .restricted([&](const Eigen::Vector3d& c, double radius) {
+                          return seen_radius > 0 && (c - seen_centre).norm() < radius + seen_radius + 5.0;
+                        })
+                        .within(seen_centre, seen_radius + kBounceReachMm);
   return CulledScenes{std::move(primary), std::move(shadows), std::move(bounce)};
 }
 

@@ -157,6 +157,18 @@ bool RayScene::intersect(const Solid& s, const Eigen::Vector3d& origin, const Ei
   return true;
 }
 
+RayScene RayScene::within(const Eigen::Vector3d& point, double reach) const {
+  RayScene out;
+  out.skipped_ = skipped_;
+  for (const Solid& s : solids_) {
+    Eigen::Vector3d box = s.half;
+    if (s.type == ShapeType::Cone) box.y() = box.x();  // the wider end's radius both ways
+    const Eigen::Vector3d outside = ((s.shape_from_scene * point).cwiseAbs() - box).cwiseMax(0.0);
+    if (outside.norm() <= reach) out.solids_.push_back(s);
+  }
+  return out;
+}
+
 std::optional<RayHit> RayScene::first_hit(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
                                           double max_distance, double min_distance) const {
   std::optional<RayHit> best;

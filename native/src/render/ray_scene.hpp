@@ -42,6 +42,10 @@ class RayScene {
       if (keep(s.centre, s.bound_radius)) out.solids_.push_back(s);
     return out;
   }
+  // The same scene without the solids further than `reach` from `point` (each solid's box in its
+  // own frame: exact for boxes, a bound for the others): what rays that start near `point` and
+  // end within `reach` of it can meet. Tighter than a bounding sphere for a long wall.
+  RayScene within(const Eigen::Vector3d& point, double reach) const;
   std::size_t size() const { return solids_.size(); }
 
   bool has_skipped() const { return skipped_ > 0; }

@@ -99,5 +99,40 @@ TEST(RayScene, KeepsOnlyTheSolidsARestrictionAccepts) {
   EXPECT_TRUE(scene.first_hit({50, 0, -5}, {0, 0, 1}, 100));
 }
 
+TEST(RayScene, WithinKeepsWhatIsInReachByTheSolidsOwnExtentNotItsBoundingSphere) {
+  // Two long walls (bounding spheres of 212 mm), one 100 mm off, one turned with its face 37.5 mm
+  // off, and a cone whose wider end comes within 4 mm.
+  Shape wall;
+  wall.size = {5, 300, 300};
+  Shape cone;
+  cone.type = ShapeType::Cone;
+  cone.radius = 2;
+  cone.radius_top = 6;
+  cone.height = 4;
+  semtwin::Setup s;
+  for (const Shape& shape : {wall, wall, cone}) {
+    Body b;
+    b.name = "body" + std::to_string(s.bodies.size());
+    b.shapes.push_back(shape);
+    s.bodies.push_back(b);
+  }
+  const Eigen::Isometry3d far_wall(Eigen::Translation3d(100, 0, 0));
+  const Eigen::Isometry3d near_wall = Eigen::Translation3d(0, 0, 40) * Eigen::AngleAxisd(0.5 * M_PI, Eigen::Vector3d::UnitY());
+  const Eigen::Isometry3d cone_pose(Eigen::Translation3d(0, 10, 0));
+  const RayScene scene(s, {far_wall, near_wall, cone_pose});
+  const RayScene near = scene.within(Eigen::Vector3d::Zero(), 50);
+  EXPECT_EQ(scene.size(), 3u);
+  EXPECT_EQ(near.size(), 2u);
+  EXPECT_EQ(scene.within(Eigen::Vector3d::Zero(), 4.01).size(), 1u);
+  EXPECT_EQ(scene.within(Eigen::Vector3d::Zero(), 3.99).size(), 0u);
+  // What rays from the point meet within the reach is the same in both.
+  for (const Eigen::Vector3d d : {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(1, 0, 0)}) {
+    const auto all = scene.first_hit(Eigen::Vector3d::Zero(), d, 50), kept = near.first_hit(Eigen::Vector3d::Zero(), d, 50);
+    ASSERT_EQ(all.has_value(), kept.has_value());
+    if (all) EXPECT_EQ(all->distance, kept->distance);
+  }
+  EXPECT_TRUE(near.first_hit(Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 1), 50));  // the turned wall
+}
+
 }  // namespace
 }  // namespace semtwin::render

@@ -232,7 +232,15 @@ class FollowSession:
             lines.append((self.error, "ERROR"))
         if self.record:
             lines.append((f"recording: {self.recorded} keyframes", "REC"))
+        # The box keeps its size from Start on: a panel that grows under the operator's eyes makes
+        # Blender slide the panels below it, and for a moment draws this box over them.
+        lines += [("", "BLANK1")] * (self._reserved_lines() - len(lines))
         return lines
+
+    def _reserved_lines(self):
+        """The lines of a tracked frame with a one-part reason: status, reason, reprojection, rate
+        and p99, registration, mapped and lost, one per joint, recording."""
+        return 7 + bool(self.register_frames) + len(self.solved) + bool(self.record)
 
     def largest_tick_gap_s(self):
         gaps = np.diff(self.ticks) if len(self.ticks) > 1 else np.array([0.0])

@@ -254,6 +254,7 @@ class SEMTWIN_OT_show_live_image(bpy.types.Operator):
         for area in context.screen.areas:
             if area.type == "IMAGE_EDITOR":
                 area.spaces.active.image = image
+                _fit_image_once_drawn(context.window, context.screen, area)
                 return {"FINISHED"}
         # No Image Editor in this screen: split the largest 3D viewport.
         views = [a for a in context.screen.areas if a.type == "VIEW_3D"]
@@ -267,7 +268,23 @@ class SEMTWIN_OT_show_live_image(bpy.types.Operator):
         target = max(new, key=lambda a: a.x) if new else area
         target.type = "IMAGE_EDITOR"
         target.spaces.active.image = image
+        _fit_image_once_drawn(context.window, context.screen, target)
         return {"FINISHED"}
+
+
+def _fit_image_once_drawn(window, screen, area):
+    """Zooms the Image Editor so that the whole picture shows (its status text sits at the left
+    edge), once the area has been laid out: a new area's region has no size before."""
+    def fit():
+        if area not in screen.areas[:] or area.type != "IMAGE_EDITOR":
+            return None
+        region = next((r for r in area.regions if r.type == "WINDOW"), None)
+        if region is not None and region.width > 1:
+            with bpy.context.temp_override(window=window, screen=screen, area=area, region=region):
+                bpy.ops.image.view_all(fit_view=True)
+        return None
+
+    bpy.app.timers.register(fit, first_interval=0.2)
 
 
 CLASSES = (SEMTWIN_OT_build_rig, SEMTWIN_OT_home, SEMTWIN_OT_set_joints, SEMTWIN_OT_render_ir,

@@ -101,7 +101,8 @@ void bind_live(py::module_& m) {
                            "Poll latest() / drain() / stats() from any thread.")
       .def(py::init([](const Setup& setup, const JointValues& start, double replay_rate_hz, bool lossless, bool filter,
                        double covariance_scale, double reference_drift_mm, double reference_drift_deg,
-                       bool photometric, const std::optional<JointValues>& acceleration_density, bool response_exponent) {
+                       bool photometric, const std::optional<JointValues>& acceleration_density, bool response_exponent,
+                       double rest_density_fraction) {
              auto p = std::make_unique<PyLiveEngine>();
              p->setup = setup;
              const KinematicTree tree(p->setup);
@@ -109,6 +110,7 @@ void bind_live(py::module_& m) {
              o.replay_rate_hz = replay_rate_hz;
              o.lossless = lossless;
              o.filter = filter;
+             o.rest_density_fraction = rest_density_fraction;
              o.covariance_scale = covariance_scale;
              o.reference_drift_mm = reference_drift_mm;
              o.reference_drift_deg = reference_drift_deg;
@@ -131,11 +133,12 @@ void bind_live(py::module_& m) {
              return p;
            }),
            py::arg("setup"), py::arg("start") = JointValues{}, py::arg("replay_rate_hz") = 0.0,
-           py::arg("lossless") = false, py::arg("filter") = true, py::arg("covariance_scale") = 1.0,
+           py::arg("lossless") = false, py::arg("filter") = true, py::arg("covariance_scale") = live::LiveOptions{}.covariance_scale,
            py::arg("reference_drift_mm") = live::LiveOptions{}.reference_drift_mm,
            py::arg("reference_drift_deg") = live::LiveOptions{}.reference_drift_deg, py::arg("photometric") = true,
            py::arg("acceleration_density") = py::none(),
            py::arg("response_exponent") = mapping::PhotometricOptions{}.response_exponent,
+           py::arg("rest_density_fraction") = live::LiveOptions{}.rest_density_fraction,
            "start: the configuration the frames begin near (home for joints not named); replay_rate_hz: recordings "
            "replayed at this rate (0: as fast as taken); lossless: batch, no frame dropped, references in line.")
       .def(

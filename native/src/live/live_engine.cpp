@@ -36,6 +36,7 @@ double percentile(std::vector<double> v, double p) {
 
 MotionFilterOptions filter_options(const KinematicTree& tree, const std::vector<int>& solved, const LiveOptions& o) {
   MotionFilterOptions f;
+  f.rest_density_fraction = o.rest_density_fraction;
   if (o.acceleration_density.size() > 0) {
     if (o.acceleration_density.size() != static_cast<Eigen::Index>(solved.size()))
       throw InvalidInput("LiveEngine: " + std::to_string(o.acceleration_density.size()) +

@@ -55,7 +55,11 @@ struct LiveOptions {
   // Acceleration density per mapped joint, in its units^2/s^3 (MotionFilterOptions); empty: the
   // defaults for hand knobs (mm for prismatic joints, degrees for revolute ones).
   Eigen::VectorXd acceleration_density;
-  double covariance_scale = 1.0;       // the mapper's pose covariance is multiplied by this
+  double rest_density_fraction = MotionFilterOptions{}.rest_density_fraction;  // its rest model's walk
+  // The mapper's pose covariance is multiplied by this for the filter. It measured 2-3 times the
+  // native frames' scatter; a quarter (with a quarter of the walk) was tried and is no better
+  // where the twin's bias changes with the pose (docs/live.md).
+  double covariance_scale = 1.0;
   // ...and gets this much more on each axis: what its noise model leaves out (line jitter, the
   // twin's render against the camera's) measured 2-3 times its lateral sigma of 4 um; without
   // it the motion filter took good frames for jumps.

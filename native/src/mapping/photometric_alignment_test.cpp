@@ -11,66 +11,14 @@
 #include "core/error.hpp"
 #include "geometry/pose.hpp"
 #include "image/linear_radiance.hpp"
-#include "mapping/test_drawing.hpp"
-#include "setup/setup.hpp"
+#include "mapping/photometric_test_scene.hpp"
 
 namespace semtwin::mapping {
 namespace {
 
-const std::string kReference = std::string(SEMTWIN_SOURCE_DIR) + "/scenes/hitachi_s4500.json";
-
-struct Scene {
-  semtwin::Setup setup = load_setup(kReference);
-  MarkerModel marker = MarkerModel::from_setup(setup);
-  geometry::Camera camera = geometry::Camera::from_matrix(setup.camera.K());
-  // The marker about 100 mm in front, seen obliquely, as from the chamber's IR camera.
-  geometry::Pose reference{geometry::rotation_from_vector(Eigen::Vector3d(2.1, 0.4, -0.3)), Eigen::Vector3d(1.5, -2, 101)};
-
-  testing::Drawing draw(const geometry::Pose& pose, double noise = 0, unsigned seed = 1) const {
-    // 8x supersampling: edges move in steps of 1/8 px or finer, below what is measured here.
-    return testing::draw_marker(marker, camera, pose, setup.camera.width, setup.camera.height, noise, seed, 8);
-  }
-  MarkerSurface surface() const {
-    const testing::Drawing d = draw(reference);
-    MarkerSurfaceOptions options;
-    options.render_response = ToneResponse::linear_response();  // the drawing is linear
-    return sample_marker_surface(testing::to_gray(d.image), std::vector<std::uint8_t>(d.mask.datastart, d.mask.dataend),
-                                 marker, camera, reference, options);
-  }
-  // What a camera with more blur, another gain and black level and a gamma (0.45 unless said) records.
-  // blur_y < 0: as blur (isotropic); else the blur across the lines differs from along them.
-  // gain_per_100px: the gain grows by this share every 100 px to the right (vignetting's slope).
-  GrayImage capture(const geometry::Pose& pose, double blur, double noise, unsigned seed = 3,
-                    double blur_y = -1, double gain_per_100px = 0, double gamma = 0.45) const {
-    cv::Mat linear = draw(pose).image / 255.0;
-    if (blur > 0) cv::GaussianBlur(linear, linear, cv::Size(0, 0), blur, blur_y < 0 ? blur : blur_y);
-    linear = 0.8 * linear + 0.03;
-    if (gain_per_100px != 0)
-      for (int x = 0; x < linear.cols; ++x)
-        linear.col(x) *= 1 + gain_per_100px * (x - camera.cx) / 100.0;
-    cv::Mat noisy(linear.size(), CV_32F);
-    cv::RNG rng(seed);
-    rng.fill(noisy, cv::RNG::NORMAL, 0, noise);
-    cv::Mat encoded;
-    cv::pow(cv::max(linear, 0.0), gamma, encoded);
-    encoded = cv::min(cv::max((encoded + noisy) * 255.0, 0.0), 255.0);
-    cv::Mat quantised;  // 8 bits, as the camera's digitiser gives
-    encoded.convertTo(quantised, CV_8U);
-    quantised.convertTo(encoded, CV_32F);
-    return testing::to_gray(encoded);
-  }
-  geometry::Pose moved(double mm, double deg) const {
-    return {geometry::rotation_from_vector(Eigen::Vector3d(0.3, -0.5, 0.8).normalized() * deg * M_PI / 180) * reference.R,
-            reference.t + Eigen::Vector3d(0.6, -0.3, 0.75).normalized() * mm};
-  }
-};
-
-PhotometricOptions gamma_camera() {
-  PhotometricOptions o;
-  o.frame_response = ToneResponse::power(0.45);
-  o.response_exponent = true;
-  return o;
-}
+// The scene and frames of these tests: photometric_test_scene.hpp.
+using Scene = testing::PhotometricScene;
+using testing::gamma_camera;
 
 TEST(MarkerSurface, KeepsTexturedMarkerPixelsWithTheir3DOnTheBoxes) {
   const Scene s;

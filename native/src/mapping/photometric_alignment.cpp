@@ -9,8 +9,11 @@
 
 #include "core/error.hpp"
 #include "image/linear_radiance.hpp"
+#include "mapping/bicubic_sampling.hpp"
 #include "mapping/median_finder.hpp"
 #include "mapping/photometric_normal_equations.hpp"
+#include "mapping/photometric_projection.hpp"
+#include "mapping/photometric_smoothing.hpp"
 #include "mapping/surface_components.hpp"
 
 namespace semtwin::mapping {
@@ -22,110 +25,15 @@ constexpr double kPi = 3.14159265358979323846;
 // of the smoothing, which would only cost time.
 constexpr float kNegligible = 1e-5f;
 // The frame's response correction is fitted as an exponent within 1 -+ this (down to a linear
-// camera read through the set-up's gamma 0.45); values below kDarkest are taken as that (the
-// logarithm's floor).
+// camera read through the set-up's gamma 0.45).
 constexpr double kMaxResponse = 0.6;
 constexpr double kMaxResponseStep = 0.05;
 constexpr double kResponseTolerance = 3e-3;  // a fifth of one frame's scatter in the exponent
-constexpr float kDarkest = 1e-6f;
-
-// The measured pixel of a camera-frame point (distortion applied), nullopt-like via z <= 0.
-Eigen::Vector2d project(const geometry::Camera& camera, const Eigen::Vector3d& c) {
-  return camera.pixel(camera.distort(Eigen::Vector2d(c.x() / c.z(), c.y() / c.z())));
-}
-
-// Keys' cubic convolution weights (a = -1/2) for a fractional offset f in [0, 1).
-inline void cubic_weights(float f, float w[4]) {
-  const float f2 = f * f, f3 = f2 * f;
-  w[0] = -0.5f * f3 + f2 - 0.5f * f;
-  w[1] = 1.5f * f3 - 2.5f * f2 + 1.0f;
-  w[2] = -1.5f * f3 + 2.0f * f2 + 0.5f * f;
-  w[3] = 0.5f * f3 - 0.5f * f2;
-}
-
-// The derivatives of those weights in f.
-inline void cubic_slopes(float f, float w[4]) {
-  const float f2 = f * f;
-  w[0] = -1.5f * f2 + 2.0f * f - 0.5f;
-  w[1] = 4.5f * f2 - 5.0f * f;
-  w[2] = -4.5f * f2 + 4.0f * f + 0.5f;
-  w[3] = 1.5f * f2 - f;
-}
-
-// Bicubic sample of a float image at (x, y); false where the 4x4 support leaves the image.
-// Bilinear interpolation would blur the frame by f(1 - f) px^2 along each axis, differently
-// with each sub-pixel offset: an anisotropic blur that the alignment reads as a change of scale
-// (40 um of depth for half a pixel of shift); the smoothed images are band-limited enough for
-// cubic convolution to be near-exact.
-bool in_support(const cv::Mat& image, double x, double y) {
-  return x >= 1 && y >= 1 && x < image.cols - 2 && y < image.rows - 2;
-}
-
-bool sample(const cv::Mat& image, double x, double y, float& out) {
-  if (!in_support(image, x, y)) return false;
-  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
-  float wx[4], wy[4];
-  cubic_weights(static_cast<float>(x - x0), wx);
-  cubic_weights(static_cast<float>(y - y0), wy);
-  float sum = 0;
-  for (int j = 0; j < 4; ++j) {
-    const float* r = image.ptr<float>(y0 - 1 + j) + x0 - 1;
-    sum += wy[j] * (wx[0] * r[0] + wx[1] * r[1] + wx[2] * r[2] + wx[3] * r[3]);
-  }
-  out = sum;
-  return true;
-}
-
-// The same, with the interpolated surface's gradient, in one pass over the 4x4 support.
-bool sample_with_gradient(const cv::Mat& image, double x, double y, float& value, float& gx, float& gy) {
-  if (!in_support(image, x, y)) return false;
-  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
-  const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
-  float wx[4], wy[4], sx[4], sy[4];
-  cubic_weights(fx, wx);
-  cubic_weights(fy, wy);
-  cubic_slopes(fx, sx);
-  cubic_slopes(fy, sy);
-  value = gx = gy = 0;
-  for (int j = 0; j < 4; ++j) {
-    const float* r = image.ptr<float>(y0 - 1 + j) + x0 - 1;
-    const float along = wx[0] * r[0] + wx[1] * r[1] + wx[2] * r[2] + wx[3] * r[3];
-    const float slope = sx[0] * r[0] + sx[1] * r[1] + sx[2] * r[2] + sx[3] * r[3];
-    value += wy[j] * along;
-    gx += wy[j] * slope;
-    gy += sy[j] * along;
-  }
-  return true;
-}
-
-cv::Mat smoothed(const cv::Mat& linear, double sigma) {
-  cv::Mat out;
-  cv::GaussianBlur(linear, out, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
-  return out;
-}
-
-// The frame's values raised to 1 + e, then smoothed, and the derivative of that in e: the response
-// is corrected pixel by pixel before any smoothing, as the camera bent each pixel's radiance after
-// its optics blurred it (bending the smoothed picture instead would bend the edges' profiles the
-// wrong way round, and read that as depth). Not rescaled (Box and Cox's geometric mean): that
-// seeks the power that makes the noise even, which for shot noise is not the camera's curve.
-void corrected_frame(const cv::Mat& linear, double e, double sigma, cv::Mat& image, cv::Mat& slope) {
-  cv::Mat corrected(linear.size(), CV_32F), derivative(linear.size(), CV_32F);
-  for (int y = 0; y < linear.rows; ++y) {
-    const float* v = linear.ptr<float>(y);
-    float* c = corrected.ptr<float>(y);
-    float* d = derivative.ptr<float>(y);
-    for (int x = 0; x < linear.cols; ++x) {
-      const float value = std::max(v[x], kDarkest), log_value = std::log(value);
-      c[x] = e == 0 ? value : std::exp(static_cast<float>(1 + e) * log_value);
-      d[x] = c[x] * log_value;
-    }
-  }
-  image = smoothed(corrected, sigma);
-  slope = smoothed(derivative, sigma);
-}
 
 }  // namespace
+
+// The step's units (bicubic_sampling.hpp, photometric_smoothing.hpp, ...).
+using namespace photometric;
 
 namespace {
 

@@ -9,12 +9,12 @@
 
 #include "core/error.hpp"
 #include "image/linear_radiance.hpp"
-#include "mapping/bicubic_sampling.hpp"
 #include "mapping/marker_surface_sampling.hpp"
 #include "mapping/median_finder.hpp"
+#include "mapping/photometric_frame.hpp"
+#include "mapping/photometric_model.hpp"
 #include "mapping/photometric_normal_equations.hpp"
 #include "mapping/photometric_projection.hpp"
-#include "mapping/photometric_smoothing.hpp"
 #include "mapping/surface_components.hpp"
 
 namespace semtwin::mapping {
@@ -22,15 +22,11 @@ namespace semtwin::mapping {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-// The frame's response correction is fitted as an exponent within 1 -+ this (down to a linear
-// camera read through the set-up's gamma 0.45).
-constexpr double kMaxResponse = 0.6;
-constexpr double kMaxResponseStep = 0.05;
 constexpr double kResponseTolerance = 3e-3;  // a fifth of one frame's scatter in the exponent
 
 }  // namespace
 
-// The step's units (marker_surface_sampling.hpp, bicubic_sampling.hpp, photometric_smoothing.hpp, ...).
+// The step's units (marker_surface_sampling.hpp, photometric_frame.hpp, photometric_model.hpp, ...).
 using namespace photometric;
 
 MarkerSurface sample_marker_surface(const GrayImage& render, const std::vector<std::uint8_t>& marker_mask,
@@ -66,233 +62,6 @@ MarkerSurface sample_marker_surface(const GrayImage& render, const std::vector<s
 }
 
 namespace {
-
-// The parameters' places in the step (after rotation 3 and translation 3), then one gain per
-// brightness group from kPhotometricDense on.
-constexpr int kBlur = 6, kAnisotropy = 7, kOffset = 8, kSlopeX = 9, kSlopeY = 10, kFalloff = 11, kResponse = 12;
-constexpr int kDense = kPhotometricDense;
-constexpr double kSlopeScalePx = 100;
-
-// What the alignment fits. The model of a pixel at frame offset (xi, eta) from the marker's centre
-// and rho from the principal point (in units of kSlopeScalePx):
-//   offset + (1 + slope_x xi + slope_y eta + falloff rho^2) S,  S = sum_g gain_g C_g,
-// C_g the group's component at the blur (variance, anisotropy). The fall-off is vignetting's
-// leading term: about the image's centre, a marker there sees no slope, only a curvature, which
-// reads as a change of scale just the same. `response` is the exponent beyond the set-up's (the
-// frame's values to the power 1 + response).
-struct SurfaceModel {
-  geometry::Pose pose;
-  double variance = 0, anisotropy = 0;
-  Eigen::VectorXd gain;
-  double offset = 0, slope_x = 0, slope_y = 0, falloff = 0;
-  double response = 0;
-
-  // The gain's factor at a pixel `across` the frame from the marker's centre, `radial` from the
-  // principal point.
-  double spread(const Eigen::Vector2d& across, double radial) const {
-    return 1 + slope_x * across.x() + slope_y * across.y() + falloff * radial;
-  }
-};
-
-// The bounds the blur, its anisotropy and the response's exponent stay within.
-struct ModelBounds {
-  double max_variance = 0, max_anisotropy = 0;
-};
-
-// The part of the frame the marker can reach from the initial pose, and where each template
-// pixel projects there at that pose.
-struct FrameWindow {
-  std::vector<Eigen::Vector2d> start;  // each pixel's projection at the initial pose
-  double ux0 = 1e18, uy0 = 1e18, ux1 = -1e18, uy1 = -1e18;  // their bounding box
-  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // the window, clamped to the frame
-};
-
-// Empty where the window is usable, else why not.
-std::string frame_window(const MarkerSurface& surface, const GrayImage& frame, const geometry::Camera& camera,
-                         const geometry::Pose& initial, const PhotometricOptions& options, FrameWindow& w) {
-  const std::size_t n = surface.size();
-  w.start.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d c = initial * surface.marker_xyz[i];
-    if (c.z() <= 0) return "the marker is behind the camera";
-    w.start[i] = project(camera, c);
-    w.ux0 = std::min(w.ux0, w.start[i].x()), w.uy0 = std::min(w.uy0, w.start[i].y());
-    w.ux1 = std::max(w.ux1, w.start[i].x()), w.uy1 = std::max(w.uy1, w.start[i].y());
-  }
-  const double margin = options.max_shift_px + 3 * surface.smoothing_sigma_px + 2;
-  w.x0 = std::clamp(int(std::floor(w.ux0 - margin)), 0, frame.width());
-  w.y0 = std::clamp(int(std::floor(w.uy0 - margin)), 0, frame.height());
-  w.x1 = std::clamp(int(std::ceil(w.ux1 + margin)), 0, frame.width());
-  w.y1 = std::clamp(int(std::ceil(w.uy1 + margin)), 0, frame.height());
-  if (w.x1 - w.x0 < 8 || w.y1 - w.y0 < 8) return "the marker is out of the frame";
-  return {};
-}
-
-// The frame as the model sees it: the window linearised, then (with the response's exponent in
-// play) raised to 1 + response and smoothed, with that image's derivative in the exponent.
-//
-// The response's exponent: a wrong gamma leaves the faces' levels to their gains but bends every
-// edge's profile, and bent profiles move the bright cubes' edges in or out together, a change of
-// scale, i.e. of depth (gamma 0.5 where the set-up says 0.45: 0.06 mm along the line of sight).
-struct ResponseFrame {
-  cv::Mat linear;        // the window, linearised
-  cv::Mat image, slope;  // smoothed at the current exponent; its derivative (only when fitted)
-  double prior = 0;      // where the exponent starts and is pulled back to
-  bool fitted = false;   // whether the exponent is fitted (else held at prior)
-  double sigma_px = 0;   // the smoothing
-
-  ResponseFrame(const GrayImage& frame, const FrameWindow& w, const MarkerSurface& surface,
-                const PhotometricOptions& options)
-      : linear(linearised(frame, options.frame_response, w.x0, w.y0, w.x1, w.y1)),
-        prior(std::clamp(options.initial_response_exponent - 1, -kMaxResponse, kMaxResponse)),
-        sigma_px(surface.smoothing_sigma_px) {
-    // A flat frame (black, covered) has no curve to read; it is refused later for its lack of
-    // the marker.
-    cv::Scalar frame_mean, frame_spread;
-    cv::meanStdDev(linear, frame_mean, frame_spread);
-    fitted = options.response_exponent && frame_spread[0] > 1e-4 && options.response_prior_sigma > 0;
-    if (fitted || prior != 0) corrected_frame(linear, prior, sigma_px, image, slope);
-    else image = smoothed(linear, sigma_px);
-  }
-
-  // The exponent after a step of it from `response`. The exponent changes the frame itself, and
-  // Gauss-Newton's curvature leaves out how the frame's noise changes with it: on noisy frames
-  // long steps swung between the bounds. Kept short; on far noisier frames than a camera's it may
-  // still not settle, and the mapper then aligns them with the camera's exponent held.
-  static double stepped(double response, double step) {
-    const double response_step = std::clamp(step, -kMaxResponseStep, kMaxResponseStep);
-    return std::clamp(response + response_step, -kMaxResponse, kMaxResponse);
-  }
-
-  // Moves the frame to the exponent `next` from `current` (nothing when not fitted or unchanged).
-  void update(double current, double next) {
-    if (fitted && next != current) corrected_frame(linear, next, sigma_px, image, slope);
-  }
-};
-
-// Brightness: one least-squares gain and offset from render to frame at the initial pose, for
-// every group to start from. Empty where it could be fitted, else why not.
-std::string initial_brightness(SurfaceComponents& components, const cv::Mat& image, const FrameWindow& w,
-                               std::size_t n, const PhotometricOptions& options, SurfaceModel& model) {
-  components.set_variance(model.variance);
-  double st = 0, sf = 0, stt = 0, stf = 0;
-  int m = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    float f;
-    if (!sample(image, w.start[i].x() - w.x0, w.start[i].y() - w.y0, f)) continue;
-    double t = 0;
-    for (int e = components.first(i); e < components.first(i + 1); ++e) t += components.at(e).value;
-    st += t, sf += f, stt += t * t, stf += t * f, ++m;
-  }
-  if (m < options.min_pixels) return "only " + std::to_string(m) + " textured marker pixels fall in the frame";
-  const double var = stt - st * st / m;
-  if (!(var > 1e-12 * m)) return "the reference's marker has no contrast";
-  model.gain.setConstant((stf - st * sf / m) / var);
-  model.offset = (sf - model.gain[0] * st) / m;
-  return {};
-}
-
-// Per pixel, the model's residual and Jacobian at the current parameters, and what the weighted
-// sums need once the robust scale is known (the gains' Jacobian is -component, per entry).
-struct PixelTerms {
-  std::vector<PixelLinearisation> rows;
-  std::vector<double> component;  // per (pixel, active group) entry
-  std::vector<char> used;         // the pixel is in view and its support in the frame
-  std::vector<double> brightness, raw_residual;  // per pixel: model, frame - model (unweighted)
-  std::vector<Eigen::Vector3d> points;  // in the camera, at the iteration's pose
-  std::vector<Eigen::Vector2d> pixels;  // where they project, in the frame
-  int count = 0;                        // pixels used
-
-  PixelTerms(std::size_t n, std::size_t entries)
-      : rows(n, PixelLinearisation{}), component(entries), used(n), brightness(n), raw_residual(n), points(n),
-        pixels(n) {}
-};
-
-// The template's fixed per-pixel geometry in the frame: the offsets the gain's map is taken at,
-// fixed at the initial projection (the gain's map is the frame's).
-struct GainMap {
-  std::vector<Eigen::Vector2d> across;  // from the marker's centre, in kSlopeScalePx
-  std::vector<double> radial;           // squared distance from the principal point, likewise
-
-  GainMap(const FrameWindow& w, const geometry::Camera& camera) : across(w.start.size()), radial(w.start.size()) {
-    const Eigen::Vector2d centre(0.5 * (w.ux0 + w.ux1), 0.5 * (w.uy0 + w.uy1));
-    const Eigen::Vector2d principal(camera.cx, camera.cy);
-    for (std::size_t i = 0; i < w.start.size(); ++i) {
-      across[i] = (w.start[i] - centre) / kSlopeScalePx;
-      radial[i] = ((w.start[i] - principal) / kSlopeScalePx).squaredNorm();
-    }
-  }
-};
-
-// The model's residuals and their derivatives at every pixel in view (terms.count of them).
-void linearise_pixels(const MarkerSurface& surface, SurfaceComponents& components, const geometry::Camera& camera,
-                      const ResponseFrame& frame, const FrameWindow& w, const GainMap& map,
-                      const SurfaceModel& model, PixelTerms& terms) {
-  const std::size_t n = surface.size();
-  const geometry::Pose& pose = model.pose;
-  terms.count = 0;
-  components.set_variance(model.variance);
-  // Projections first, in a loop of their own: each is a chain of divisions that the sampling
-  // waits on, and in one long loop body the processor could not overlap one pixel's chain with
-  // the next pixel's work.
-  for (std::size_t i = 0; i < n; ++i) {
-    terms.points[i] = pose * surface.marker_xyz[i];
-    if (terms.points[i].z() > 0) terms.pixels[i] = project(camera, terms.points[i]);
-  }
-  for (std::size_t i = 0; i < n; ++i) {
-    terms.used[i] = 0;
-    const Eigen::Vector3d& p = terms.points[i];
-    if (p.z() <= 0) continue;
-    const Eigen::Vector2d& u = terms.pixels[i];
-    float f, fx, fy;
-    const double x = u.x() - w.x0, y = u.y() - w.y0;
-    if (!sample_with_gradient(frame.image, x, y, f, fx, fy)) continue;
-    double shade = 0, blur_slope = 0, anisotropy_slope = 0;
-    for (int e = components.first(i); e < components.first(i + 1); ++e) {
-      const int g = components.group(e);
-      Component c = components.at(e);
-      // The component blurred further by (anisotropy, -anisotropy) along (x, y), to first order.
-      c.value += model.anisotropy * c.anisotropy;
-      shade += model.gain[g] * c.value;
-      blur_slope += model.gain[g] * c.slope;
-      anisotropy_slope += model.gain[g] * c.anisotropy;
-      terms.component[e] = c.value;
-    }
-    const double spread = model.spread(map.across[i], map.radial[i]);
-    const double value = model.offset + spread * shade;
-    for (int e = components.first(i); e < components.first(i + 1); ++e) terms.component[e] *= spread;
-    blur_slope *= spread;
-    anisotropy_slope *= spread;
-    float response_slope = 0;
-    if (frame.fitted) sample(frame.slope, x, y, response_slope);
-    PixelLinearisation& row = terms.rows[i];
-    row.residual = f - value;
-    terms.brightness[i] = value;
-    terms.raw_residual[i] = row.residual;
-    // d(pixel)/d(camera point), then the perturbation R <- exp(w) R, t <- t + v (refine_pose's):
-    // dp = w x (R X) + v.
-    // Written out in scalars: Eigen's small temporaries here were stored in halves and reloaded
-    // whole, a store-forwarding stall per pixel.
-    const double iz = 1.0 / p.z();
-    const double du0 = camera.fx * iz * fx, du1 = camera.fy * iz * fy;
-    const double du2 = -camera.fx * p.x() * iz * iz * fx + -camera.fy * p.y() * iz * iz * fy;
-    const double rx = p.x() - pose.t.x(), ry = p.y() - pose.t.y(), rz = p.z() - pose.t.z();  // R X
-    double* j = row.jacobian;
-    j[0] = ry * du2 - rz * du1;  // du . (w x RX) = w . (RX x du)
-    j[1] = rz * du0 - rx * du2;
-    j[2] = rx * du1 - ry * du0;
-    j[3] = du0, j[4] = du1, j[5] = du2;
-    j[kBlur] = -blur_slope;
-    j[kAnisotropy] = -anisotropy_slope;
-    j[kOffset] = -1;
-    j[kSlopeX] = -map.across[i].x() * shade;
-    j[kSlopeY] = -map.across[i].y() * shade;
-    j[kFalloff] = -map.radial[i] * shade;
-    j[kResponse] = response_slope;
-    terms.used[i] = 1;
-    ++terms.count;
-  }
-}
 
 // Each used pixel weighted by the residual's spread at its brightness (the noise bands), then the
 // robust scale: 1.4826 times the median absolute weighted residual.
@@ -494,15 +263,8 @@ PhotometricAlignment align_marker_surface(const MarkerSurface& surface, const Gr
   if (!(out.message = frame_window(surface, frame, camera, initial, options, window)).empty()) return out;
   ResponseFrame response_frame(frame, window, surface, options);
 
-  ModelBounds bounds;
-  bounds.max_variance = (surface.levels - 1) * surface.blur_step_px2;
-  bounds.max_anisotropy = anisotropic ? std::max(options.max_anisotropy_px2, 0.0) : 0.0;
-  SurfaceModel model;
-  model.pose = initial;
-  model.response = response_frame.prior;
-  model.variance = std::clamp(options.initial_blur_px * options.initial_blur_px, 0.0, bounds.max_variance);
-  model.anisotropy = std::clamp(options.initial_anisotropy_px2, -bounds.max_anisotropy, bounds.max_anisotropy);
-  model.gain.resize(groups);
+  const ModelBounds bounds = model_bounds(surface, options, anisotropic);
+  SurfaceModel model = starting_model(initial, bounds, response_frame, options, groups);
   if (!(out.message = initial_brightness(components, response_frame.image, window, n, options, model)).empty())
     return out;
 

@@ -1,6 +1,8 @@
 #include "mapping/photometric_test_scene.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -51,6 +53,29 @@ GrayImage PhotometricScene::capture(const geometry::Pose& pose, double blur, dou
 geometry::Pose PhotometricScene::moved(double mm, double deg) const {
   return {geometry::rotation_from_vector(Eigen::Vector3d(0.3, -0.5, 0.8).normalized() * deg * M_PI / 180) * reference.R,
           reference.t + Eigen::Vector3d(0.6, -0.3, 0.75).normalized() * mm};
+}
+
+PhotometricProblem::PhotometricProblem(const PhotometricScene& scene, const GrayImage& image,
+                                       const geometry::Pose& start, const PhotometricOptions& o)
+    : surface(scene.surface()),
+      options(o),
+      camera(scene.camera),
+      components(surface, o.anisotropic_blur),
+      terms(surface.size(), components.groups().size()) {
+  using namespace photometric;
+  const std::string window_message = frame_window(surface, image, camera, start, options, window);
+  if (!window_message.empty()) throw std::runtime_error(window_message);
+  frame.emplace(image, window, surface, options);
+  map.emplace(window, camera);
+  const bool anisotropic = options.anisotropic_blur && surface.anisotropy.size() == surface.values.size();
+  bounds = model_bounds(surface, options, anisotropic);
+  model = starting_model(start, bounds, *frame, options, surface.groups);
+  const std::string brightness = initial_brightness(components, frame->image, window, surface.size(), options, model);
+  if (!brightness.empty()) throw std::runtime_error(brightness);
+}
+
+void PhotometricProblem::linearise() {
+  photometric::linearise_pixels(surface, components, camera, *frame, window, *map, model, terms);
 }
 
 PhotometricOptions gamma_camera() {

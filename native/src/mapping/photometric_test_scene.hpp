@@ -3,6 +3,7 @@
 // with more blur, another gain and black level and a gamma records them.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include <opencv2/core.hpp>
@@ -12,6 +13,9 @@
 #include "image/gray_image.hpp"
 #include "mapping/marker_model.hpp"
 #include "mapping/photometric_alignment.hpp"
+#include "mapping/photometric_frame.hpp"
+#include "mapping/photometric_model.hpp"
+#include "mapping/surface_components.hpp"
 #include "mapping/test_drawing.hpp"
 #include "setup/setup.hpp"
 
@@ -37,6 +41,31 @@ struct PhotometricScene {
                     double gain_per_100px = 0, double gamma = 0.45) const;
   // The reference pose moved by `mm` and turned by `deg` (in a fixed, oblique direction).
   geometry::Pose moved(double mm, double deg) const;
+};
+
+// The photometric step's state as align_marker_surface sets it up, for the tests of its units: the
+// scene's template, a frame of it, the window, the response frame and the gain's map, and the
+// model at `start` with the initial blur and brightness. Not copyable (the components refer to
+// the surface held here).
+struct PhotometricProblem {
+  MarkerSurface surface;
+  PhotometricOptions options;
+  geometry::Camera camera;
+  SurfaceComponents components;
+  photometric::FrameWindow window;
+  std::optional<photometric::ResponseFrame> frame;
+  std::optional<photometric::GainMap> map;
+  photometric::ModelBounds bounds;
+  photometric::SurfaceModel model;
+  photometric::PixelTerms terms;
+
+  // Throws std::runtime_error where align_marker_surface would give up before its first iteration.
+  PhotometricProblem(const PhotometricScene& scene, const GrayImage& frame, const geometry::Pose& start,
+                     const PhotometricOptions& options);
+  PhotometricProblem(const PhotometricProblem&) = delete;
+  PhotometricProblem& operator=(const PhotometricProblem&) = delete;
+  // The pixels' terms at the current model (terms.count of them).
+  void linearise();
 };
 
 // Alignment options for the frames `capture` gives: the set-up's gamma 0.45, the exponent fitted.

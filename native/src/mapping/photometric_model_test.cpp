@@ -17,6 +17,39 @@ namespace {
 using testing::PhotometricProblem;
 using testing::PhotometricScene;
 
+TEST(PhotometricModel, TheModelStartsWithinItsBounds) {
+  MarkerSurface surface;
+  surface.levels = 13, surface.blur_step_px2 = 0.25, surface.smoothing_sigma_px = 1;
+  PhotometricOptions options;
+  options.max_anisotropy_px2 = 0.5;
+  ModelBounds bounds = model_bounds(surface, options, true);
+  EXPECT_EQ(bounds.max_variance, 3.0);  // the widest template level
+  EXPECT_EQ(bounds.max_anisotropy, 0.5);
+  EXPECT_EQ(model_bounds(surface, options, false).max_anisotropy, 0.0);
+  options.max_anisotropy_px2 = -1;
+  EXPECT_EQ(model_bounds(surface, options, true).max_anisotropy, 0.0);
+  // Starts beyond the bounds start at them; the exponent is the frame's start.
+  options.max_anisotropy_px2 = 0.5;
+  options.initial_blur_px = 2.5;  // 6.25 px^2, beyond the template's 3
+  options.initial_anisotropy_px2 = -0.8;
+  const cv::Mat flat(20, 20, CV_32F, cv::Scalar(0.5));
+  FrameWindow w;
+  w.x1 = w.y1 = 20;
+  PhotometricOptions fixed = options;
+  fixed.initial_response_exponent = 1.2;
+  const ResponseFrame frame(testing::to_gray(flat * 255), w, surface, fixed);
+  const geometry::Pose pose{Eigen::Matrix3d::Identity(), Eigen::Vector3d(1, 2, 100)};
+  const SurfaceModel model = starting_model(pose, bounds, frame, options, 4);
+  EXPECT_EQ(model.pose.t, pose.t);
+  EXPECT_EQ(model.variance, 3.0);
+  EXPECT_EQ(model.anisotropy, -0.5);
+  EXPECT_NEAR(model.response, 0.2, 1e-12);
+  EXPECT_EQ(model.gain.size(), 4);
+  EXPECT_EQ(model.offset, 0.0);
+  EXPECT_EQ(model.slope_x, 0.0);
+  EXPECT_EQ(model.falloff, 0.0);
+}
+
 TEST(PhotometricModel, TheInitialBrightnessIsTheFramesGainAndBlackLevel) {
   // The scene's camera records 0.8 of the radiance over a black level of 0.03 (linear); at the
   // true pose and about the true blur the least-squares fit finds them.

@@ -3,9 +3,12 @@
 //
 // Promises: initial_brightness gives every group the one least-squares gain (and the offset) from
 // template to frame at the initial pose; linearise_pixels gives, for every template pixel in view
-// whose sampling support is in the window, the residual and its exact derivatives in the dense
+// whose sampling support is in the window, the residual and its derivatives in the dense
 // parameters (the pose's as the perturbation R <- exp(w) R, t <- t + v, with the frame's
-// interpolated gradient) and the gains' entries (minus their components), and counts them.
+// interpolated gradient) and the gains' entries (minus their components), and counts them. The
+// derivatives are exact but for two terms left out: the lens distortion's part of the
+// projection's Jacobian, and, in the blur's column, how the anisotropy's part changes with the
+// blur. Neither moves where the iteration settles (the residuals have them), only how fast.
 #pragma once
 
 #include <cstddef>

@@ -104,8 +104,8 @@ void perturb(PhotometricProblem& p, int index, double h) {
 
 TEST(PhotometricModel, TheJacobianIsTheResidualsDerivative) {
   // Away from the truth, with every part of the model in play, each column of the Jacobian
-  // against central differences of the residuals. At no anisotropy: elsewhere the blur's column
-  // leaves out, by design, how the anisotropy's part changes with the blur (second order).
+  // against central differences of the residuals. A camera without distortion, at no anisotropy:
+  // the two terms the Jacobian leaves out (photometric_model.hpp) are zero there.
   const PhotometricScene s;
   PhotometricProblem p(s, s.capture(s.moved(0.05, 0.1), 1.0, 0.002, 3, 0.8, 0.1), s.reference,
                        testing::gamma_camera());

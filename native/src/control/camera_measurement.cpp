@@ -3,7 +3,6 @@
 #include <cmath>
 
 #include "core/error.hpp"
-#include "live/joint_covariance.hpp"
 
 namespace semtwin::control {
 
@@ -77,12 +76,6 @@ Measurement CameraMeasurement::from_result(const mapping::FrameResult& r, int fr
   m.joints = r.joints;
   for (int i : measured_) m.joints[i] -= offset_[i];
   m.joints = tree_.wrapped(m.joints);
-  if (r.status != mapping::FrameStatus::lost && r.camera_from_marker.t.norm() > 0) {
-    Eigen::Matrix<double, 6, 6> pose = r.covariance;
-    const Eigen::Vector3d sight = r.camera_from_marker.t.normalized();
-    pose.bottomRightCorner<3, 3>() += options_.depth_bias_sigma_mm * options_.depth_bias_sigma_mm * sight * sight.transpose();
-    if (const auto joints = live::joint_covariance(tree_, r.joints, "marker", measured_, pose)) m.covariance = *joints;
-  }
   return m;
 }
 

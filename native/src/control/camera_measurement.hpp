@@ -28,11 +28,6 @@ struct MeasurementOptions {
   // every later measurement, as `semtwin map --register` does for a batch.
   bool register_at_start = true;
   int register_frames = 16;
-  // The mapping's depth error away from where the camera was registered (1 sigma, mm, along the
-  // line of sight): it does not average out over still frames and it changes with the pose, tens
-  // of um within a millimetre and a few degrees of home (docs/control.md). Added to every
-  // measurement's covariance, so that the controller weighs the camera's depth against its steps.
-  double depth_bias_sigma_mm = 0.05;
 };
 
 struct Measurement {
@@ -43,9 +38,6 @@ struct Measurement {
   int averaged = 1;      // of which in the still average (it restarts when the scene changes)
   double reprojection_px = 0;
   int inliers = 0;
-  // Of joints[measured_joints()], in that order: the pose's covariance from the mapping plus the
-  // depth bias, through the inverse kinematics. Empty when lost or unknown.
-  Eigen::MatrixXd covariance;
 };
 
 class CameraMeasurement {

@@ -24,16 +24,6 @@ std::string joints_text(const KinematicTree& tree, const Configuration& q, const
   return s.str();
 }
 
-// Each joint's 1 sigma from a covariance over `joints`.
-std::string sigma_text(const KinematicTree& tree, const Eigen::MatrixXd& covariance, const std::vector<int>& joints) {
-  std::ostringstream s;
-  for (std::size_t k = 0; k < joints.size(); ++k) {
-    const double v = covariance(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k));
-    s << (k ? " " : "") << tree.joint_names()[joints[k]] << "=" << format_value(std::sqrt(std::max(v, 0.0)));
-  }
-  return s.str();
-}
-
 }  // namespace
 
 const char* to_string(ControlStatus status) {
@@ -63,7 +53,7 @@ Controller::Controller(const Setup& setup, Actuators& actuators, FrameGrabber& c
     throw InvalidInput("Controller: tolerances, drifts, moves, frame counts must be positive; delays, clearance and "
                        "tracking-loss times not negative");
   estimate_ = last_setpoint_ = tree_.validated(start);
-  last_direction_.assign(static_cast<std::size_t>(tree_.dof()), 0);
+  fused_ = 1;  // the registration's measurement
   axis_of_.assign(static_cast<std::size_t>(tree_.dof()), -1);
   for (std::size_t k = 0; k < actuators_.axes().size(); ++k) axis_of_[actuators_.axes()[k].joint_index] = static_cast<int>(k);
   const std::vector<int>& seen = eyes_.measured_joints();
@@ -71,10 +61,6 @@ Controller::Controller(const Setup& setup, Actuators& actuators, FrameGrabber& c
     const bool measured = std::find(seen.begin(), seen.end(), a.joint_index) != seen.end();
     (measured ? closed_ : open_).push_back(a.joint_index);
   }
-  // Known at the start (homed) to within a step.
-  covariance_ = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(closed_.size()), static_cast<Eigen::Index>(closed_.size()));
-  for (std::size_t k = 0; k < closed_.size(); ++k)
-    covariance_(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k)) = std::pow(tree_.joint(closed_[k]).step, 2);
   state_.goal = state_.estimate = estimate_;
   state_.error = Eigen::VectorXd::Zero(tree_.dof());
   log_.write(actuators_.now_s(), "start", "",
@@ -221,8 +207,8 @@ ControlResult Controller::go_to(const Configuration& setpoint_in) {
         if (const std::optional<Ending> e = recover(r, interrupted)) return end(*e);
         continue;
       }
-      if (segment) {  // on the way: where the counted steps put the stage; the camera corrects at the end
-        carry(steps);
+      if (segment) {
+        count_segment(steps);
         continue;
       }
       if (const std::optional<Ending> e = settle(r, steps)) return end(*e);
@@ -417,13 +403,20 @@ std::optional<Controller::Ending> Controller::recover(ControlResult& r, const st
                                                joints_text(tree_, m.joints, eyes_.measured_joints()));
   if (m.status == mapping::FrameStatus::lost)
     return Ending{ControlStatus::stopped, interrupted + "; still lost at rest: " + m.message};
-  restart_from(m);
+  for (int i : closed_) estimate_[i] = m.joints[i];
+  for (int i : open_) estimate_[i] = actuators_.counted_value(tree_.joint_names()[i]);
+  fused_ = 1;
   return std::nullopt;
+}
+
+void Controller::count_segment(const Steps& steps) {
+  for (int i = 0; i < tree_.dof(); ++i) estimate_[i] += static_cast<double>(steps[i]) * tree_.joint(i).step;
+  estimate_ = tree_.wrapped(estimate_);
+  fused_ = 0;  // counted over a long way: the next measurement replaces it
 }
 
 std::optional<Controller::Ending> Controller::settle(ControlResult& r, const Steps& steps) {
   set_phase("settling");
-  carry(steps);
   const Measurement m = ring_down_and_measure(r);
   if (emergency_) return Ending{ControlStatus::stopped, "emergency stop"};
   log_.write(actuators_.now_s(), "measure", "", std::string(mapping::to_string(m.status)) + " (" +
@@ -431,80 +424,29 @@ std::optional<Controller::Ending> Controller::settle(ControlResult& r, const Ste
                                                (m.message.empty() ? "" : " (" + m.message + ")") + " " +
                                                joints_text(tree_, m.joints, eyes_.measured_joints()));
   if (m.status == mapping::FrameStatus::lost) return Ending{ControlStatus::stopped, "tracking lost at rest: " + m.message};
-  fuse(m);
+  fuse(m, steps);
   return std::nullopt;
 }
 
-void Controller::carry(const Steps& steps) {
-  for (std::size_t k = 0; k < closed_.size(); ++k) {
-    const int i = closed_[k];
-    if (steps[i] == 0) continue;
-    const Actuator& a = actuators_.axes()[static_cast<std::size_t>(axis_of_[i])].actuator;
-    const double step = tree_.joint(i).step, travel = static_cast<double>(std::llabs(steps[i])) * step;
-    const int direction = steps[i] > 0 ? 1 : -1;
-    double variance = std::pow(a.travel_error * travel, 2);
-    if (last_direction_[i] == -direction) variance += std::pow(a.reversal_error_steps * step, 2);
-    last_direction_[i] = direction;
-    covariance_(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k)) += variance;
+void Controller::fuse(const Measurement& m, const Steps& steps) {
+  // A small correction moves the stage by about what was commanded: the measurement before it,
+  // carried by the steps, and the new one are averaged (the still-frame measurements scatter
+  // more than a small correction's error). After a larger move the new measurement alone.
+  bool small = true;
+  for (int i : closed_) {
+    const double travel = std::abs(static_cast<double>(steps[i]) * tree_.joint(i).step);
+    small = small && travel <= (tree_.joint(i).type == JointType::Revolute ? options_.fuse_below_deg : options_.fuse_below_mm);
   }
-  for (int i = 0; i < tree_.dof(); ++i) estimate_[i] += static_cast<double>(steps[i]) * tree_.joint(i).step;
+  fused_ = small ? std::min(fused_ + 1, options_.max_fused) : 1;
+  for (int i : closed_) {
+    const double predicted = estimate_[i] + static_cast<double>(steps[i]) * tree_.joint(i).step;
+    double d = m.joints[i] - predicted;
+    if (tree_.joint(i).wraps) d = std::remainder(d, 360.0);
+    estimate_[i] = predicted + d / fused_;
+  }
   estimate_ = tree_.wrapped(estimate_);
-}
-
-namespace {
-
-// The rows and columns of a measurement's covariance (over `measured`) for the joints `closed`.
-std::optional<Eigen::MatrixXd> covariance_of(const Measurement& m, const std::vector<int>& measured,
-                                             const std::vector<int>& closed) {
-  if (m.covariance.rows() != static_cast<Eigen::Index>(measured.size())) return std::nullopt;
-  std::vector<Eigen::Index> at;
-  for (int i : closed) at.push_back(std::find(measured.begin(), measured.end(), i) - measured.begin());
-  const Eigen::Index n = static_cast<Eigen::Index>(closed.size());
-  Eigen::MatrixXd R(n, n);
-  for (Eigen::Index a = 0; a < n; ++a)
-    for (Eigen::Index b = 0; b < n; ++b) R(a, b) = m.covariance(at[static_cast<std::size_t>(a)], at[static_cast<std::size_t>(b)]);
-  return R;
-}
-
-}  // namespace
-
-void Controller::fuse(const Measurement& m) {
-  const auto R = covariance_of(m, eyes_.measured_joints(), closed_);
-  if (!R) {  // the camera did not say how sure it is: it is taken as it is
-    restart_from(m);
-    return;
-  }
-  const Eigen::Index n = static_cast<Eigen::Index>(closed_.size());
-  Eigen::VectorXd innovation(n);
-  for (Eigen::Index k = 0; k < n; ++k) {
-    const int i = closed_[static_cast<std::size_t>(k)];
-    innovation[k] = m.joints[i] - estimate_[i];
-    if (tree_.joint(i).wraps) innovation[k] = std::remainder(innovation[k], 360.0);
-  }
-  const Eigen::MatrixXd gain = (covariance_ + *R).ldlt().solve(covariance_).transpose();  // P (P + R)^-1
-  const Eigen::VectorXd correction = gain * innovation;
-  for (Eigen::Index k = 0; k < n; ++k) estimate_[closed_[static_cast<std::size_t>(k)]] += correction[k];
-  const Eigen::MatrixXd I_K = Eigen::MatrixXd::Identity(n, n) - gain;
-  covariance_ = I_K * covariance_ * I_K.transpose() + gain * *R * gain.transpose();
-  estimate_ = tree_.wrapped(estimate_);
+  if (fused_ > 1) log_.write(actuators_.now_s(), "estimate", "", std::to_string(fused_) + " measurements: " + joints_text(tree_, estimate_, closed_));
   for (int i : open_) estimate_[i] = actuators_.counted_value(tree_.joint_names()[i]);
-  log_.write(actuators_.now_s(), "estimate", "", "camera and steps weighed: " + joints_text(tree_, estimate_, closed_) +
-                                                 " (1 sigma " + sigma_text(tree_, covariance_, closed_) + ")");
-}
-
-void Controller::restart_from(const Measurement& m) {
-  for (int i : closed_) estimate_[i] = m.joints[i];
-  for (int i : open_) estimate_[i] = actuators_.counted_value(tree_.joint_names()[i]);
-  if (const auto R = covariance_of(m, eyes_.measured_joints(), closed_)) {
-    covariance_ = *R;
-    return;
-  }
-  // The mapping could not say how sure it is: ten tolerances, so that the next measurement counts.
-  covariance_.setZero();
-  for (std::size_t k = 0; k < closed_.size(); ++k) {
-    const double tolerance = tree_.joint(closed_[k]).type == JointType::Revolute ? options_.tolerance_deg : options_.tolerance_mm;
-    covariance_(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k)) = std::pow(10 * tolerance, 2);
-  }
 }
 
 long long dead_reckon(Actuators& actuators, const Configuration& goal) {

@@ -42,6 +42,11 @@ struct ControlOptions {
   // After such a stop the loop goes on if still frames at rest are tracked again, this many times
   // per set-point; else (or still lost at rest) the set-point ends stopped.
   int max_interruptions = 2;
+  // A correction no larger than this carries the estimate forward by its steps and averages it
+  // with the new measurement, up to max_fused measurements (the rest replace it).
+  double fuse_below_mm = 0.05;
+  double fuse_below_deg = 0.1;
+  int max_fused = 8;
   double clearance_mm = 0.05;       // the plan keeps this far from contact
   // The longest segment of a move (each within the reach of a reference rendered at its end, so
   // that every frame on the way is tracked); only the last segment is settled and measured.
@@ -146,17 +151,11 @@ class Controller {
   std::optional<Ending> axis_fault();
   // After an interruption: stopped, then still frames at rest must be tracked again.
   std::optional<Ending> recover(ControlResult& r, const std::string& interrupted);
+  // On the way: where the counted steps put the stage; the camera corrects at the end.
+  void count_segment(const Steps& steps);
   // At rest: ring down, map still frames, fuse them into the estimate.
   std::optional<Ending> settle(ControlResult& r, const Steps& steps);
-  // The estimate carried by counted steps: its covariance grows by the drives' travel and
-  // reversal errors (Actuator::travel_error, reversal_error_steps).
-  void carry(const Steps& steps);
-  // A measurement at rest weighed against the estimate by their covariances (a Kalman update
-  // over the closed-loop joints): the camera's depth against the counted steps, the steps'
-  // backlash against the camera's rotations.
-  void fuse(const Measurement& m);
-  // The estimate replaced by a measurement (after an interruption: the steps done are unknown).
-  void restart_from(const Measurement& m);
+  void fuse(const Measurement& m, const Steps& steps);
 
   Setup setup_;
   KinematicTree tree_;
@@ -168,8 +167,7 @@ class Controller {
   std::vector<int> closed_, open_;  // configuration indices
   std::vector<int> axis_of_;        // configuration index -> actuators().axes() index, -1 if not actuated
   Configuration estimate_, last_setpoint_;
-  Eigen::MatrixXd covariance_;      // of estimate_[closed_]
-  std::vector<int> last_direction_;  // per configuration index: the last move's sign (0: none yet)
+  int fused_ = 1;  // measurements averaged in the estimate
   std::atomic<bool> emergency_{false};
   mutable std::mutex state_mutex_;
   LoopState state_;

@@ -320,7 +320,7 @@ void LiveEngine::filter_joints(const mapping::FrameResult& f, double time_s, Liv
   r.raw_sigma = R.diagonal().cwiseSqrt();
   Configuration shown = f.joints;
   if (options_.filter) {
-    if (start_at_registration_ > 0) filter_.start_at_rest(time_s, z, R / start_at_registration_);
+    if (start_at_registration_ > 0) filter_.start_at(time_s, z, R / start_at_registration_);
     else filter_.update(time_s, z, R);
     start_at_registration_ = 0;
     const Eigen::VectorXd x = filter_.position();

@@ -40,14 +40,11 @@ void MotionFilter::start(double time_s, const Eigen::VectorXd& z, const Eigen::M
   combine();
 }
 
-void MotionFilter::start_at_rest(double time_s, const Eigen::VectorXd& x, const Eigen::MatrixXd& P) {
+void MotionFilter::start_at(double time_s, const Eigen::VectorXd& x, const Eigen::MatrixXd& P) {
   if (x.size() != n_ || P.rows() != n_ || P.cols() != n_ || !x.allFinite() || !P.allFinite() || !std::isfinite(time_s))
     throw InvalidInput("MotionFilter: a start of " + std::to_string(x.size()) + " finite joints for a filter of " +
                        std::to_string(n_));
-  start(time_s, x, P);
-  for (Model& m : models_) m.P.bottomRightCorner(n_, n_).setZero();
-  if (models_.size() > 1) mu_ << 0.05, 0.95;
-  combine();
+  start(time_s, x, P);  // the velocity as unknown as at any start: the first turn may come at once
 }
 
 void MotionFilter::combine() {

@@ -49,10 +49,10 @@ class MotionFilter {
   void update(double time_s, const Eigen::VectorXd& z, const Eigen::MatrixXd& R);
   // Forget everything (the next update starts afresh).
   void reset() { started_ = false; }
-  // Start at a state known better than one frame tells (a camera registration: N frames at a
-  // known configuration, so P is about R / N), the stage standing still: the first frames after
-  // it then weigh as one of N, not as one of two.
-  void start_at_rest(double time_s, const Eigen::VectorXd& x, const Eigen::MatrixXd& P);
+  // Start at a position known better than one frame tells (a camera registration: N frames at
+  // a known configuration, so P is about R / N): the first frames after it then weigh as one of
+  // N, not as one of two.
+  void start_at(double time_s, const Eigen::VectorXd& x, const Eigen::MatrixXd& P);
 
   bool started() const { return started_; }
   Eigen::VectorXd position() const { return x_.head(n_); }

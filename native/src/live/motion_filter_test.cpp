@@ -34,6 +34,23 @@ TEST(MotionFilter, AtRestAveragesTheFramesAsTheirNoiseAllows) {
   EXPECT_LT(f.sigma()[0], rms * 1.5);
 }
 
+TEST(MotionFilter, AStartAtAKnownPositionWeighsTheNextFrameByWhatWasKnown) {
+  // A registration: 20 frames at a known position, so the start is 20 times surer than a frame.
+  const Eigen::MatrixXd R = Eigen::MatrixXd::Constant(1, 1, 0.01);
+  MotionFilter known(one_joint(4.0)), fresh(one_joint(4.0));
+  known.start_at(0.0, Eigen::VectorXd::Constant(1, 5.0), R / 20);
+  fresh.update(0.0, Eigen::VectorXd::Constant(1, 5.0), R);
+  known.update(0.02, Eigen::VectorXd::Constant(1, 5.21), R);
+  fresh.update(0.02, Eigen::VectorXd::Constant(1, 5.21), R);
+  // One frame 0.21 off: half of it after a frame's start; after the known one a 21st of it, and a
+  // little more for the velocity, which the start leaves as unknown as ever (a turn may follow).
+  EXPECT_NEAR(fresh.position()[0] - 5.0, 0.105, 0.02);
+  EXPECT_GT(known.position()[0] - 5.0, 0.21 / 21);
+  EXPECT_LT(known.position()[0] - 5.0, 0.2 * (fresh.position()[0] - 5.0));
+  EXPECT_LT(known.sigma()[0], fresh.sigma()[0] / 2);
+  EXPECT_THROW(known.start_at(0.0, Eigen::VectorXd::Constant(2, 5.0), R), InvalidInput);
+}
+
 TEST(MotionFilter, FollowsAKnobTurnWithLittleLag) {
   // 0.5 mm/s for 2 s between stops, frames at 50 Hz with 0.1 mm noise.
   MotionFilter f(one_joint(4.0));

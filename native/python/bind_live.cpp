@@ -140,7 +140,8 @@ void bind_live(py::module_& m) {
            py::arg("response_exponent") = mapping::PhotometricOptions{}.response_exponent,
            py::arg("rest_density_fraction") = live::LiveOptions{}.rest_density_fraction,
            "start: the configuration the frames begin near (home for joints not named); replay_rate_hz: recordings "
-           "replayed at this rate (0: as fast as taken); lossless: batch, no frame dropped, references in line.")
+           "replayed at this rate (0: as fast as taken); lossless: batch, no frame dropped, references in line; "
+           "covariance_scale, rest_density_fraction: the motion filter's weight on each frame and its rest model's walk.")
       .def(
           "start",
           [](PyLiveEngine& p, const std::optional<std::string>& source) {

@@ -40,10 +40,16 @@ void MotionFilter::start(double time_s, const Eigen::VectorXd& z, const Eigen::M
   combine();
 }
 
-void MotionFilter::start_at(double time_s, const Eigen::VectorXd& x, const Eigen::MatrixXd& P) {
-  if (x.size() != n_ || P.rows() != n_ || P.cols() != n_ || !x.allFinite() || !P.allFinite() || !std::isfinite(time_s))
-    throw InvalidInput("MotionFilter: a start of " + std::to_string(x.size()) + " finite joints for a filter of " +
+void MotionFilter::check(double time_s, const Eigen::VectorXd& z, const Eigen::MatrixXd& R) const {
+  if (z.size() != n_ || R.rows() != n_ || R.cols() != n_)
+    throw InvalidInput("MotionFilter: a measurement of " + std::to_string(z.size()) + " joints for a filter of " +
                        std::to_string(n_));
+  if (!z.allFinite() || !R.allFinite() || !std::isfinite(time_s))
+    throw InvalidInput("MotionFilter: the measurement, its covariance and its time must be finite");
+}
+
+void MotionFilter::start_at(double time_s, const Eigen::VectorXd& x, const Eigen::MatrixXd& P) {
+  check(time_s, x, P);
   start(time_s, x, P);  // the velocity as unknown as at any start: the first turn may come at once
 }
 
@@ -63,11 +69,7 @@ Eigen::VectorXd MotionFilter::predict(double time_s) const {
 }
 
 void MotionFilter::update(double time_s, const Eigen::VectorXd& z, const Eigen::MatrixXd& R) {
-  if (z.size() != n_ || R.rows() != n_ || R.cols() != n_)
-    throw InvalidInput("MotionFilter: a measurement of " + std::to_string(z.size()) + " joints for a filter of " +
-                       std::to_string(n_));
-  if (!z.allFinite() || !R.allFinite() || !std::isfinite(time_s))
-    throw InvalidInput("MotionFilter: the measurement, its covariance and its time must be finite");
+  check(time_s, z, R);
   if (!started_ || time_s < t_) {
     start(time_s, z, R);
     return;

@@ -75,6 +75,7 @@ class MotionFilter {
     Eigen::MatrixXd P;
   };
   void start(double time_s, const Eigen::VectorXd& z, const Eigen::MatrixXd& R);
+  void check(double time_s, const Eigen::VectorXd& z, const Eigen::MatrixXd& R) const;  // throws InvalidInput
   void combine();
   MotionFilterOptions options_;
   int n_;

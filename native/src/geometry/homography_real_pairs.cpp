@@ -3,6 +3,9 @@
 // (tests/data/oxford, true homographies H1toNp), matched twice: by our SURF with the ratio test
 // (semtwin::match_descriptors, ratio 0.8, mutual) and by OpenCV SIFT (4000 features, ratio 0.8).
 // Every method gets the same matches and the same 3 px threshold in the same run.
+// Held out from what the estimator was tuned on: --pairs all adds the 50 pairs imgI -> imgJ,
+// 2 <= I < J (true H = H1toJ H1toI^-1), and --detectors names others: OpenCV's AKAZE and ORB
+// (4000 features), binary descriptors matched by Hamming distance with the same ratio test.
 //
 // Error: the symmetric transfer error of an estimate H against the true Ht, over a 10 px grid:
 // mean |H x - Ht x| over the image-1 points whose true image lies inside image N, and mean
@@ -12,17 +15,23 @@
 // a failure counts with its error (infinite without an H), so the worst case shows it.
 // Time: this thread's CPU time per call, the minimum over 3 calls; OpenCV single-threaded.
 //
-// Usage: homography_real_pairs [--quiet] [--cache DIR]
+// Usage: homography_real_pairs [--quiet] [--cache DIR] [--pairs first|all] [--detectors surf,sift,akaze,orb]
+//                              [--shuffles K]
+//   --shuffles K: each pair's matches in K orders (the first as detected), each a row of its own:
+//   on pairs with few good matches the outcome is a draw, and one order shows only one draw.
 //   --cache DIR: keep the matches in DIR (computed on the first run, read on later ones), so that
 //   a change to the estimator is measured without detecting again.
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <fstream>
 #include <functional>
 #include <map>
+#include <random>
+#include <memory>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
@@ -111,18 +120,20 @@ class OurSurf : public Detector {
   std::vector<semtwin::SurfFeatures> features_;
 };
 
-class OpenCvSift : public Detector {
+// An OpenCV detector and descriptor, matched by brute force with the ratio test.
+class OpenCvFeatures : public Detector {
  public:
-  const char* name() const override { return "SIFT"; }
+  OpenCvFeatures(const char* name, cv::Ptr<cv::Feature2D> f, int norm) : name_(name), f_(std::move(f)), norm_(norm) {}
+  const char* name() const override { return name_; }
   void describe(const std::string& path) override {
     std::vector<cv::KeyPoint> k;
     cv::Mat d;
-    sift_->detectAndCompute(cv::imread(path, cv::IMREAD_GRAYSCALE), cv::noArray(), k, d);
+    f_->detectAndCompute(cv::imread(path, cv::IMREAD_GRAYSCALE), cv::noArray(), k, d);
     keys_.push_back(k), descriptors_.push_back(d);
   }
   Matches match(int a, int b) const override {
     std::vector<std::vector<cv::DMatch>> knn;
-    cv::BFMatcher(cv::NORM_L2).knnMatch(descriptors_[a], descriptors_[b], knn, 2);
+    cv::BFMatcher(norm_).knnMatch(descriptors_[a], descriptors_[b], knn, 2);
     std::vector<std::pair<cv::Point2f, cv::Point2f>> kept;
     for (const auto& m : knn)
       if (m.size() == 2 && m[0].distance < 0.8 * m[1].distance)
@@ -137,7 +148,9 @@ class OpenCvSift : public Detector {
   void clear() override { keys_.clear(), descriptors_.clear(); }
 
  private:
-  cv::Ptr<cv::SIFT> sift_ = cv::SIFT::create(4000);
+  const char* name_;
+  cv::Ptr<cv::Feature2D> f_;
+  int norm_;
   std::vector<std::vector<cv::KeyPoint>> keys_;
   std::vector<cv::Mat> descriptors_;
 };
@@ -251,29 +264,118 @@ void summarise(const char* detector, const std::vector<Method>& ms, const std::v
               ms[most_accurate].name.c_str(), median(ratio));
 }
 
+
+// The matches in the k-th order: as detected for k = 0, else a permutation drawn from seed k
+// (every method sees the same orders; a robust estimator's draws depend on it).
+Matches shuffled(const Matches& m, int k) {
+  if (k == 0) return m;
+  std::vector<Eigen::Index> order(m.src.cols());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = Eigen::Index(i);
+  std::mt19937_64 rng{std::uint64_t(k)};
+  std::shuffle(order.begin(), order.end(), rng);
+  Matches out{Eigen::Matrix2Xd(2, order.size()), Eigen::Matrix2Xd(2, order.size())};
+  for (std::size_t i = 0; i < order.size(); ++i) out.src.col(i) = m.src.col(order[i]), out.dst.col(i) = m.dst.col(order[i]);
+  return out;
+}
+
+// Every method on one pair's matches: its error against the true Ht and its time per call.
+Row measure(const std::vector<Method>& ms, const Matches& m, const Eigen::Matrix3d& Ht, cv::Size si, cv::Size sj,
+            const std::string& name) {
+  Row row;
+  row.pair = name;
+  row.matches = int(m.src.cols());
+  for (const Method& method : ms) {
+    Eigen::Matrix3d H = Eigen::Matrix3d::Constant(NAN);
+    double us = NAN;
+    if (m.src.cols() >= 4) {
+      double best = INFINITY;
+      for (int rep = 0; rep < 3; ++rep) {
+        const double t0 = cpu_us();
+        H = method.estimate(m);
+        best = std::min(best, cpu_us() - t0);
+      }
+      us = best;
+    }
+    row.error.push_back(symmetric_error(H, Ht, si, sj));
+    row.us.push_back(us);
+  }
+  return row;
+}
+
+void print_row(const Row& row) {
+  std::printf("%-12s %7d", row.pair.c_str(), row.matches);
+  for (std::size_t k = 0; k < row.error.size(); ++k) {
+    if (std::isfinite(row.error[k]) && row.error[k] < 1e4) std::printf(" %7.3f %6.0f", row.error[k], row.us[k]);
+    else std::printf(" %7s %6.0f", "fail", row.us[k]);
+  }
+  std::printf("\n");
+}
+
+std::vector<std::string> split(const std::string& list) {
+  std::vector<std::string> out;
+  std::size_t a = 0;
+  while (a <= list.size()) {
+    const std::size_t b = std::min(list.find(',', a), list.size());
+    if (b > a) out.push_back(list.substr(a, b - a));
+    a = b + 1;
+  }
+  return out;
+}
+
+std::unique_ptr<Detector> make_detector(const std::string& name) {
+  if (name == "surf") return std::make_unique<OurSurf>();
+  if (name == "sift") return std::make_unique<OpenCvFeatures>("SIFT", cv::SIFT::create(4000), cv::NORM_L2);
+  if (name == "akaze") return std::make_unique<OpenCvFeatures>("AKAZE", cv::AKAZE::create(), cv::NORM_HAMMING);
+  if (name == "orb") return std::make_unique<OpenCvFeatures>("ORB", cv::ORB::create(4000), cv::NORM_HAMMING);
+  return nullptr;
+}
+
+// The pairs (I, J) of a sequence: 1 -> 2..6, or with `all` every I < J.
+std::vector<std::pair<int, int>> pairs_of(bool all) {
+  std::vector<std::pair<int, int>> p;
+  for (int i = 1; i <= (all ? 5 : 1); ++i)
+    for (int j = i + 1; j <= 6; ++j) p.push_back({i, j});
+  return p;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool quiet = false;
-  std::string cache;
+  bool quiet = false, all_pairs = false;
+  int shuffles = 1;
+  std::string cache, detectors = "surf,sift";
+  auto usage = [&] {
+    std::fprintf(stderr, "usage: %s [--quiet] [--cache DIR] [--pairs first|all] [--detectors surf,sift,akaze,orb] [--shuffles K]\n",
+                 argv[0]);
+    return 2;
+  };
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--quiet") quiet = true;
     else if (a == "--cache" && i + 1 < argc) cache = argv[++i];
-    else {
-      std::fprintf(stderr, "usage: %s [--quiet] [--cache DIR]\n", argv[0]);
-      return 2;
+    else if (a == "--pairs" && i + 1 < argc) {
+      const std::string v = argv[++i];
+      if (v != "first" && v != "all") return usage();
+      all_pairs = v == "all";
+    } else if (a == "--detectors" && i + 1 < argc) detectors = argv[++i];
+    else if (a == "--shuffles" && i + 1 < argc) {
+      shuffles = std::atoi(argv[++i]);
+      if (shuffles < 1) return usage();
     }
+    else return usage();
+  }
+  std::vector<std::unique_ptr<Detector>> dets;
+  for (const std::string& name : split(detectors)) {
+    dets.push_back(make_detector(name));
+    if (!dets.back()) return usage();
   }
   if (!cache.empty()) mkdir(cache.c_str(), 0755);
   cv::setNumThreads(1);
   const std::vector<Method> ms = methods();
-  OurSurf surf;
-  OpenCvSift sift;
-  std::printf("== Oxford pairs 1->N, real matches, threshold %.0f px: symmetric transfer error against the true H "
+  std::printf("== Oxford pairs %s, real matches, threshold %.0f px: symmetric transfer error against the true H "
               "(px) and CPU time per call (us)\n",
-              kThresholdPx);
-  for (Detector* det : std::vector<Detector*>{&surf, &sift}) {
+              all_pairs ? "I->J, I < J" : "1->N", kThresholdPx);
+  for (const auto& det : dets) {
     std::vector<Row> rows;
     if (!quiet) {
       std::printf("\n-- %s matches\n%-12s %7s", det->name(), "pair", "matches");
@@ -282,51 +384,32 @@ int main(int argc, char** argv) {
     }
     for (const char* seq : {"graf", "boat", "bikes", "leuven", "ubc"}) {
       const std::string dir = kData + seq;
-      const cv::Mat im1 = cv::imread(dir + "/img1.png", cv::IMREAD_GRAYSCALE);
-      if (im1.empty()) throw std::runtime_error("missing " + dir + "/img1.png");
       det->clear();
       bool described = false;
-      for (int j = 2; j <= 6; ++j) {
-        const std::string image_j = dir + "/img" + std::to_string(j) + ".png";
-        const cv::Mat imj = cv::imread(image_j, cv::IMREAD_GRAYSCALE);
-        const Eigen::Matrix3d Ht = read_matrix3(dir + "/H1to" + std::to_string(j) + "p");
+      for (const auto [i, j] : pairs_of(all_pairs)) {
+        const std::string ij = std::to_string(i) + "to" + std::to_string(j);
+        const cv::Mat imi = cv::imread(dir + "/img" + std::to_string(i) + ".png", cv::IMREAD_GRAYSCALE);
+        const cv::Mat imj = cv::imread(dir + "/img" + std::to_string(j) + ".png", cv::IMREAD_GRAYSCALE);
+        if (imi.empty() || imj.empty()) throw std::runtime_error("missing an image of " + dir);
+        // I -> J through image 1: x_J = H1toJ H1toI^-1 x_I.
+        Eigen::Matrix3d Ht = read_matrix3(dir + "/H1to" + std::to_string(j) + "p");
+        if (i > 1) Ht = Ht * read_matrix3(dir + "/H1to" + std::to_string(i) + "p").inverse();
         Matches m;
-        const std::string cached = cache.empty() ? "" : cache + "/" + det->name() + "_" + seq + "_1to" + std::to_string(j);
+        const std::string cached = cache.empty() ? "" : cache + "/" + det->name() + "_" + seq + "_" + ij;
         if (cached.empty() || !read_cached(cached, &m)) {
           if (!described) {
             for (int k = 1; k <= 6; ++k) det->describe(dir + "/img" + std::to_string(k) + ".png");
             described = true;
           }
-          m = det->match(0, j - 1);
+          m = det->match(i - 1, j - 1);
           if (!cached.empty()) write_cached(cached, m);
         }
-        Row row;
-        row.pair = std::string(seq) + " 1->" + std::to_string(j);
-        row.matches = int(m.src.cols());
-        for (const Method& method : ms) {
-          Eigen::Matrix3d H = Eigen::Matrix3d::Constant(NAN);
-          double us = NAN;
-          if (m.src.cols() >= 4) {
-            double best = INFINITY;
-            for (int rep = 0; rep < 3; ++rep) {
-              const double t0 = cpu_us();
-              H = method.estimate(m);
-              best = std::min(best, cpu_us() - t0);
-            }
-            us = best;
-          }
-          row.error.push_back(symmetric_error(H, Ht, im1.size(), imj.size()));
-          row.us.push_back(us);
+        for (int k = 0; k < shuffles; ++k) {
+          std::string name = std::string(seq) + " " + std::to_string(i) + "->" + std::to_string(j);
+          if (shuffles > 1) name += " #" + std::to_string(k);
+          rows.push_back(measure(ms, shuffled(m, k), Ht, imi.size(), imj.size(), name));
+          if (!quiet) print_row(rows.back());
         }
-        if (!quiet) {
-          std::printf("%-12s %7d", row.pair.c_str(), row.matches);
-          for (std::size_t k = 0; k < ms.size(); ++k) {
-            if (std::isfinite(row.error[k]) && row.error[k] < 1e4) std::printf(" %7.3f %6.0f", row.error[k], row.us[k]);
-            else std::printf(" %7s %6.0f", "fail", row.us[k]);
-          }
-          std::printf("\n");
-        }
-        rows.push_back(row);
       }
     }
     summarise(det->name(), ms, rows);

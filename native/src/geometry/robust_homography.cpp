@@ -363,11 +363,18 @@ class SampleSearch {
       : s_(s), d_(d), thr2_(thr2), o_(o), n_(int(s.cols())), rng_(o.seed), cols_(s, d, shuffled(n_, &rng_)),
         needed_(o.max_iterations), log_fail_(std::log(1 - o.confidence)) {}
 
-  // The best model found (cost infinite if none) and the number of samples drawn.
+  // The best model found (cost infinite if none) and the number of models scored. Only samples
+  // that pass the checks and give a homography count: on pairs with few good matches most random
+  // samples fail the oriented check, and counting those spent the budget on nothing (Oxford graf
+  // 2->5, SIFT: the true homography found in 13 of 40 orders of the matches, 27 when counting
+  // models). Draws stop at kDrawsPerModel times the budget, for inputs where nearly no sample passes.
   Hypothesis run(int* iterations) {
-    int it = 0;
-    for (; it < needed_ && it < o_.max_iterations; ++it) try_sample();
-    *iterations = it;
+    int models = 0;
+    for (long draws = 0; models < needed_ && models < o_.max_iterations &&
+                         draws < kDrawsPerModel * long(o_.max_iterations);
+         ++draws)
+      models += try_sample();
+    *iterations = models;
     return best_;
   }
   const Columns& columns() const { return cols_; }  // the matches in the search's random order
@@ -391,12 +398,13 @@ class SampleSearch {
     }
   }
 
-  void try_sample() {
+  // Draws a sample and scores its model; false if the sample gave none.
+  bool try_sample() {
     int idx[4];
     draw(idx);
-    if (!sample_ok(s_, d_, idx)) return;
+    if (!sample_ok(s_, d_, idx)) return false;
     Eigen::Matrix3d H;
-    if (!minimal_homography(s_, d_, idx, &H)) return;
+    if (!minimal_homography(s_, d_, idx, &H)) return false;
     // Samples compete with the best *sample* so far, not with the locally optimised best: a sample
     // model rarely scores as well as an optimised one, so that rule would leave LO to the first
     // good samples only, and the search to whichever basin they fell in.
@@ -404,20 +412,26 @@ class SampleSearch {
     // are noisy, and on graf 1->3 the samples near the true homography often score a few per
     // cent worse than the best sample of the bent basin, which then went unchallenged.
     const double lo_bound = best_sample_cost_ * (1 + o_.lo_margin);
-    const Score sc = msac_score(H, cols_, thr2_, lo_bound, sprt_);
+    // The sample's own four matches fit its model exactly by construction: they are no evidence
+    // for it, and are scored as outliers (cost 1 each instead of 0). Otherwise, where few matches
+    // are good, four wrong matches that fit each other beat the true model's dozen loose ones
+    // (Oxford graf 1->5, SURF: 118.1 against 120.6).
+    Score sc = msac_score(H, cols_, thr2_, lo_bound - kSampleSize, sprt_);
     if (sc.rejected) {
       delta_sum_ += double(sc.inliers) / sc.seen;
       delta_models_ += 1;
       update_sprt();
-      return;
+      return true;
     }
-    if (!(sc.cost < lo_bound)) return;
+    sc.cost += kSampleSize;
+    if (!(sc.cost < lo_bound)) return true;
     if (sc.cost < best_sample_cost_) best_sample_cost_ = sc.cost, best_sample_inliers_ = sc.inliers;
     const bool same_basin = agrees_with_best(H);  // with the best before this sample
     if (sc.cost < best_.cost) best_ = {H, sc.cost, sc.inliers, sc.tight};
     if (o_.local_optimisation && sc.inliers >= 8 && !same_basin) local_optimise({H, sc.cost, sc.inliers, sc.tight});
     update_needed();
     update_sprt();
+    return true;
   }
 
   // A sample model that maps each corner of the source points' bounding box to within t of where
@@ -491,6 +505,8 @@ class SampleSearch {
   }
 
   static constexpr double kSprtA = 1000;
+  static constexpr int kSampleSize = 4;
+  static constexpr long kDrawsPerModel = 10;
   const Eigen::Matrix2Xd& s_;
   const Eigen::Matrix2Xd& d_;
   const double thr2_;
@@ -628,9 +644,17 @@ RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matri
   const Hypothesis best = search.run(&iterations);
   none.iterations = iterations;
   if (best.inliers < 4) return none;
-  Eigen::Matrix3d H = refit_on_inliers(best.H, s, d, search.columns(), thr2);
-  if (o.final_refinement) H = refine_at_noise_scale(H, s, d, Ts(0, 0), Td(0, 0), o.threshold_px, o.src_measured);
-  return pixel_result(H, s, d, Ts, Td, thr2, iterations);
+  // The refits may lose a model with few inliers (a fit on 8 matches of which 4 fit it pulled
+  // off them): then the step before them is the answer, never "not found" for a found model.
+  const Eigen::Matrix3d refit = refit_on_inliers(best.H, s, d, search.columns(), thr2);
+  if (o.final_refinement) {
+    const RobustHomography r =
+        pixel_result(refine_at_noise_scale(refit, s, d, Ts(0, 0), Td(0, 0), o.threshold_px, o.src_measured), s, d, Ts,
+                     Td, thr2, iterations);
+    if (r.found) return r;
+  }
+  const RobustHomography r = pixel_result(refit, s, d, Ts, Td, thr2, iterations);
+  return r.found ? r : pixel_result(best.H, s, d, Ts, Td, thr2, iterations);
 }
 
 }  // namespace semtwin::geometry

@@ -4,7 +4,8 @@
 //    which no homography with the points in front of both views can do (Chum et al., oriented
 //    constraint);
 //  - each model is scored by the MSAC cost averaged over all thresholds up to t (per match
-//    1 - (1 - e/t)^2 for a forward transfer error e < t in dst pixels, 1 beyond), with early
+//    1 - (1 - e/t)^2 for a forward transfer error e < t in dst pixels, 1 beyond; a minimal
+//    sample's own 4 matches, which its model fits exactly, count as outliers), with early
 //    bail-out once a model is already worse than the best sample, and early rejection of bad
 //    models by a sequential probability ratio test on the matches within t, taken in a random
 //    order (Matas & Chum 2005: eps = the best sample's inlier ratio, delta = the mean inlier
@@ -15,13 +16,15 @@
 //    of the source points' bounding box to within t of the best model (the same basin: its
 //    optimisation would end there too); each least-squares DLT there minimises
 //    the algebraic error under |third row of H| = 1, which reduces to a 3 x 3 eigenproblem;
-//  - the number of iterations adapts to the fraction w of matches within t / sqrt(2) of the best
+//  - the number of iterations (models scored: samples refused by the checks do not count, up to
+//    10 draws per iteration) adapts to the fraction w of matches within t / sqrt(2) of the best
 //    model: log(1 - confidence) / log(1 - w^4);
 //  - the result is refitted on its inliers by DLT, then (final_refinement) fitted at the matches'
 //    own noise level: sigma from the median Sampson error of the matches within t, then
 //    Levenberg-Marquardt on the Sampson error (noise in both images) over the matches within
 //    min(t, 3 sigma), twice (on the forward error when src_measured is false); the inliers are
-//    re-selected with the final H.
+//    re-selected with the final H. A refit that leaves fewer than 4 inliers is dropped for the
+//    model before it.
 // Deterministic for a given seed.
 #pragma once
 
@@ -51,7 +54,7 @@ struct RobustHomography {
   Eigen::Matrix3d H = Eigen::Matrix3d::Identity();  // dst ~ H src, H(2,2) = 1; valid only if found
   std::vector<std::uint8_t> inliers;  // one per correspondence, 1 = inlier of H
   int num_inliers = 0;
-  int iterations = 0;           // samples drawn
+  int iterations = 0;           // models scored (samples that passed the checks and gave a homography)
   double inlier_rms_px = 0;     // RMS forward transfer error over the inliers
 };
 

@@ -70,6 +70,24 @@ TEST(RobustHomography, FindsTheInliersAmongHalfOutliers) {
   EXPECT_LT(r.iterations, 2000);  // the adaptive count stopped early
 }
 
+// Where good matches are rare, most random samples fail the oriented check. The budget counts
+// scored models, not draws, so those refusals do not end the search before an all-good sample
+// comes: with 12 % good matches and sigma 1 px, over 20 seeds, the true homography (within 2 px on
+// average) is found 13 times; counting draws found it 3 times.
+TEST(RobustHomography, FewGoodMatchesStillFindTheHomographyMostOfTheTime) {
+  int found = 0, models_at_budget = 0;
+  for (std::uint64_t seed = 0; seed < 20; ++seed) {
+    const Matches m = make_matches(200, 0.88, 1.0, 100 + seed);
+    RobustHomographyOptions o;
+    o.seed = seed;
+    const RobustHomography r = find_homography(m.src, m.dst, o);
+    found += r.found && mean_error_vs_truth(m, r.H) < 2.0;
+    models_at_budget += r.iterations == o.max_iterations;
+  }
+  EXPECT_GE(found, 10);
+  EXPECT_GT(models_at_budget, 0);  // the budget was reached: the count of models is what stopped it
+}
+
 TEST(RobustHomography, ExactDataGivesExactHomography) {
   const Matches m = make_matches(100, 0.3, 0.0, 12);
   const RobustHomography r = find_homography(m.src, m.dst);

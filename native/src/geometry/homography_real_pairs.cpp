@@ -206,9 +206,10 @@ double median(std::vector<double> v) {
   return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
 }
 
-void summarise(const char* detector, const std::vector<Method>& ms, const std::vector<Row>& rows) {
+void summarise(const char* detector, const char* what, const std::vector<Method>& ms, const std::vector<Row>& rows) {
   std::vector<const Row*> kept;
-  std::printf("\n-- %s: summary over the pairs where some method succeeds (error <= %.0f px)\n", detector, kFailPx);
+  std::printf("\n-- %s%s: summary over the pairs where some method succeeds (error <= %.0f px)\n", detector, what,
+              kFailPx);
   std::printf("   left out (every method fails):");
   int left_out = 0;
   for (const Row& r : rows) {
@@ -300,6 +301,23 @@ Row measure(const std::vector<Method>& ms, const Matches& m, const Eigen::Matrix
     row.us.push_back(us);
   }
   return row;
+}
+
+// Each pair's median over its `orders` consecutive rows, method by method: the typical outcome
+// of a randomised estimator on that pair (one order is one draw).
+std::vector<Row> pair_medians(const std::vector<Row>& rows, int orders) {
+  std::vector<Row> out;
+  for (std::size_t a = 0; a + orders <= rows.size(); a += orders) {
+    Row r = rows[a];
+    r.pair = r.pair.substr(0, r.pair.rfind(" #"));
+    for (std::size_t k = 0; k < r.error.size(); ++k) {
+      std::vector<double> e, t;
+      for (int o = 0; o < orders; ++o) e.push_back(rows[a + o].error[k]), t.push_back(rows[a + o].us[k]);
+      r.error[k] = median(e), r.us[k] = median(t);
+    }
+    out.push_back(r);
+  }
+  return out;
 }
 
 void print_row(const Row& row) {
@@ -412,7 +430,12 @@ int main(int argc, char** argv) {
         }
       }
     }
-    summarise(det->name(), ms, rows);
+    if (shuffles == 1) {
+      summarise(det->name(), "", ms, rows);
+    } else {
+      summarise(det->name(), ", every order of the matches", ms, rows);
+      summarise(det->name(), ", each pair's median over its orders", ms, pair_medians(rows, shuffles));
+    }
   }
   return 0;
 }

@@ -63,6 +63,8 @@ def main():
     p.add_argument("--speed-scale", type=float, default=2.0,
                    help="every drive's steps per second times this (2: x, y 4 mm/s, z 2 mm/s, tilt 10 deg/s, "
                         "rotation 20 deg/s): fewer frames, each a render, per move")
+    p.add_argument("--depth-bias-sigma-mm", type=float, default=None,
+                   help="the mapping's depth bias the loop weighs its steps against (default: the controller's)")
     p.add_argument("--out", default=os.path.join(ROOT, "out", "bench_control"))
     p.add_argument("--summarise", metavar="CONTROL_CSV", default=None,
                    help="only print the table and summary of an earlier (perhaps interrupted) run's control.csv")
@@ -80,7 +82,9 @@ def main():
     station = control.open_station(SETUP, plant=f"sim:{args.plant_seed}", log_path=os.path.join(args.out, "control.log"),
                                    settle_frames=args.settle_frames, register_frames=max(16, args.settle_frames),
                                    tolerance_mm=args.tolerance_mm, tolerance_deg=args.tolerance_deg,
-                                   speed_scale=args.speed_scale)
+                                   speed_scale=args.speed_scale,
+                                   **({} if args.depth_bias_sigma_mm is None else
+                                      {"depth_bias_sigma_mm": args.depth_bias_sigma_mm}))
     print(f"station made (first reference, camera registered at home) in {time.perf_counter() - started:.0f} s", flush=True)
     joints = control.actuated_joints(station)
     rows = []

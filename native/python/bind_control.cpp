@@ -151,7 +151,8 @@ void bind_control(py::module_& m) {
                        const std::string& camera, const std::string& log_path, double tolerance_mm,
                        double tolerance_deg, int max_moves, int timeout_frames, int settle_frames,
                        bool watch_while_moving, double max_lost_s, double max_low_confidence_s, double clearance_mm,
-                       bool dead_reckoning, bool fast_painter, int register_frames, double speed_scale) {
+                       bool dead_reckoning, bool fast_painter, int register_frames, double speed_scale,
+                       double depth_bias_sigma_mm) {
              StationOptions o;
              o.plant = plant;
              o.camera = camera;
@@ -165,6 +166,7 @@ void bind_control(py::module_& m) {
              o.control.max_lost_s = max_lost_s;
              o.control.max_low_confidence_s = max_low_confidence_s;
              o.control.clearance_mm = clearance_mm;
+             o.control.depth_bias_sigma_mm = depth_bias_sigma_mm;
              o.control.measurement.register_frames = register_frames;
              o.dead_reckoning = dead_reckoning;
              if (fast_painter) {
@@ -189,10 +191,11 @@ void bind_control(py::module_& m) {
            py::arg("max_low_confidence_s") = ControlOptions{}.max_low_confidence_s,
            py::arg("clearance_mm") = ControlOptions{}.clearance_mm, py::arg("dead_reckoning") = true,
            py::arg("fast_painter") = false, py::arg("register_frames") = MeasurementOptions{}.register_frames,
-           py::arg("speed_scale") = 1.0,
+           py::arg("speed_scale") = 1.0, py::arg("depth_bias_sigma_mm") = ControlOptions{}.depth_bias_sigma_mm,
            "plant: sim, sim:SEED, tcp:HOST:PORT, serial:PATH[:BAUD] (a real one needs camera, a frame source); start: "
            "where the stage is (home for joints not named); fast_painter: the simulated camera renders coarser (tests); "
-           "speed_scale multiplies every actuator's steps per second.")
+           "speed_scale multiplies every actuator's steps per second; depth_bias_sigma_mm: the mapping's depth bias "
+           "along the line of sight that the loop weighs the steps against (1 sigma, and its change between set-points).")
       .def("go_to", [](Station& s, const JointValues& values) {
         StationResult r;
         {

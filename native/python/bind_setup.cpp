@@ -149,7 +149,10 @@ void bind_setup(py::module_& m) {
       .def_property_readonly("drive", [](const Actuator& a) { return std::string(to_string(a.drive)); })
       .def_readonly("steps_per_s", &Actuator::steps_per_s)
       .def_readonly("max_steps_per_command", &Actuator::max_steps_per_command)
-      .def_readonly("channel", &Actuator::channel);
+      .def_readonly("channel", &Actuator::channel)
+      .def_readonly("travel_error", &Actuator::travel_error, "1 sigma of a counted move, a fraction of its travel")
+      .def_readonly("reversal_error_steps", &Actuator::reversal_error_steps,
+                    "1 sigma more, in steps, when a move reverses the last one (backlash)");
 
   py::class_<Setup>(m, "Setup", "A validated set-up description (mm, degrees).")
       .def_readonly("name", &Setup::name)

@@ -79,3 +79,16 @@ def test_simulated_plant_from_python():
     plant.emergency_stop()
     with pytest.raises(semtwin.Error, match="emergency stop"):
         plant.move_steps("stage.x", 1)
+
+
+def test_actuators_say_how_far_a_counted_move_may_end_from_its_steps():
+    setup = semtwin.load_setup(MOTORISED)
+    x = next(a for a in setup.actuators if a.joint == "stage.x")
+    assert (x.travel_error, x.reversal_error_steps) == (0.01, 20)  # the stage's datasheet
+    stick = next(a for a in setup.actuators if a.drive == "stick_slip")
+    assert (stick.travel_error, stick.reversal_error_steps) == (0.3, 0)  # a stick-slip drive's default
+    text = open(MOTORISED, encoding="utf-8").read()
+    with pytest.raises(ValueError, match=r"travel_error.*must be a fraction in \[0, 1\)"):
+        _native.parse_setup(text.replace('"travel_error": 0.01', '"travel_error": 1.5', 1))
+    with pytest.raises(ValueError, match="reversal_error_steps.*must be a number of steps, 0 or more"):
+        _native.parse_setup(text.replace('"reversal_error_steps": 20', '"reversal_error_steps": -1', 1))

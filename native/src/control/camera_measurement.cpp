@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "live/joint_covariance.hpp"
 
 namespace semtwin::control {
 
@@ -76,6 +77,23 @@ Measurement CameraMeasurement::from_result(const mapping::FrameResult& r, int fr
   m.joints = r.joints;
   for (int i : measured_) m.joints[i] -= offset_[i];
   m.joints = tree_.wrapped(m.joints);
+  if (r.status != mapping::FrameStatus::lost && r.camera_from_marker.t.norm() > 0) {
+    const auto noise = live::joint_covariance(tree_, r.joints, "marker", measured_, r.covariance);
+    // The joints' covariance is linear in the pose's: adding 1 mm^2 along the line of sight adds
+    // g g^T, g the joints' change for 1 mm of depth.
+    Eigen::Matrix<double, 6, 6> deeper = r.covariance;
+    const Eigen::Vector3d sight = r.camera_from_marker.t.normalized();
+    deeper.bottomRightCorner<3, 3>() += sight * sight.transpose();
+    const auto with_depth = live::joint_covariance(tree_, r.joints, "marker", measured_, deeper);
+    if (noise && with_depth) {
+      const Eigen::MatrixXd gg = *with_depth - *noise;
+      Eigen::Index k0 = 0;
+      if (gg.diagonal().maxCoeff(&k0) > 0) {
+        m.covariance = *noise;
+        m.depth_direction = gg.col(k0) / std::sqrt(gg(k0, k0));
+      }
+    }
+  }
   return m;
 }
 

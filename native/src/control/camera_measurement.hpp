@@ -38,6 +38,12 @@ struct Measurement {
   int averaged = 1;      // of which in the still average (it restarts when the scene changes)
   double reprojection_px = 0;
   int inliers = 0;
+  // Of joints[measured_joints()], in that order: the pose's covariance from the mapping through
+  // the inverse kinematics (its noise), and the joints' change for 1 mm more depth of the marker
+  // along the line of sight (the direction of the mapping's bias, which still frames do not
+  // average out). Both empty when lost or unknown.
+  Eigen::MatrixXd covariance;
+  Eigen::VectorXd depth_direction;
 };
 
 class CameraMeasurement {

@@ -24,6 +24,14 @@ std::string joints_text(const KinematicTree& tree, const Configuration& q, const
   return s.str();
 }
 
+// Each joint's 1 sigma, over `joints`.
+std::string sigma_text(const KinematicTree& tree, const Eigen::VectorXd& sigma, const std::vector<int>& joints) {
+  std::ostringstream s;
+  for (std::size_t k = 0; k < joints.size(); ++k)
+    s << (k ? " " : "") << tree.joint_names()[joints[k]] << "=" << format_value(sigma[static_cast<Eigen::Index>(k)]);
+  return s.str();
+}
+
 }  // namespace
 
 const char* to_string(ControlStatus status) {
@@ -49,11 +57,11 @@ Controller::Controller(const Setup& setup, Actuators& actuators, FrameGrabber& c
       options.timeout_frames < 1 || options.settle_frames < 1 || options.settle_delay_frames < 0 ||
       !(options.max_lost_s >= 0) || !(options.max_low_confidence_s >= 0) || !(options.clearance_mm >= 0) ||
       !(options.reference_drift_mm > 0) || !(options.reference_drift_deg > 0) || !(options.segment_mm > 0) ||
-      !(options.segment_deg > 0))
+      !(options.segment_deg > 0) || !(options.depth_bias_sigma_mm > 0))
     throw InvalidInput("Controller: tolerances, drifts, moves, frame counts must be positive; delays, clearance and "
                        "tracking-loss times not negative");
   estimate_ = last_setpoint_ = tree_.validated(start);
-  fused_ = 1;  // the registration's measurement
+  last_direction_.assign(static_cast<std::size_t>(tree_.dof()), 0);
   axis_of_.assign(static_cast<std::size_t>(tree_.dof()), -1);
   for (std::size_t k = 0; k < actuators_.axes().size(); ++k) axis_of_[actuators_.axes()[k].joint_index] = static_cast<int>(k);
   const std::vector<int>& seen = eyes_.measured_joints();
@@ -61,6 +69,17 @@ Controller::Controller(const Setup& setup, Actuators& actuators, FrameGrabber& c
     const bool measured = std::find(seen.begin(), seen.end(), a.joint_index) != seen.end();
     (measured ? closed_ : open_).push_back(a.joint_index);
   }
+  // Known at the start (homed) to within a step.
+  const Eigen::Index n = static_cast<Eigen::Index>(closed_.size());
+  Eigen::VectorXd q(n), variance(n);
+  std::vector<bool> wraps;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Joint& j = tree_.joint(closed_[static_cast<std::size_t>(k)]);
+    q[k] = estimate_[closed_[static_cast<std::size_t>(k)]];
+    variance[k] = j.step * j.step;
+    wraps.push_back(j.wraps);
+  }
+  estimator_.emplace(q, variance, wraps, options_.depth_bias_sigma_mm);
   state_.goal = state_.estimate = estimate_;
   state_.error = Eigen::VectorXd::Zero(tree_.dof());
   log_.write(actuators_.now_s(), "start", "",
@@ -171,6 +190,7 @@ ControlResult Controller::go_to(const Configuration& setpoint_in) {
   MotionOptions mo;
   mo.clearance_mm = options_.clearance_mm;
   const std::string blocked = plan_goal(r, mo);
+  estimator_->let_depth_bias_change();  // a new pose: the depth bias there is less known
   const auto end = [&](const Ending& e) {
     r.time_s = actuators_.now_s() - t0;
     return finish(r, e.status, e.reason);
@@ -198,17 +218,18 @@ ControlResult Controller::go_to(const Configuration& setpoint_in) {
         return end({blocked.empty() ? ControlStatus::timeout : ControlStatus::stopped, blocked.empty() ? why : blocked});
       }
       follow_reference(steps);
+      const Steps counted_before = counted_steps();
       command(steps, r);
       if (!segment) ++r.moves;
       std::string interrupted;  // why the motion was stopped on the way
       if (const std::optional<Ending> e = watch_motion(r, interrupted)) return end(*e);
       if (const std::optional<Ending> e = axis_fault()) return end(*e);
       if (!interrupted.empty()) {
-        if (const std::optional<Ending> e = recover(r, interrupted)) return end(*e);
+        if (const std::optional<Ending> e = recover(r, interrupted, counted_before)) return end(*e);
         continue;
       }
-      if (segment) {
-        count_segment(steps);
+      if (segment) {  // on the way: where the counted steps put the stage; the camera corrects at the end
+        carry(steps);
         continue;
       }
       if (const std::optional<Ending> e = settle(r, steps)) return end(*e);
@@ -393,8 +414,21 @@ std::optional<Controller::Ending> Controller::axis_fault() {
   return std::nullopt;
 }
 
-std::optional<Controller::Ending> Controller::recover(ControlResult& r, const std::string& interrupted) {
+Controller::Steps Controller::counted_steps() {
+  Steps n(static_cast<std::size_t>(tree_.dof()), 0);
+  for (const Axis& a : actuators_.axes()) n[static_cast<std::size_t>(a.joint_index)] = actuators_.status(a.joint).counted_steps;
+  return n;
+}
+
+std::optional<Controller::Ending> Controller::recover(ControlResult& r, const std::string& interrupted,
+                                                      const Steps& counted_before) {
   halt(r, interrupted);
+  // The drivers counted the steps done before the stop: the estimate is carried by those, then
+  // weighed against the camera as after any move (not replaced by the camera: that would throw
+  // away what the steps know of the depth).
+  Steps done = counted_steps();
+  for (std::size_t i = 0; i < done.size(); ++i) done[i] -= counted_before[i];
+  carry(done);
   if (++r.interruptions > options_.max_interruptions) return Ending{ControlStatus::stopped, interrupted};
   const Measurement m = ring_down_and_measure(r);
   if (emergency_) return Ending{ControlStatus::stopped, "emergency stop"};
@@ -403,20 +437,13 @@ std::optional<Controller::Ending> Controller::recover(ControlResult& r, const st
                                                joints_text(tree_, m.joints, eyes_.measured_joints()));
   if (m.status == mapping::FrameStatus::lost)
     return Ending{ControlStatus::stopped, interrupted + "; still lost at rest: " + m.message};
-  for (int i : closed_) estimate_[i] = m.joints[i];
-  for (int i : open_) estimate_[i] = actuators_.counted_value(tree_.joint_names()[i]);
-  fused_ = 1;
+  fuse(m);
   return std::nullopt;
-}
-
-void Controller::count_segment(const Steps& steps) {
-  for (int i = 0; i < tree_.dof(); ++i) estimate_[i] += static_cast<double>(steps[i]) * tree_.joint(i).step;
-  estimate_ = tree_.wrapped(estimate_);
-  fused_ = 0;  // counted over a long way: the next measurement replaces it
 }
 
 std::optional<Controller::Ending> Controller::settle(ControlResult& r, const Steps& steps) {
   set_phase("settling");
+  carry(steps);
   const Measurement m = ring_down_and_measure(r);
   if (emergency_) return Ending{ControlStatus::stopped, "emergency stop"};
   log_.write(actuators_.now_s(), "measure", "", std::string(mapping::to_string(m.status)) + " (" +
@@ -424,28 +451,90 @@ std::optional<Controller::Ending> Controller::settle(ControlResult& r, const Ste
                                                (m.message.empty() ? "" : " (" + m.message + ")") + " " +
                                                joints_text(tree_, m.joints, eyes_.measured_joints()));
   if (m.status == mapping::FrameStatus::lost) return Ending{ControlStatus::stopped, "tracking lost at rest: " + m.message};
-  fuse(m, steps);
+  fuse(m);
   return std::nullopt;
 }
 
-void Controller::fuse(const Measurement& m, const Steps& steps) {
-  // A small correction moves the stage by about what was commanded: the measurement before it,
-  // carried by the steps, and the new one are averaged (the still-frame measurements scatter
-  // more than a small correction's error). After a larger move the new measurement alone.
-  bool small = true;
-  for (int i : closed_) {
-    const double travel = std::abs(static_cast<double>(steps[i]) * tree_.joint(i).step);
-    small = small && travel <= (tree_.joint(i).type == JointType::Revolute ? options_.fuse_below_deg : options_.fuse_below_mm);
+void Controller::carry(const Steps& steps) {
+  const Eigen::Index n = static_cast<Eigen::Index>(closed_.size());
+  Eigen::VectorXd travel = Eigen::VectorXd::Zero(n), variance = Eigen::VectorXd::Zero(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const int i = closed_[static_cast<std::size_t>(k)];
+    if (steps[i] == 0) continue;
+    const Actuator& a = actuators_.axes()[static_cast<std::size_t>(axis_of_[i])].actuator;
+    const double step = tree_.joint(i).step;
+    travel[k] = static_cast<double>(steps[i]) * step;
+    const int direction = steps[i] > 0 ? 1 : -1;
+    variance[k] = std::pow(a.travel_error * travel[k], 2);
+    if (last_direction_[i] == -direction) variance[k] += std::pow(a.reversal_error_steps * step, 2);
+    last_direction_[i] = direction;
   }
-  fused_ = small ? std::min(fused_ + 1, options_.max_fused) : 1;
-  for (int i : closed_) {
-    const double predicted = estimate_[i] + static_cast<double>(steps[i]) * tree_.joint(i).step;
-    double d = m.joints[i] - predicted;
-    if (tree_.joint(i).wraps) d = std::remainder(d, 360.0);
-    estimate_[i] = predicted + d / fused_;
-  }
+  estimator_->carry(travel, variance);
+  for (int i = 0; i < tree_.dof(); ++i) estimate_[i] += static_cast<double>(steps[i]) * tree_.joint(i).step;
   estimate_ = tree_.wrapped(estimate_);
-  if (fused_ > 1) log_.write(actuators_.now_s(), "estimate", "", std::to_string(fused_) + " measurements: " + joints_text(tree_, estimate_, closed_));
+}
+
+namespace {
+
+// What a measurement says of the joints `closed` (in that order): its noise covariance, kept to
+// its diagonal, and the joints' change for 1 mm of the mapping's depth bias. nullopt if the
+// mapping did not say (lost, or no covariance).
+struct CameraTerms {
+  Eigen::VectorXd noise_variance, depth_direction;
+};
+std::optional<CameraTerms> camera_terms(const Measurement& m, const std::vector<int>& measured,
+                                        const std::vector<int>& closed) {
+  const Eigen::Index seen = static_cast<Eigen::Index>(measured.size());
+  if (m.covariance.rows() != seen || m.depth_direction.size() != seen) return std::nullopt;
+  CameraTerms t{Eigen::VectorXd(closed.size()), Eigen::VectorXd(closed.size())};
+  for (std::size_t k = 0; k < closed.size(); ++k) {
+    const Eigen::Index at = std::find(measured.begin(), measured.end(), closed[k]) - measured.begin();
+    t.noise_variance[static_cast<Eigen::Index>(k)] = m.covariance(at, at);
+    t.depth_direction[static_cast<Eigen::Index>(k)] = m.depth_direction[at];
+  }
+  return t;
+}
+
+}  // namespace
+
+// A measurement at rest weighed against the counted steps (control/step_camera_estimate.hpp).
+void Controller::fuse(const Measurement& m) {
+  const auto terms = camera_terms(m, eyes_.measured_joints(), closed_);
+  if (!terms) {  // the camera did not say how sure it is: it is taken as it is
+    restart_from(m);
+    return;
+  }
+  estimator_->fuse(measured_closed(m), terms->noise_variance, terms->depth_direction);
+  take_estimate();
+  log_.write(actuators_.now_s(), "estimate", "",
+             "camera and steps weighed: " + joints_text(tree_, estimate_, closed_) + " (1 sigma " +
+                 sigma_text(tree_, estimator_->sigma(), closed_) + "); depth bias " +
+                 format_value(estimator_->depth_bias_mm()) + " mm (1 sigma " +
+                 format_value(estimator_->depth_bias_sigma_mm()) + ")");
+}
+
+void Controller::restart_from(const Measurement& m) {
+  if (const auto t = camera_terms(m, eyes_.measured_joints(), closed_)) {
+    estimator_->restart(measured_closed(m), t->noise_variance, t->depth_direction);
+  } else {  // the mapping could not say how sure it is: ten tolerances, so that the next measurement counts
+    Eigen::VectorXd sigma(closed_.size());
+    for (std::size_t k = 0; k < closed_.size(); ++k)
+      sigma[static_cast<Eigen::Index>(k)] =
+          10 * (tree_.joint(closed_[k]).type == JointType::Revolute ? options_.tolerance_deg : options_.tolerance_mm);
+    estimator_->restart(measured_closed(m), sigma);
+  }
+  take_estimate();
+}
+
+Eigen::VectorXd Controller::measured_closed(const Measurement& m) const {
+  Eigen::VectorXd z(closed_.size());
+  for (std::size_t k = 0; k < closed_.size(); ++k) z[static_cast<Eigen::Index>(k)] = m.joints[closed_[k]];
+  return z;
+}
+
+void Controller::take_estimate() {
+  for (std::size_t k = 0; k < closed_.size(); ++k) estimate_[closed_[k]] = estimator_->joints()[static_cast<Eigen::Index>(k)];
+  estimate_ = tree_.wrapped(estimate_);
   for (int i : open_) estimate_[i] = actuators_.counted_value(tree_.joint_names()[i]);
 }
 

@@ -25,6 +25,7 @@
 #include "collision/motion_limit.hpp"
 #include "control/actuators.hpp"
 #include "control/camera_measurement.hpp"
+#include "control/step_camera_estimate.hpp"
 #include "control/control_log.hpp"
 
 namespace semtwin::control {
@@ -42,12 +43,11 @@ struct ControlOptions {
   // After such a stop the loop goes on if still frames at rest are tracked again, this many times
   // per set-point; else (or still lost at rest) the set-point ends stopped.
   int max_interruptions = 2;
-  // A correction no larger than this carries the estimate forward by its steps and averages it
-  // with the new measurement, up to max_fused measurements (the rest replace it).
-  double fuse_below_mm = 0.05;
-  double fuse_below_deg = 0.1;
-  int max_fused = 8;
   double clearance_mm = 0.05;       // the plan keeps this far from contact
+  // The mapping's depth error along the line of sight (1 sigma, mm): what still frames do not
+  // average out, and how much it changes from one set-point to the next (tens of um within a
+  // millimetre and a few degrees of home; docs/control.md).
+  double depth_bias_sigma_mm = 0.05;
   // The longest segment of a move (each within the reach of a reference rendered at its end, so
   // that every frame on the way is tracked); only the last segment is settled and measured.
   double segment_mm = 0.6;
@@ -150,12 +150,20 @@ class Controller {
   std::optional<Ending> watch_motion(ControlResult& r, std::string& interrupted);
   std::optional<Ending> axis_fault();
   // After an interruption: stopped, then still frames at rest must be tracked again.
-  std::optional<Ending> recover(ControlResult& r, const std::string& interrupted);
-  // On the way: where the counted steps put the stage; the camera corrects at the end.
-  void count_segment(const Steps& steps);
+  std::optional<Ending> recover(ControlResult& r, const std::string& interrupted, const Steps& counted_before);
+  Steps counted_steps();  // the drivers' step counts, per configuration index
   // At rest: ring down, map still frames, fuse them into the estimate.
   std::optional<Ending> settle(ControlResult& r, const Steps& steps);
-  void fuse(const Measurement& m, const Steps& steps);
+  // The estimate carried by counted steps: its covariance grows by the drives' travel and
+  // reversal errors (Actuator::travel_error, reversal_error_steps).
+  void carry(const Steps& steps);
+  // A measurement at rest weighed against the estimate (StepCameraEstimate): the camera's depth
+  // against the counted steps, the steps' backlash against the camera's rotations.
+  void fuse(const Measurement& m);
+  // The estimate replaced by a measurement (one that says nothing of its precision).
+  void restart_from(const Measurement& m);
+  Eigen::VectorXd measured_closed(const Measurement& m) const;  // m's joints of closed_, in order
+  void take_estimate();  // estimate_ from the estimator's closed-loop joints and the counted open ones
 
   Setup setup_;
   KinematicTree tree_;
@@ -167,7 +175,8 @@ class Controller {
   std::vector<int> closed_, open_;  // configuration indices
   std::vector<int> axis_of_;        // configuration index -> actuators().axes() index, -1 if not actuated
   Configuration estimate_, last_setpoint_;
-  int fused_ = 1;  // measurements averaged in the estimate
+  std::optional<StepCameraEstimate> estimator_;  // of estimate_[closed_], with the camera's depth bias
+  std::vector<int> last_direction_;  // per configuration index: the last move's sign (0: none yet)
   std::atomic<bool> emergency_{false};
   mutable std::mutex state_mutex_;
   LoopState state_;

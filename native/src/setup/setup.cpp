@@ -320,12 +320,14 @@ CollisionSettings read_collision(const Node& n, const Setup& s) {
 }
 
 // actuators: [{"joint": "stage.x", "drive": "stepper" | "stick_slip", "steps_per_s": 4000,
-//               "max_steps_per_command": 2000, "channel": "X"}]
+//               "max_steps_per_command": 2000, "channel": "X", "travel_error": 0.01,
+//               "reversal_error_steps": 20}]
 std::vector<Actuator> read_actuators(const Node& n, const Setup& s) {
   std::vector<Actuator> out;
   for (std::size_t i = 0; i < n.size(); ++i) {
     const Node a = n.at(i);
-    a.only({"joint", "drive", "steps_per_s", "max_steps_per_command", "channel"});
+    a.only({"joint", "drive", "steps_per_s", "max_steps_per_command", "channel", "travel_error",
+            "reversal_error_steps"});
     Actuator act;
     act.joint = a.at("joint").name();
     const Joint* j = s.find_joint(act.joint);
@@ -340,6 +342,11 @@ std::vector<Actuator> read_actuators(const Node& n, const Setup& s) {
     act.steps_per_s = a.positive_or("steps_per_s", act.steps_per_s);
     if (a.has("max_steps_per_command")) act.max_steps_per_command = a.at("max_steps_per_command").positive_int();
     act.channel = a.has("channel") ? a.at("channel").name() : act.joint;
+    act.travel_error = a.number_or("travel_error", act.drive == DriveType::StickSlip ? 0.3 : 0.01);
+    if (!(act.travel_error >= 0 && act.travel_error < 1)) a.at("travel_error").fail("must be a fraction in [0, 1)");
+    act.reversal_error_steps = a.number_or("reversal_error_steps", 0.0);
+    if (!(act.reversal_error_steps >= 0 && act.reversal_error_steps < 1e6))
+      a.at("reversal_error_steps").fail("must be a number of steps, 0 or more");
     out.push_back(act);
   }
   return out;

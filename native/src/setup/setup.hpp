@@ -144,6 +144,12 @@ struct Actuator {
   double steps_per_s = 1000;         // how fast the controller makes it step
   int max_steps_per_command = 1000;  // the largest single command the controller may send
   std::string channel;               // the controller's own name for the axis (text protocol); default the joint's
+  // How far a move by counted steps may end from where the steps say (1 sigma, the drive's
+  // datasheet or a measurement): a fraction of the travel (pitch error, a stick-slip step's
+  // spread; default 1 % for a stepper, 30 % for stick-slip) and, when a move reverses the last
+  // one's direction, this many steps more (backlash).
+  double travel_error = 0.01;        // (the set-up reader's default for a stick-slip drive: 0.3)
+  double reversal_error_steps = 0;
 };
 
 struct Setup {

@@ -67,6 +67,12 @@ void CameraMeasurement::set_reference(const Configuration& q) {
   mapper_->set_reference(reference_at(renderer_, tree_, marker_, camera_, reference_q_, options_.reference_hessian_threshold));
 }
 
+void CameraMeasurement::reacquire_at(const Configuration& q) {
+  Configuration raw = tree_.validated(q);
+  for (int i : measured_) raw[i] += offset_[i];
+  mapper_->reset(tree_.wrapped(raw));
+}
+
 Measurement CameraMeasurement::from_result(const mapping::FrameResult& r, int frames) const {
   Measurement m;
   m.status = r.status;

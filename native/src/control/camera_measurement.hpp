@@ -57,6 +57,9 @@ class CameraMeasurement {
   Measurement settled(int frames, const std::atomic<bool>* abort = nullptr);
   // A new reference rendered at q (the twin where the stage is about to be).
   void set_reference(const Configuration& q);
+  // The mapping's tracking started again at q (as measured: the registration's offsets are
+  // added back): its prediction, search region and jump gate forget the frames before.
+  void reacquire_at(const Configuration& q);
   const Configuration& reference_configuration() const { return reference_q_; }
   // Configuration indices of the joints the camera measures (those that carry the marker).
   const std::vector<int>& measured_joints() const { return measured_; }

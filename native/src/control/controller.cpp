@@ -144,6 +144,14 @@ Measurement Controller::ring_down_and_measure(ControlResult& r) {
   return m;
 }
 
+Measurement Controller::measure_at_rest(ControlResult& r) {
+  const Measurement m = ring_down_and_measure(r);
+  if (emergency_ || m.status != mapping::FrameStatus::lost) return m;
+  log_.write(actuators_.now_s(), "measure", "", "lost at rest (" + m.message + "): measuring again, the mapping restarted at the estimate");
+  eyes_.reacquire_at(estimate_);
+  return ring_down_and_measure(r);
+}
+
 void Controller::halt(ControlResult& r, const std::string& why) {
   log_.write(actuators_.now_s(), "stop", "", why);
   try {
@@ -430,7 +438,7 @@ std::optional<Controller::Ending> Controller::recover(ControlResult& r, const st
   for (std::size_t i = 0; i < done.size(); ++i) done[i] -= counted_before[i];
   carry(done);
   if (++r.interruptions > options_.max_interruptions) return Ending{ControlStatus::stopped, interrupted};
-  const Measurement m = ring_down_and_measure(r);
+  const Measurement m = measure_at_rest(r);
   if (emergency_) return Ending{ControlStatus::stopped, "emergency stop"};
   log_.write(actuators_.now_s(), "measure", "", std::string(mapping::to_string(m.status)) + " at rest after the stop" +
                                                (m.message.empty() ? "" : " (" + m.message + ")") + " " +
@@ -444,7 +452,7 @@ std::optional<Controller::Ending> Controller::recover(ControlResult& r, const st
 std::optional<Controller::Ending> Controller::settle(ControlResult& r, const Steps& steps) {
   set_phase("settling");
   carry(steps);
-  const Measurement m = ring_down_and_measure(r);
+  const Measurement m = measure_at_rest(r);
   if (emergency_) return Ending{ControlStatus::stopped, "emergency stop"};
   log_.write(actuators_.now_s(), "measure", "", std::string(mapping::to_string(m.status)) + " (" +
                                                std::to_string(m.averaged) + " frames averaged)" +

@@ -152,6 +152,10 @@ class Controller {
   // After an interruption: stopped, then still frames at rest must be tracked again.
   std::optional<Ending> recover(ControlResult& r, const std::string& interrupted, const Steps& counted_before);
   Steps counted_steps();  // the drivers' step counts, per configuration index
+  // Still frames at rest; a lost measurement is taken again once, the mapping restarted at the
+  // estimate: one averaged frame mapped to a wrong pose (seen: 3.4 mm and 60 deg off, the jump
+  // gate holding it) is not the marker gone.
+  Measurement measure_at_rest(ControlResult& r);
   // At rest: ring down, map still frames, fuse them into the estimate.
   std::optional<Ending> settle(ControlResult& r, const Steps& steps);
   // The estimate carried by counted steps: its covariance grows by the drives' travel and

@@ -167,6 +167,12 @@ TEST(Controller, StopsWithinOneFrameWhenTheMarkerIsCovered) {
   const double moved = start[tree.joint_index("stage.x")] - plant.truth()[tree.joint_index("stage.x")];
   EXPECT_GT(moved, 0.1);
   EXPECT_LT(moved, 1.4);  // well short of the set-point
+  // At rest the loop measured a second time, the mapping restarted at its estimate, before it
+  // gave up: a covered marker stays lost (a wrong pose of one averaged frame would not).
+  int again = 0;
+  for (const std::string& line : c.log().tail(200)) again += line.find("measuring again") != std::string::npos;
+  EXPECT_EQ(again, 1);
+  EXPECT_NE(r.reason.find("still lost at rest"), std::string::npos) << r.reason;
 }
 
 }  // namespace

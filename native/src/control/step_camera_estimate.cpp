@@ -30,6 +30,14 @@ void StepCameraEstimate::check_size(const Eigen::VectorXd& v, const char* what) 
   if (!v.allFinite()) throw InvalidInput(std::string("StepCameraEstimate: ") + what + " is not finite");
 }
 
+void StepCameraEstimate::check_measurement(const Eigen::VectorXd& z, const Eigen::VectorXd& noise_variance,
+                                           const Eigen::VectorXd& g) const {
+  check_size(z, "measurement");
+  check_size(noise_variance, "noise variance");
+  check_size(g, "depth direction");
+  if (!(noise_variance.minCoeff() > 0)) throw InvalidInput("StepCameraEstimate: a noise variance is not positive");
+}
+
 Eigen::VectorXd StepCameraEstimate::sigma() const {
   return P_.diagonal().head(q_.size()).cwiseMax(0.0).cwiseSqrt();
 }
@@ -47,9 +55,7 @@ void StepCameraEstimate::let_depth_bias_change() { P_(q_.size(), q_.size()) += b
 
 void StepCameraEstimate::fuse(const Eigen::VectorXd& z, const Eigen::VectorXd& noise_variance,
                               const Eigen::VectorXd& g) {
-  check_size(z, "measurement");
-  check_size(noise_variance, "noise variance");
-  check_size(g, "depth direction");
+  check_measurement(z, noise_variance, g);
   const Eigen::Index n = q_.size();
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n + 1);
   H.leftCols(n).setIdentity();
@@ -70,9 +76,7 @@ void StepCameraEstimate::fuse(const Eigen::VectorXd& z, const Eigen::VectorXd& n
 
 void StepCameraEstimate::restart(const Eigen::VectorXd& z, const Eigen::VectorXd& noise_variance,
                                  const Eigen::VectorXd& g) {
-  check_size(z, "measurement");
-  check_size(noise_variance, "noise variance");
-  check_size(g, "depth direction");
+  check_measurement(z, noise_variance, g);
   const Eigen::Index n = q_.size();
   q_ = z;
   b_ = 0;

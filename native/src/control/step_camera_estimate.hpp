@@ -31,7 +31,7 @@ class StepCameraEstimate {
   void carry(const Eigen::VectorXd& travel, const Eigen::VectorXd& variance);
   // A new set-point: the depth bias there differs from here by about its prior.
   void let_depth_bias_change();
-  // A measurement at rest: z with its noise's variances and g (above).
+  // A measurement at rest: z with its noise's variances (positive) and g (above).
   void fuse(const Eigen::VectorXd& z, const Eigen::VectorXd& noise_variance, const Eigen::VectorXd& depth_direction);
   // The estimate replaced by a measurement, nothing being known of the steps since: its error is
   // then g b + v, correlated with b's.
@@ -41,6 +41,8 @@ class StepCameraEstimate {
 
  private:
   void check_size(const Eigen::VectorXd& v, const char* what) const;
+  void check_measurement(const Eigen::VectorXd& z, const Eigen::VectorXd& noise_variance,
+                         const Eigen::VectorXd& g) const;
 
   Eigen::VectorXd q_;
   double b_ = 0;

@@ -66,6 +66,7 @@ TEST(StepCameraEstimate, RefusesWrongSizesAndBadSigmas) {
   StepCameraEstimate e = at_home();
   EXPECT_THROW(e.fuse(Eigen::Vector2d::Zero(), Eigen::Vector3d::Ones(), kDepth), InvalidInput);
   EXPECT_THROW(e.carry(Eigen::Vector3d(NAN, 0, 0), Eigen::Vector3d::Zero()), InvalidInput);
+  EXPECT_THROW(e.fuse(Eigen::Vector3d(10, 20, 30), Eigen::Vector3d(1e-6, 0, 1e-4), kDepth), InvalidInput);
   EXPECT_EQ(e.joints(), Eigen::Vector3d(10, 20, 30));  // a refused input leaves it as it was
 }
 

@@ -521,16 +521,13 @@ void Controller::fuse(const Measurement& m) {
                  format_value(estimator_->depth_bias_sigma_mm()) + ")");
 }
 
+// The mapping could not say how sure it is: ten tolerances, so that the next measurement counts.
 void Controller::restart_from(const Measurement& m) {
-  if (const auto t = camera_terms(m, eyes_.measured_joints(), closed_)) {
-    estimator_->restart(measured_closed(m), t->noise_variance, t->depth_direction);
-  } else {  // the mapping could not say how sure it is: ten tolerances, so that the next measurement counts
-    Eigen::VectorXd sigma(closed_.size());
-    for (std::size_t k = 0; k < closed_.size(); ++k)
-      sigma[static_cast<Eigen::Index>(k)] =
-          10 * (tree_.joint(closed_[k]).type == JointType::Revolute ? options_.tolerance_deg : options_.tolerance_mm);
-    estimator_->restart(measured_closed(m), sigma);
-  }
+  Eigen::VectorXd sigma(closed_.size());
+  for (std::size_t k = 0; k < closed_.size(); ++k)
+    sigma[static_cast<Eigen::Index>(k)] =
+        10 * (tree_.joint(closed_[k]).type == JointType::Revolute ? options_.tolerance_deg : options_.tolerance_mm);
+  estimator_->restart(measured_closed(m), sigma);
   take_estimate();
 }
 

@@ -164,7 +164,7 @@ class Controller {
   // A measurement at rest weighed against the estimate (StepCameraEstimate): the camera's depth
   // against the counted steps, the steps' backlash against the camera's rotations.
   void fuse(const Measurement& m);
-  // The estimate replaced by a measurement (one that says nothing of its precision).
+  // The estimate replaced by a measurement that says nothing of its precision.
   void restart_from(const Measurement& m);
   Eigen::VectorXd measured_closed(const Measurement& m) const;  // m's joints of closed_, in order
   void take_estimate();  // estimate_ from the estimator's closed-loop joints and the counted open ones

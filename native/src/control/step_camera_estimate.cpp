@@ -74,19 +74,6 @@ void StepCameraEstimate::fuse(const Eigen::VectorXd& z, const Eigen::VectorXd& n
   P_ = I_KH * P_ * I_KH.transpose() + gain * R * gain.transpose();
 }
 
-void StepCameraEstimate::restart(const Eigen::VectorXd& z, const Eigen::VectorXd& noise_variance,
-                                 const Eigen::VectorXd& g) {
-  check_measurement(z, noise_variance, g);
-  const Eigen::Index n = q_.size();
-  q_ = z;
-  b_ = 0;
-  P_.setZero();
-  P_.topLeftCorner(n, n) = Eigen::MatrixXd(noise_variance.asDiagonal()) + bias_variance_ * g * g.transpose();
-  P_.col(n).head(n) = -bias_variance_ * g;
-  P_.row(n).head(n) = -bias_variance_ * g.transpose();
-  P_(n, n) = bias_variance_;
-}
-
 void StepCameraEstimate::restart(const Eigen::VectorXd& z, const Eigen::VectorXd& sigma) {
   check_size(z, "measurement");
   check_size(sigma, "sigma");

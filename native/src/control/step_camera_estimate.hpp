@@ -33,10 +33,8 @@ class StepCameraEstimate {
   void let_depth_bias_change();
   // A measurement at rest: z with its noise's variances (positive) and g (above).
   void fuse(const Eigen::VectorXd& z, const Eigen::VectorXd& noise_variance, const Eigen::VectorXd& depth_direction);
-  // The estimate replaced by a measurement, nothing being known of the steps since: its error is
-  // then g b + v, correlated with b's.
-  void restart(const Eigen::VectorXd& z, const Eigen::VectorXd& noise_variance, const Eigen::VectorXd& depth_direction);
-  // The same for a measurement that says nothing of its precision: each joint's 1 sigma given.
+  // The estimate replaced by a measurement that says nothing of its precision: each joint's
+  // 1 sigma given; the depth bias back to its prior.
   void restart(const Eigen::VectorXd& z, const Eigen::VectorXd& sigma);
 
  private:

@@ -44,17 +44,18 @@ TEST(StepCameraEstimate, TheCameraTakesOutTheStepsBacklash) {
   EXPECT_LT(e.sigma()[2], 0.011);
 }
 
-// A restart takes the measurement; the same measurement again then changes nothing, and the
-// joints' uncertainty along the depth is the bias' own.
-TEST(StepCameraEstimate, ARestartTakesTheMeasurementWithTheBiasUncertainty) {
+// A restart takes the measurement at the sigmas given; the same measurement again then changes
+// nothing. At a new set-point the bias is less known.
+TEST(StepCameraEstimate, ARestartTakesTheMeasurement) {
   StepCameraEstimate e = at_home();
   const Eigen::Vector3d z(11, 21, 31);
-  e.restart(z, Eigen::Vector3d(1e-6, 1e-6, 1e-4), kDepth);
+  e.restart(z, Eigen::Vector3d(0.04, 0.04, 0.2));
   EXPECT_EQ(e.joints(), z);
-  EXPECT_NEAR(e.sigma()[0], std::sqrt(1e-6 + 0.05 * 0.05 * 0.36), 1e-9);
+  EXPECT_NEAR(e.sigma()[0], 0.04, 1e-12);
+  EXPECT_NEAR(e.depth_bias_sigma_mm(), 0.05, 1e-12);
   e.fuse(z, Eigen::Vector3d(1e-6, 1e-6, 1e-4), kDepth);
   EXPECT_LT((e.joints() - z).norm(), 1e-12);
-  // A new set-point: the bias is less known there.
+  EXPECT_LT(e.sigma()[0], 0.04);
   const double before = e.depth_bias_sigma_mm();
   e.let_depth_bias_change();
   EXPECT_GT(e.depth_bias_sigma_mm(), before);

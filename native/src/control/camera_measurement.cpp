@@ -83,24 +83,18 @@ Measurement CameraMeasurement::from_result(const mapping::FrameResult& r, int fr
   m.joints = r.joints;
   for (int i : measured_) m.joints[i] -= offset_[i];
   m.joints = tree_.wrapped(m.joints);
-  if (r.status != mapping::FrameStatus::lost && r.camera_from_marker.t.norm() > 0) {
-    const auto noise = live::joint_covariance(tree_, r.joints, "marker", measured_, r.covariance);
-    // The joints' covariance is linear in the pose's: adding 1 mm^2 along the line of sight adds
-    // g g^T, g the joints' change for 1 mm of depth.
-    Eigen::Matrix<double, 6, 6> deeper = r.covariance;
-    const Eigen::Vector3d sight = r.camera_from_marker.t.normalized();
-    deeper.bottomRightCorner<3, 3>() += sight * sight.transpose();
-    const auto with_depth = live::joint_covariance(tree_, r.joints, "marker", measured_, deeper);
-    if (noise && with_depth) {
-      const Eigen::MatrixXd gg = *with_depth - *noise;
-      Eigen::Index k0 = 0;
-      if (gg.diagonal().maxCoeff(&k0) > 0) {
-        m.covariance = *noise;
-        m.depth_direction = gg.col(k0) / std::sqrt(gg(k0, k0));
-      }
-    }
-  }
   return m;
+}
+
+void CameraMeasurement::add_precision(const mapping::FrameResult& r, Measurement* m) const {
+  if (r.status == mapping::FrameStatus::lost || !(r.camera_from_marker.t.norm() > 0)) return;
+  Eigen::Matrix<double, 6, 1> deeper = Eigen::Matrix<double, 6, 1>::Zero();
+  deeper.tail<3>() = r.camera_from_marker.t.normalized();  // 1 mm along the line of sight
+  const auto noise = live::joint_covariance(tree_, r.joints, "marker", measured_, r.covariance);
+  const auto g = live::joint_change(tree_, r.joints, "marker", measured_, deeper);
+  if (!noise || !g) return;
+  m->covariance = *noise;
+  m->depth_direction = *g;
 }
 
 Measurement CameraMeasurement::watch() {
@@ -124,8 +118,10 @@ Measurement CameraMeasurement::settled(int frames, const std::atomic<bool>* abor
     mean = &average_.push(grabber_.next_frame());
     ++frames_;
   }
-  Measurement m = from_result(mapper_->process(*mean), frames);
+  const mapping::FrameResult r = mapper_->process(*mean);
+  Measurement m = from_result(r, frames);
   m.averaged = average_.count();
+  add_precision(r, &m);
   return m;
 }
 

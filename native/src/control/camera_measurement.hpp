@@ -41,7 +41,7 @@ struct Measurement {
   // Of joints[measured_joints()], in that order: the pose's covariance from the mapping through
   // the inverse kinematics (its noise), and the joints' change for 1 mm more depth of the marker
   // along the line of sight (the direction of the mapping's bias, which still frames do not
-  // average out). Both empty when lost or unknown.
+  // average out). Both empty when lost or unknown, and on frames while moving (watch()).
   Eigen::MatrixXd covariance;
   Eigen::VectorXd depth_direction;
 };
@@ -69,6 +69,9 @@ class CameraMeasurement {
 
  private:
   Measurement from_result(const mapping::FrameResult& r, int frames) const;
+  // A measurement at rest's covariance and depth direction (below), from the mapping's pose
+  // covariance; left empty when lost. Not for frames while moving: nothing weighs those.
+  void add_precision(const mapping::FrameResult& r, Measurement* m) const;
 
   Setup setup_;
   KinematicTree tree_;

@@ -6,14 +6,15 @@
 
 namespace semtwin::live {
 
-std::optional<Eigen::MatrixXd> joint_covariance(const KinematicTree& tree, const Configuration& q,
-                                                const std::string& frame, const std::vector<int>& joints,
-                                                const Eigen::Matrix<double, 6, 6>& pose_covariance,
-                                                double length_scale_mm) {
+namespace {
+
+// The linear map from the pose's perturbation (rotation vector in deg, translation in mm, as the
+// pose refinement reports it) to the joints the inverse kinematics solves; nullopt when the
+// joints do not determine the frame's pose.
+std::optional<Eigen::MatrixXd> pose_to_joints(const KinematicTree& tree, const Configuration& q,
+                                              const std::string& frame, const std::vector<int>& joints,
+                                              double length_scale_mm) {
   constexpr double kRad = 3.14159265358979323846 / 180;
-  if (joints.empty() || !pose_covariance.allFinite() || pose_covariance.isZero(0)) return std::nullopt;
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(pose_covariance);
-  if (eig.eigenvalues().minCoeff() < -1e-12 * eig.eigenvalues().maxCoeff()) return std::nullopt;
   const Eigen::Isometry3d camera_from_chamber = tree.chamber_from_camera(q).inverse();
   const Eigen::Vector3d t = (camera_from_chamber * tree.chamber_from_frame(frame, q)).translation();
   const Eigen::Matrix3d R = camera_from_chamber.linear();
@@ -25,7 +26,6 @@ std::optional<Eigen::MatrixXd> joint_covariance(const KinematicTree& tree, const
   M.topLeftCorner<3, 3>() = kRad * Eigen::Matrix3d::Identity();
   M.bottomLeftCorner<3, 3>() = -kRad * t_cross;
   M.bottomRightCorner<3, 3>() = Eigen::Matrix3d::Identity();
-  const Eigen::Matrix<double, 6, 6> Cm = M * pose_covariance * M.transpose();
   // A joint's motion moves the frame's origin by v and turns it by w (chamber, per joint unit).
   const Eigen::Matrix<double, 6, Eigen::Dynamic> chamber = tree.frame_jacobian(frame, q, joints);
   Eigen::MatrixXd J(6, joints.size());
@@ -39,13 +39,35 @@ std::optional<Eigen::MatrixXd> joint_covariance(const KinematicTree& tree, const
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(normal);
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || ldlt.vectorD().minCoeff() <= 1e-12 * ldlt.vectorD().maxCoeff())
     return std::nullopt;
-  const Eigen::MatrixXd A = ldlt.solve(J.transpose() * w.asDiagonal());
-  Eigen::MatrixXd out = A * Cm * A.transpose();
+  return Eigen::MatrixXd(ldlt.solve(J.transpose() * w.asDiagonal()) * M);
+}
+
+}  // namespace
+
+std::optional<Eigen::MatrixXd> joint_covariance(const KinematicTree& tree, const Configuration& q,
+                                                const std::string& frame, const std::vector<int>& joints,
+                                                const Eigen::Matrix<double, 6, 6>& pose_covariance,
+                                                double length_scale_mm) {
+  if (joints.empty() || !pose_covariance.allFinite() || pose_covariance.isZero(0)) return std::nullopt;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(pose_covariance);
+  if (eig.eigenvalues().minCoeff() < -1e-12 * eig.eigenvalues().maxCoeff()) return std::nullopt;
+  const auto A = pose_to_joints(tree, q, frame, joints, length_scale_mm);
+  if (!A) return std::nullopt;
+  Eigen::MatrixXd out = *A * pose_covariance * A->transpose();
   for (std::size_t k = 0; k < joints.size(); ++k) {
     const double step = tree.joint(joints[k]).step;
     out(k, k) += step * step / 12;
   }
   return Eigen::MatrixXd((out + out.transpose()) / 2);
+}
+
+std::optional<Eigen::VectorXd> joint_change(const KinematicTree& tree, const Configuration& q, const std::string& frame,
+                                            const std::vector<int>& joints,
+                                            const Eigen::Matrix<double, 6, 1>& pose_change, double length_scale_mm) {
+  if (joints.empty() || !pose_change.allFinite()) return std::nullopt;
+  const auto A = pose_to_joints(tree, q, frame, joints, length_scale_mm);
+  if (!A) return std::nullopt;
+  return Eigen::VectorXd(*A * pose_change);
 }
 
 }  // namespace semtwin::live

@@ -24,4 +24,12 @@ std::optional<Eigen::MatrixXd> joint_covariance(const KinematicTree& tree, const
                                                 const Eigen::Matrix<double, 6, 6>& pose_covariance,
                                                 double length_scale_mm = 10.0);
 
+// The joints' change for a small change of that pose (same units and frame), through the same
+// inverse kinematics: e.g. the marker 1 mm deeper along the line of sight. nullopt when the joints
+// do not determine the frame's pose.
+std::optional<Eigen::VectorXd> joint_change(const KinematicTree& tree, const Configuration& q, const std::string& frame,
+                                            const std::vector<int>& joints,
+                                            const Eigen::Matrix<double, 6, 1>& pose_change,
+                                            double length_scale_mm = 10.0);
+
 }  // namespace semtwin::live

@@ -70,5 +70,30 @@ TEST(JointCovariance, IsUnknownWithoutAPositiveCovariance) {
   EXPECT_FALSE(joint_covariance(tree, tree.home(), "marker", {}, Eigen::Matrix<double, 6, 6>::Identity()));
 }
 
+// The marker moved 0.1 mm deeper along the line of sight: the inverse kinematics of the moved
+// pose changes the joints by what joint_change says (a linear map, so to first order).
+TEST(JointChange, IsWhatTheInverseKinematicsOfTheMovedPoseGives) {
+  const semtwin::Setup setup = load_setup(kReference);
+  const KinematicTree tree(setup);
+  const Configuration q = tree.home();
+  std::vector<int> joints;
+  for (const auto& n : tree.joints_moving("marker")) joints.push_back(tree.joint_index(n));
+  const Eigen::Isometry3d chamber_from_camera = tree.chamber_from_camera(q);
+  const Eigen::Isometry3d camera_from_marker = chamber_from_camera.inverse() * tree.chamber_from_frame("marker", q);
+  Eigen::Matrix<double, 6, 1> deeper = Eigen::Matrix<double, 6, 1>::Zero();
+  deeper.tail<3>() = 0.1 * camera_from_marker.translation().normalized();
+  const auto dq = joint_change(tree, q, "marker", joints, deeper);
+  ASSERT_TRUE(dq);
+  Eigen::Isometry3d moved = camera_from_marker;
+  moved.translation() += deeper.tail<3>();
+  InverseKinematicsOptions o;
+  o.quantise = false;
+  const InverseKinematicsResult ik = solve_inverse_kinematics(tree, "marker", chamber_from_camera * moved, tree.joints_moving("marker"), q, o);
+  for (std::size_t k = 0; k < joints.size(); ++k)
+    EXPECT_NEAR(ik.q[joints[k]] - q[joints[k]], (*dq)[static_cast<Eigen::Index>(k)], 1e-4) << tree.joint_names()[joints[k]];
+  EXPECT_GT(dq->norm(), 0.05);  // it moved the stage
+  EXPECT_FALSE(joint_change(tree, q, "marker", {}, deeper));
+}
+
 }  // namespace
 }  // namespace semtwin::live

@@ -152,7 +152,9 @@ void bind_setup(py::module_& m) {
       .def_readonly("channel", &Actuator::channel)
       .def_readonly("travel_error", &Actuator::travel_error, "1 sigma of a counted move, a fraction of its travel")
       .def_readonly("reversal_error_steps", &Actuator::reversal_error_steps,
-                    "1 sigma more, in steps, when a move reverses the last one (backlash)");
+                    "1 sigma more, in steps, when a move reverses the last one (backlash)")
+      .def_readonly("drift_per_s", &Actuator::drift_per_s,
+                    "1 sigma of the joint's drift while the drive stands, joint units per second");
 
   py::class_<Setup>(m, "Setup", "A validated set-up description (mm, degrees).")
       .def_readonly("name", &Setup::name)

@@ -32,6 +32,20 @@ std::string sigma_text(const KinematicTree& tree, const Eigen::VectorXd& sigma, 
   return s.str();
 }
 
+// What the drive's datasheet figures in the set-up say of its counted steps' error
+// (control/step_camera_estimate.hpp). A stepper's travel error is its lead screw's pitch, the
+// same both ways; a stick-slip channel's steps differ by direction and also from move to move
+// (load, wear), so its travel error counts both as systematic and as random.
+DriveErrorModel drive_error_model(const Actuator& a, double step) {
+  DriveErrorModel d;
+  d.travel_error = a.travel_error;
+  d.same_both_ways = a.drive == DriveType::Stepper;
+  d.random_travel_error = a.drive == DriveType::Stepper ? 0.0 : a.travel_error;
+  d.reversal = 0.5 * a.reversal_error_steps * step;  // the carriage sits on one side of its dead band
+  d.drift_per_s = a.drift_per_s;
+  return d;
+}
+
 }  // namespace
 
 const char* to_string(ControlStatus status) {
@@ -61,7 +75,6 @@ Controller::Controller(const Setup& setup, Actuators& actuators, FrameGrabber& c
     throw InvalidInput("Controller: tolerances, drifts, moves, frame counts must be positive; delays, clearance and "
                        "tracking-loss times not negative");
   estimate_ = last_setpoint_ = tree_.validated(start);
-  last_direction_.assign(static_cast<std::size_t>(tree_.dof()), 0);
   axis_of_.assign(static_cast<std::size_t>(tree_.dof()), -1);
   for (std::size_t k = 0; k < actuators_.axes().size(); ++k) axis_of_[actuators_.axes()[k].joint_index] = static_cast<int>(k);
   const std::vector<int>& seen = eyes_.measured_joints();
@@ -73,13 +86,16 @@ Controller::Controller(const Setup& setup, Actuators& actuators, FrameGrabber& c
   const Eigen::Index n = static_cast<Eigen::Index>(closed_.size());
   Eigen::VectorXd q(n), variance(n);
   std::vector<bool> wraps;
+  std::vector<DriveErrorModel> drives;
   for (Eigen::Index k = 0; k < n; ++k) {
-    const Joint& j = tree_.joint(closed_[static_cast<std::size_t>(k)]);
-    q[k] = estimate_[closed_[static_cast<std::size_t>(k)]];
+    const int i = closed_[static_cast<std::size_t>(k)];
+    const Joint& j = tree_.joint(i);
+    q[k] = estimate_[i];
     variance[k] = j.step * j.step;
     wraps.push_back(j.wraps);
+    drives.push_back(drive_error_model(actuators_.axes()[static_cast<std::size_t>(axis_of_[i])].actuator, j.step));
   }
-  estimator_.emplace(q, variance, wraps, options_.depth_bias_sigma_mm);
+  estimator_.emplace(q, variance, wraps, drives, options_.depth_bias_sigma_mm, actuators_.now_s());
   state_.goal = state_.estimate = estimate_;
   state_.error = Eigen::VectorXd::Zero(tree_.dof());
   log_.write(actuators_.now_s(), "start", "",
@@ -464,22 +480,12 @@ std::optional<Controller::Ending> Controller::settle(ControlResult& r, const Ste
 }
 
 void Controller::carry(const Steps& steps) {
-  const Eigen::Index n = static_cast<Eigen::Index>(closed_.size());
-  Eigen::VectorXd travel = Eigen::VectorXd::Zero(n), variance = Eigen::VectorXd::Zero(n);
-  for (Eigen::Index k = 0; k < n; ++k) {
-    const int i = closed_[static_cast<std::size_t>(k)];
-    if (steps[i] == 0) continue;
-    const Actuator& a = actuators_.axes()[static_cast<std::size_t>(axis_of_[i])].actuator;
-    const double step = tree_.joint(i).step;
-    travel[k] = static_cast<double>(steps[i]) * step;
-    const int direction = steps[i] > 0 ? 1 : -1;
-    variance[k] = std::pow(a.travel_error * travel[k], 2);
-    if (last_direction_[i] == -direction) variance[k] += std::pow(a.reversal_error_steps * step, 2);
-    last_direction_[i] = direction;
-  }
-  estimator_->carry(travel, variance);
-  for (int i = 0; i < tree_.dof(); ++i) estimate_[i] += static_cast<double>(steps[i]) * tree_.joint(i).step;
-  estimate_ = tree_.wrapped(estimate_);
+  Eigen::VectorXd travel = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(closed_.size()));
+  for (std::size_t k = 0; k < closed_.size(); ++k)
+    travel[static_cast<Eigen::Index>(k)] = static_cast<double>(steps[closed_[k]]) * tree_.joint(closed_[k]).step;
+  estimator_->advance_to(actuators_.now_s());
+  estimator_->carry(travel);
+  take_estimate();  // with what the drives' learnt errors make of the travel
 }
 
 namespace {
@@ -512,6 +518,7 @@ void Controller::fuse(const Measurement& m) {
     restart_from(m);
     return;
   }
+  estimator_->advance_to(actuators_.now_s());
   estimator_->fuse(measured_closed(m), terms->noise_variance, terms->depth_direction);
   take_estimate();
   log_.write(actuators_.now_s(), "estimate", "",

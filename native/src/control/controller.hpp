@@ -158,8 +158,8 @@ class Controller {
   Measurement measure_at_rest(ControlResult& r);
   // At rest: ring down, map still frames, fuse them into the estimate.
   std::optional<Ending> settle(ControlResult& r, const Steps& steps);
-  // The estimate carried by counted steps: its covariance grows by the drives' travel and
-  // reversal errors (Actuator::travel_error, reversal_error_steps).
+  // The estimate carried by counted steps, their error modelled by the drives' figures in the
+  // set-up (Actuator::travel_error, reversal_error_steps, drift_per_s).
   void carry(const Steps& steps);
   // A measurement at rest weighed against the estimate (StepCameraEstimate): the camera's depth
   // against the counted steps, the steps' backlash against the camera's rotations.
@@ -179,8 +179,7 @@ class Controller {
   std::vector<int> closed_, open_;  // configuration indices
   std::vector<int> axis_of_;        // configuration index -> actuators().axes() index, -1 if not actuated
   Configuration estimate_, last_setpoint_;
-  std::optional<StepCameraEstimate> estimator_;  // of estimate_[closed_], with the camera's depth bias
-  std::vector<int> last_direction_;  // per configuration index: the last move's sign (0: none yet)
+  std::optional<StepCameraEstimate> estimator_;  // of estimate_[closed_]: the drives' errors, the camera's depth bias
   std::atomic<bool> emergency_{false};
   mutable std::mutex state_mutex_;
   LoopState state_;

@@ -8,25 +8,49 @@
 #include "core/error.hpp"
 
 namespace semtwin::control {
+namespace {
+
+bool usable(double v) { return std::isfinite(v) && v >= 0; }
+
+}  // namespace
 
 StepCameraEstimate::StepCameraEstimate(const Eigen::VectorXd& q, const Eigen::VectorXd& variance,
-                                       std::vector<bool> wraps, double depth_bias_sigma_mm)
-    : q_(q), wraps_(std::move(wraps)), bias_variance_(depth_bias_sigma_mm * depth_bias_sigma_mm) {
+                                       std::vector<bool> wraps, const std::vector<DriveErrorModel>& drives,
+                                       double depth_bias_sigma_mm, double t_s)
+    : n_(q.size()),
+      counted_(q),
+      wraps_(std::move(wraps)),
+      drives_(drives),
+      bias_variance_(depth_bias_sigma_mm * depth_bias_sigma_mm),
+      t_s_(t_s) {
   if (!(depth_bias_sigma_mm > 0) || !std::isfinite(depth_bias_sigma_mm))
     throw InvalidInput("StepCameraEstimate: the depth bias' sigma must be positive");
-  if (wraps_.size() != static_cast<std::size_t>(q.size()))
-    throw InvalidInput("StepCameraEstimate: one wrap flag per joint");
+  if (wraps_.size() != static_cast<std::size_t>(n_) || drives_.size() != static_cast<std::size_t>(n_))
+    throw InvalidInput("StepCameraEstimate: one wrap flag and one drive per joint");
+  if (!q.allFinite() || !std::isfinite(t_s)) throw InvalidInput("StepCameraEstimate: the start is not finite");
   check_size(variance, "variance");
-  const Eigen::Index n = q_.size();
-  P_ = Eigen::MatrixXd::Zero(n + 1, n + 1);
-  P_.topLeftCorner(n, n) = variance.asDiagonal();
-  P_(n, n) = bias_variance_;
+  for (const DriveErrorModel& d : drives_)
+    if (!usable(d.travel_error) || !usable(d.reversal) || !usable(d.random_travel_error) || !usable(d.drift_per_s))
+      throw InvalidInput("StepCameraEstimate: a drive's errors must be finite and not negative");
+  forward_ = backward_ = direction_ = Eigen::VectorXd::Zero(n_);
+  x_ = Eigen::VectorXd::Zero(5 * n_ + 1);
+  P_ = Eigen::MatrixXd::Zero(5 * n_ + 1, 5 * n_ + 1);
+  for (Eigen::Index k = 0; k < n_; ++k) {
+    const DriveErrorModel& d = drives_[static_cast<std::size_t>(k)];
+    const double travel = d.travel_error * d.travel_error;
+    P_(k, k) = variance[k];
+    P_(n_ + k, n_ + k) = P_(2 * n_ + k, 2 * n_ + k) = travel;
+    if (d.same_both_ways) P_(n_ + k, 2 * n_ + k) = P_(2 * n_ + k, n_ + k) = travel;
+    P_(3 * n_ + k, 3 * n_ + k) = d.reversal * d.reversal;
+    P_(4 * n_ + k, 4 * n_ + k) = d.drift_per_s * d.drift_per_s;
+  }
+  P_(bias_index(), bias_index()) = bias_variance_;
 }
 
 void StepCameraEstimate::check_size(const Eigen::VectorXd& v, const char* what) const {
-  if (v.size() != q_.size())
+  if (v.size() != n_)
     throw InvalidInput(std::string("StepCameraEstimate: ") + what + " has " + std::to_string(v.size()) +
-                       " entries for " + std::to_string(q_.size()) + " joints");
+                       " entries for " + std::to_string(n_) + " joints");
   if (!v.allFinite()) throw InvalidInput(std::string("StepCameraEstimate: ") + what + " is not finite");
 }
 
@@ -38,51 +62,86 @@ void StepCameraEstimate::check_measurement(const Eigen::VectorXd& z, const Eigen
   if (!(noise_variance.minCoeff() > 0)) throw InvalidInput("StepCameraEstimate: a noise variance is not positive");
 }
 
+Eigen::MatrixXd StepCameraEstimate::observation() const {
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n_, 5 * n_ + 1);
+  for (Eigen::Index k = 0; k < n_; ++k) {
+    H(k, k) = 1;
+    H(k, n_ + k) = forward_[k];
+    H(k, 2 * n_ + k) = backward_[k];
+    H(k, 3 * n_ + k) = direction_[k];
+  }
+  return H;
+}
+
+Eigen::VectorXd StepCameraEstimate::joints() const { return counted_ + observation() * x_; }
+
 Eigen::VectorXd StepCameraEstimate::sigma() const {
-  return P_.diagonal().head(q_.size()).cwiseMax(0.0).cwiseSqrt();
+  const Eigen::MatrixXd H = observation();
+  return (H * P_ * H.transpose()).diagonal().cwiseMax(0.0).cwiseSqrt();
 }
 
-double StepCameraEstimate::depth_bias_sigma_mm() const { return std::sqrt(std::max(P_(q_.size(), q_.size()), 0.0)); }
+double StepCameraEstimate::depth_bias_sigma_mm() const {
+  return std::sqrt(std::max(P_(bias_index(), bias_index()), 0.0));
+}
 
-void StepCameraEstimate::carry(const Eigen::VectorXd& travel, const Eigen::VectorXd& variance) {
+void StepCameraEstimate::advance_to(double t_s) {
+  if (!std::isfinite(t_s)) throw InvalidInput("StepCameraEstimate: the clock is not finite");
+  const double dt = t_s - t_s_;
+  if (dt <= 0) return;
+  // o += d dt: P = F P F^T with F the identity plus dt in the (o, d) blocks.
+  Eigen::MatrixXd F = Eigen::MatrixXd::Identity(P_.rows(), P_.cols());
+  F.block(0, 4 * n_, n_, n_) = dt * Eigen::MatrixXd::Identity(n_, n_);
+  x_ = F * x_;
+  P_ = F * P_ * F.transpose();
+  t_s_ = t_s;
+}
+
+void StepCameraEstimate::carry(const Eigen::VectorXd& travel) {
   check_size(travel, "travel");
-  check_size(variance, "variance");
-  q_ += travel;
-  P_.diagonal().head(q_.size()) += variance;
+  for (Eigen::Index k = 0; k < n_; ++k) {
+    const double t = travel[k];
+    if (t == 0) continue;
+    counted_[k] += t;
+    (t > 0 ? forward_ : backward_)[k] += t;
+    direction_[k] = t > 0 ? 1 : -1;
+    const double random = drives_[static_cast<std::size_t>(k)].random_travel_error * t;
+    P_(k, k) += random * random;
+  }
 }
 
-void StepCameraEstimate::let_depth_bias_change() { P_(q_.size(), q_.size()) += bias_variance_; }
+void StepCameraEstimate::let_depth_bias_change() { P_(bias_index(), bias_index()) += bias_variance_; }
 
 void StepCameraEstimate::fuse(const Eigen::VectorXd& z, const Eigen::VectorXd& noise_variance,
                               const Eigen::VectorXd& g) {
   check_measurement(z, noise_variance, g);
-  const Eigen::Index n = q_.size();
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n + 1);
-  H.leftCols(n).setIdentity();
-  H.col(n) = g;
-  Eigen::VectorXd innovation = z - q_ - g * b_;
-  for (Eigen::Index k = 0; k < n; ++k)
+  Eigen::MatrixXd H = observation();
+  H.col(bias_index()) = g;
+  Eigen::VectorXd innovation = z - counted_ - H * x_;
+  for (Eigen::Index k = 0; k < n_; ++k)
     if (wraps_[static_cast<std::size_t>(k)]) innovation[k] = std::remainder(innovation[k], 360.0);
   const Eigen::MatrixXd R = noise_variance.asDiagonal();
   const Eigen::MatrixXd S = H * P_ * H.transpose() + R;
   const Eigen::MatrixXd gain = S.ldlt().solve(H * P_).transpose();  // P H^T S^-1
-  const Eigen::VectorXd correction = gain * innovation;
-  q_ += correction.head(n);
-  b_ += correction[n];
+  x_ += gain * innovation;
   // Joseph form: P stays symmetric and positive through rounding.
-  const Eigen::MatrixXd I_KH = Eigen::MatrixXd::Identity(n + 1, n + 1) - gain * H;
+  const Eigen::MatrixXd I_KH = Eigen::MatrixXd::Identity(P_.rows(), P_.cols()) - gain * H;
   P_ = I_KH * P_ * I_KH.transpose() + gain * R * gain.transpose();
 }
 
 void StepCameraEstimate::restart(const Eigen::VectorXd& z, const Eigen::VectorXd& sigma) {
   check_size(z, "measurement");
   check_size(sigma, "sigma");
-  const Eigen::Index n = q_.size();
-  q_ = z;
-  b_ = 0;
-  P_.setZero();
-  P_.topLeftCorner(n, n) = sigma.cwiseProduct(sigma).asDiagonal();
-  P_(n, n) = bias_variance_;
+  Eigen::VectorXd shift = z - joints();
+  for (Eigen::Index k = 0; k < n_; ++k)
+    if (wraps_[static_cast<std::size_t>(k)]) shift[k] = std::remainder(shift[k], 360.0);
+  x_.head(n_) += shift;
+  x_[bias_index()] = 0;
+  P_.topRows(n_).setZero();
+  P_.leftCols(n_).setZero();
+  P_.topLeftCorner(n_, n_) = sigma.cwiseProduct(sigma).asDiagonal();
+  P_.row(bias_index()).setZero();
+  P_.col(bias_index()).setZero();
+  P_(bias_index(), bias_index()) = bias_variance_;
 }
 
 }  // namespace semtwin::control

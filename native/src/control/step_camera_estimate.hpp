@@ -1,12 +1,24 @@
 // Where the closed-loop joints are, from the steps the drivers counted and the camera's
-// measurements at rest: a Kalman filter whose state holds the joints and the mapping's depth
-// bias b (mm along the camera's line of sight). A measurement is z = q + g b + v: g is the joints'
-// change for 1 mm more depth of the marker, v the mapping's noise. Still frames average v, not b,
-// which changes with the pose (tens of um within a millimetre of home; docs/control.md). With b
-// in the state the steps carry the depth, to their travel error, and the camera the rest: the
-// rotations' backlash, the drift across the line of sight. v is kept to its diagonal: the
-// mapping's joint covariance couples y with the rotations, and weighing by it put y 0.1-0.3 mm
-// off on the benchmark.
+// measurements at rest: a Kalman filter over the drives' own errors and the mapping's depth bias.
+//
+// A joint is where its counted steps put it plus its drive's error, and that error has a shape:
+//   q = c + o + f+ U+ + f- U- + r s,
+// c the counted position, U+ and U- the travel counted forwards and backwards since the start,
+// s the last move's direction (+-1, 0 before any); f+ and f- the drive's systematic travel error
+// each way (a lead screw's pitch error is one number, f+ = f-; a stick-slip channel's steps differ
+// by direction), r half its reversal error (backlash: where the carriage sits in its dead band),
+// and o an offset that drifts at a constant rate d. A measurement at rest is z = q + g b + v: g
+// the joints' change for 1 mm more depth of the marker, b the mapping's depth bias there, v its
+// noise (kept to its diagonal: the mapping's joint covariance couples y with the rotations, and
+// weighing by it put y 0.1-0.3 mm off on the benchmark).
+//
+// Why this shape: the error of counted steps is bounded (out and back, a pitch error cancels; a
+// reversal moves the carriage across its dead band, not further each time), and its parameters
+// are the same everywhere. The camera across its line of sight teaches them, and they then carry
+// the depth, which the camera's pose-dependent bias b (tens of um within a millimetre of home,
+// averaged frames or not) cannot be trusted with. A random walk of the counted position instead
+// (each move adding its travel error) forgets the steps after a few dozen moves and lets b back in
+// (docs/control.md). Random travel error (a stick-slip step's spread) is still a random walk of o.
 #pragma once
 
 #include <Eigen/Core>
@@ -14,39 +26,60 @@
 
 namespace semtwin::control {
 
+// One joint's drive, in the joint's units (mm or degrees), each a 1 sigma.
+struct DriveErrorModel {
+  double travel_error = 0;         // systematic, a fraction of the travel
+  bool same_both_ways = true;      // a lead screw's pitch (f+ = f-), or independent per direction
+  double reversal = 0;             // how far a reversal moves the joint from its counted place
+  double random_travel_error = 0;  // a fraction of each move's travel, independent move to move
+  double drift_per_s = 0;          // the offset's rate of drift
+};
+
 class StepCameraEstimate {
  public:
   // q: the joints at the start, each known to within `variance`; wraps: the joints that are
-  // angles modulo 360 degrees (their innovations are taken the short way round); the depth bias
-  // starts at 0 with depth_bias_sigma_mm. InvalidInput on sizes or a sigma not positive.
+  // angles modulo 360 degrees (their innovations are taken the short way round); one drive per
+  // joint; the depth bias starts at 0 with depth_bias_sigma_mm; the clock at t_s. InvalidInput on
+  // sizes, a sigma not positive or a drive's figure negative or not finite.
   StepCameraEstimate(const Eigen::VectorXd& q, const Eigen::VectorXd& variance, std::vector<bool> wraps,
-                     double depth_bias_sigma_mm);
+                     const std::vector<DriveErrorModel>& drives, double depth_bias_sigma_mm, double t_s = 0);
 
-  const Eigen::VectorXd& joints() const { return q_; }  // not wrapped: the caller keeps its range
-  Eigen::VectorXd sigma() const;                        // each joint's 1 sigma
-  double depth_bias_mm() const { return b_; }
+  Eigen::VectorXd joints() const;  // not wrapped: the caller keeps its range
+  Eigen::VectorXd sigma() const;   // each joint's 1 sigma
+  double depth_bias_mm() const { return x_[bias_index()]; }
   double depth_bias_sigma_mm() const;
+  // Each drive's systematic travel error forwards and backwards and half its reversal, as learnt.
+  Eigen::VectorXd travel_error_forward() const { return x_.segment(n_, n_); }
+  Eigen::VectorXd travel_error_backward() const { return x_.segment(2 * n_, n_); }
+  Eigen::VectorXd reversal() const { return x_.segment(3 * n_, n_); }
 
-  // A move: the joints change by `travel`, each with `variance` more (its drive's error).
-  void carry(const Eigen::VectorXd& travel, const Eigen::VectorXd& variance);
+  // The clock moves on to t_s (not backwards): the offsets drift.
+  void advance_to(double t_s);
+  // A move by counted steps: the joints' counted `travel`.
+  void carry(const Eigen::VectorXd& travel);
   // A new set-point: the depth bias there differs from here by about its prior.
   void let_depth_bias_change();
   // A measurement at rest: z with its noise's variances (positive) and g (above).
   void fuse(const Eigen::VectorXd& z, const Eigen::VectorXd& noise_variance, const Eigen::VectorXd& depth_direction);
-  // The estimate replaced by a measurement that says nothing of its precision: each joint's
-  // 1 sigma given; the depth bias back to its prior.
+  // The joints replaced by a measurement that says nothing of its precision, each joint's offset
+  // now known to `sigma`; the drives' learnt errors are kept, the depth bias back to its prior.
   void restart(const Eigen::VectorXd& z, const Eigen::VectorXd& sigma);
 
  private:
+  Eigen::Index bias_index() const { return 5 * n_; }
+  Eigen::MatrixXd observation() const;  // n x state: the joints' dependence on the state
   void check_size(const Eigen::VectorXd& v, const char* what) const;
   void check_measurement(const Eigen::VectorXd& z, const Eigen::VectorXd& noise_variance,
                          const Eigen::VectorXd& g) const;
 
-  Eigen::VectorXd q_;
-  double b_ = 0;
-  Eigen::MatrixXd P_;  // of (q_, b_)
+  Eigen::Index n_;
+  Eigen::VectorXd counted_, forward_, backward_, direction_;  // c, U+, U-, s
+  Eigen::VectorXd x_;  // o, f+, f-, r, d (n each), b
+  Eigen::MatrixXd P_;
   std::vector<bool> wraps_;
+  std::vector<DriveErrorModel> drives_;
   double bias_variance_;
+  double t_s_;
 };
 
 }  // namespace semtwin::control

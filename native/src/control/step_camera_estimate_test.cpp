@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "core/error.hpp"
 
@@ -12,10 +13,24 @@ namespace {
 // Three joints: x, y (mm) and a rotation (deg, wrapping). The camera's depth runs along x and y
 // (g = (0.6, 0.8, 0) mm per mm of depth).
 const Eigen::Vector3d kDepth(0.6, 0.8, 0.0);
+const Eigen::Vector3d kAcross(0.8, -0.6, 0.0);
+
+// Lead screws: 1 % pitch error, 10 um of backlash (5 um each side of the dead band), a drift of
+// up to 0.25 um/s; the rotation 0.1 deg of backlash.
+std::vector<DriveErrorModel> steppers() {
+  DriveErrorModel linear;
+  linear.travel_error = 0.01;
+  linear.reversal = 0.005;
+  linear.drift_per_s = 2.5e-4;
+  DriveErrorModel rotary = linear;
+  rotary.reversal = 0.05;
+  rotary.drift_per_s = 5e-4;
+  return {linear, linear, rotary};
+}
 
 StepCameraEstimate at_home(double bias_sigma_mm = 0.05) {
   return StepCameraEstimate(Eigen::Vector3d(10, 20, 30), Eigen::Vector3d(1e-6, 1e-6, 1e-4), {false, false, true},
-                            bias_sigma_mm);
+                            steppers(), bias_sigma_mm);
 }
 
 // A camera biased by 60 um along its line of sight, measured 20 times at rest after a move whose
@@ -23,25 +38,91 @@ StepCameraEstimate at_home(double bias_sigma_mm = 0.05) {
 // would be), while an error across the line of sight that the steps made is taken out.
 TEST(StepCameraEstimate, TheCamerasDepthBiasDoesNotPullTheSteps) {
   StepCameraEstimate e = at_home();
-  e.carry(Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(1e-4, 1e-4, 0));  // 10 um each
-  const Eigen::Vector3d truth(11 + 0.008 * 0.8, 20 - 0.008 * 0.6, 30);  // 8 um off the steps, across the sight
+  e.carry(Eigen::Vector3d(1, 0, 0));                                    // 10 um of pitch error at 1 sigma
+  const Eigen::Vector3d truth = Eigen::Vector3d(11, 20, 30) + 0.008 * kAcross;  // 8 um off, across the sight
   const Eigen::Vector3d z = truth + 0.060 * kDepth;
   for (int i = 0; i < 20; ++i) e.fuse(z, Eigen::Vector3d(4e-6, 4e-6, 1e-4), kDepth);
   const Eigen::Vector3d err = e.joints() - truth;
-  EXPECT_LT(std::abs(err.dot(kDepth)), 0.060 * 0.05 + 0.001);  // of 60 um, the share 10^2 / (10^2 + 50^2) and noise
-  EXPECT_LT(std::abs(err.dot(Eigen::Vector3d(0.8, -0.6, 0))), 0.001);  // across the sight: to the camera's 2 um
-  EXPECT_NEAR(e.depth_bias_mm(), 0.060, 0.005);
+  // Along the sight the steps' own error is unknown to the camera (10 um at 1 sigma, 6 of them
+  // along the sight), and of the 60 um bias at most the share 10^2 / (10^2 + 50^2) goes in.
+  EXPECT_LT(std::abs(err.dot(kDepth)), 0.006);
+  EXPECT_LT(std::abs(err.dot(kAcross)), 0.001);  // across the sight: to the camera's 2 um
+  EXPECT_NEAR(e.depth_bias_mm(), 0.060, 0.007);
   // Averaging the camera would have kept all of the bias: 60 um.
 }
 
 // Backlash on the rotation (0.1 deg) that the camera sees to 0.01 deg: the camera wins, across
-// the wrap at 360 as well.
+// the wrap at 360 as well, and the reversal is learnt.
 TEST(StepCameraEstimate, TheCameraTakesOutTheStepsBacklash) {
   StepCameraEstimate e = at_home();
-  e.carry(Eigen::Vector3d(0, 0, 330.05), Eigen::Vector3d(0, 0, 0.1 * 0.1));  // counted 360.05, i.e. 0.05
+  e.carry(Eigen::Vector3d(0, 0, 330.05));  // counted 360.05, i.e. 0.05
   e.fuse(Eigen::Vector3d(10, 20, 359.95), Eigen::Vector3d(1e-6, 1e-6, 1e-4), kDepth);
   EXPECT_NEAR(std::remainder(e.joints()[2] - 359.95, 360.0), 0.0, 0.002);
   EXPECT_LT(e.sigma()[2], 0.011);
+}
+
+// Out and back fifty times, no camera: a lead screw's error does not add up. Its pitch cancels
+// on the way back and the backlash is a dead band, so the joint's 1 sigma stays that of one
+// reversal and the pitch over 1 mm (a random walk of each move's error would give 7 times that).
+TEST(StepCameraEstimate, OutAndBackDoesNotAddUp) {
+  StepCameraEstimate e = at_home();
+  for (int i = 0; i < 50; ++i) {
+    e.carry(Eigen::Vector3d(1, 0, 0));
+    e.carry(Eigen::Vector3d(-1, 0, 0));
+  }
+  EXPECT_NEAR(e.joints()[0], 10.0, 1e-12);
+  EXPECT_LT(e.sigma()[0], 0.0051);
+  e.carry(Eigen::Vector3d(1, 0, 0));
+  EXPECT_NEAR(e.sigma()[0], std::hypot(0.010, 0.005), 1e-4);
+}
+
+// The offsets drift at a constant rate: their sigma grows in proportion to the time.
+TEST(StepCameraEstimate, TheOffsetDriftsWithTime) {
+  StepCameraEstimate e = at_home();
+  e.advance_to(100);
+  EXPECT_NEAR(e.sigma()[0], std::hypot(0.001, 2.5e-4 * 100), 1e-6);
+  e.advance_to(50);  // the clock does not go back
+  EXPECT_NEAR(e.sigma()[0], std::hypot(0.001, 2.5e-4 * 100), 1e-6);
+}
+
+// A simulated lead-screw stage (pitch errors of +0.8 % and -0.9 %, backlash of 9 and 11 um)
+// driven to 40 random set-points within a millimetre, measured by a camera whose depth bias
+// changes from pose to pose (30 um at 1 sigma, as the mapping's) with 3 um of noise across the
+// sight. The camera across its line of sight teaches the drives' errors, and they then carry the
+// depth: the last 20 set-points end within 4 um of the truth (the camera alone: 30 um along the
+// sight; seen 2.2 um), and the pitch and backlash are learnt.
+TEST(StepCameraEstimate, LearnsTheDrivesErrorsAcrossTheSightAndKeepsTheDepth) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> within(-1.0, 1.0);
+  const Eigen::Vector2d pitch(0.008, -0.009), half_backlash(0.0045, 0.0055);
+  const Eigen::Vector3d home(10, 20, 30);
+  StepCameraEstimate e = at_home();
+  Eigen::Vector3d counted = home, truth = home;
+  Eigen::Vector2d side = Eigen::Vector2d::Zero();  // where each carriage sits in its dead band
+  double worst = 0;
+  for (int set_point = 0; set_point < 40; ++set_point) {
+    const Eigen::Vector3d goal(home[0] + within(rng), home[1] + within(rng), 30);
+    const Eigen::Vector3d travel = goal - e.joints();
+    e.carry(travel);
+    counted += travel;
+    for (int k = 0; k < 2; ++k) {
+      if (travel[k] != 0) side[k] = travel[k] > 0 ? -1 : 1;
+      truth[k] = home[k] + (1 + pitch[k]) * (counted[k] - home[k]) + side[k] * half_backlash[k];
+    }
+    e.let_depth_bias_change();
+    const double bias = 0.030 * normal(rng);
+    for (int frame = 0; frame < 3; ++frame) {
+      const Eigen::Vector3d z = truth + bias * kDepth + 0.003 * normal(rng) * kAcross;
+      e.fuse(z, Eigen::Vector3d(9e-6, 9e-6, 1e-4), kDepth);
+    }
+    if (set_point >= 20) worst = std::max(worst, (e.joints() - truth).head<2>().norm());
+  }
+  EXPECT_LT(worst, 0.004);
+  EXPECT_NEAR(e.travel_error_forward()[0], pitch[0], 0.0015);
+  EXPECT_NEAR(e.travel_error_backward()[1], pitch[1], 0.0015);
+  EXPECT_NEAR(-e.reversal()[0], half_backlash[0], 0.001);
+  EXPECT_NEAR(-e.reversal()[1], half_backlash[1], 0.001);
 }
 
 // A restart takes the measurement at the sigmas given; the same measurement again then changes
@@ -50,7 +131,7 @@ TEST(StepCameraEstimate, ARestartTakesTheMeasurement) {
   StepCameraEstimate e = at_home();
   const Eigen::Vector3d z(11, 21, 31);
   e.restart(z, Eigen::Vector3d(0.04, 0.04, 0.2));
-  EXPECT_EQ(e.joints(), z);
+  EXPECT_LT((e.joints() - z).norm(), 1e-12);
   EXPECT_NEAR(e.sigma()[0], 0.04, 1e-12);
   EXPECT_NEAR(e.depth_bias_sigma_mm(), 0.05, 1e-12);
   e.fuse(z, Eigen::Vector3d(1e-6, 1e-6, 1e-4), kDepth);
@@ -62,12 +143,19 @@ TEST(StepCameraEstimate, ARestartTakesTheMeasurement) {
 }
 
 TEST(StepCameraEstimate, RefusesWrongSizesAndBadSigmas) {
-  EXPECT_THROW(StepCameraEstimate(Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones(), {false, false}, 0.05), InvalidInput);
-  EXPECT_THROW(StepCameraEstimate(Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones(), {false, false, false}, 0), InvalidInput);
+  EXPECT_THROW(StepCameraEstimate(Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones(), {false, false}, steppers(), 0.05),
+               InvalidInput);
+  EXPECT_THROW(StepCameraEstimate(Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones(), {false, false, false}, steppers(), 0),
+               InvalidInput);
+  std::vector<DriveErrorModel> bad = steppers();
+  bad[1].reversal = -1;
+  EXPECT_THROW(StepCameraEstimate(Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones(), {false, false, false}, bad, 0.05),
+               InvalidInput);
   StepCameraEstimate e = at_home();
   EXPECT_THROW(e.fuse(Eigen::Vector2d::Zero(), Eigen::Vector3d::Ones(), kDepth), InvalidInput);
-  EXPECT_THROW(e.carry(Eigen::Vector3d(NAN, 0, 0), Eigen::Vector3d::Zero()), InvalidInput);
+  EXPECT_THROW(e.carry(Eigen::Vector3d(NAN, 0, 0)), InvalidInput);
   EXPECT_THROW(e.fuse(Eigen::Vector3d(10, 20, 30), Eigen::Vector3d(1e-6, 0, 1e-4), kDepth), InvalidInput);
+  EXPECT_THROW(e.advance_to(INFINITY), InvalidInput);
   EXPECT_EQ(e.joints(), Eigen::Vector3d(10, 20, 30));  // a refused input leaves it as it was
 }
 

@@ -321,13 +321,13 @@ CollisionSettings read_collision(const Node& n, const Setup& s) {
 
 // actuators: [{"joint": "stage.x", "drive": "stepper" | "stick_slip", "steps_per_s": 4000,
 //               "max_steps_per_command": 2000, "channel": "X", "travel_error": 0.01,
-//               "reversal_error_steps": 20}]
+//               "reversal_error_steps": 20, "drift_per_s": 0.00025}]
 std::vector<Actuator> read_actuators(const Node& n, const Setup& s) {
   std::vector<Actuator> out;
   for (std::size_t i = 0; i < n.size(); ++i) {
     const Node a = n.at(i);
     a.only({"joint", "drive", "steps_per_s", "max_steps_per_command", "channel", "travel_error",
-            "reversal_error_steps"});
+            "reversal_error_steps", "drift_per_s"});
     Actuator act;
     act.joint = a.at("joint").name();
     const Joint* j = s.find_joint(act.joint);
@@ -347,6 +347,8 @@ std::vector<Actuator> read_actuators(const Node& n, const Setup& s) {
     act.reversal_error_steps = a.number_or("reversal_error_steps", 0.0);
     if (!(act.reversal_error_steps >= 0 && act.reversal_error_steps < 1e6))
       a.at("reversal_error_steps").fail("must be a number of steps, 0 or more");
+    act.drift_per_s = a.number_or("drift_per_s", 0.0);
+    if (!(act.drift_per_s >= 0 && act.drift_per_s < 1e6)) a.at("drift_per_s").fail("must be a rate, 0 or more");
     out.push_back(act);
   }
   return out;

@@ -147,9 +147,12 @@ struct Actuator {
   // How far a move by counted steps may end from where the steps say (1 sigma, the drive's
   // datasheet or a measurement): a fraction of the travel (pitch error, a stick-slip step's
   // spread; default 1 % for a stepper, 30 % for stick-slip) and, when a move reverses the last
-  // one's direction, this many steps more (backlash).
+  // one's direction, this many steps more (backlash). A stepper's travel error is its pitch error
+  // (the same both ways, out and back cancels); a stick-slip channel's differs by direction and
+  // from step to step. And how fast the joint may drift while the drive stands (thermal, creep).
   double travel_error = 0.01;        // (the set-up reader's default for a stick-slip drive: 0.3)
   double reversal_error_steps = 0;
+  double drift_per_s = 0;            // joint units (mm or degrees) per second, 1 sigma
 };
 
 struct Setup {

@@ -490,21 +490,33 @@ void Controller::carry(const Steps& steps) {
 
 namespace {
 
-// What a measurement says of the joints `closed` (in that order): its noise covariance, kept to
-// its diagonal, and the joints' change for 1 mm of the mapping's depth bias. nullopt if the
-// mapping did not say (lost, or no covariance).
+// What a measurement says of the joints `closed` (in that order): its noise covariance and the
+// joints' change for 1 mm of the mapping's depth bias. nullopt if the mapping did not say (lost,
+// or no covariance). The translations' couplings are kept (the noise lies along the line of
+// sight: across it the camera is precise), those of a translation with a rotation are not (the
+// mapping's covariance couples y with the rotations, and weighing by it once put y 0.1-0.3 mm
+// off on the benchmark).
 struct CameraTerms {
-  Eigen::VectorXd noise_variance, depth_direction;
+  Eigen::MatrixXd noise;
+  Eigen::VectorXd depth_direction;
 };
 std::optional<CameraTerms> camera_terms(const Measurement& m, const std::vector<int>& measured,
-                                        const std::vector<int>& closed) {
+                                        const std::vector<int>& closed, const KinematicTree& tree) {
   const Eigen::Index seen = static_cast<Eigen::Index>(measured.size());
   if (m.covariance.rows() != seen || m.depth_direction.size() != seen) return std::nullopt;
-  CameraTerms t{Eigen::VectorXd(closed.size()), Eigen::VectorXd(closed.size())};
-  for (std::size_t k = 0; k < closed.size(); ++k) {
-    const Eigen::Index at = std::find(measured.begin(), measured.end(), closed[k]) - measured.begin();
-    t.noise_variance[static_cast<Eigen::Index>(k)] = m.covariance(at, at);
-    t.depth_direction[static_cast<Eigen::Index>(k)] = m.depth_direction[at];
+  const Eigen::Index n = static_cast<Eigen::Index>(closed.size());
+  CameraTerms t{Eigen::MatrixXd::Zero(n, n), Eigen::VectorXd(n)};
+  const auto index_in_measured = [&](int joint) {
+    return static_cast<Eigen::Index>(std::find(measured.begin(), measured.end(), joint) - measured.begin());
+  };
+  for (Eigen::Index a = 0; a < n; ++a) {
+    const int ja = closed[static_cast<std::size_t>(a)];
+    t.depth_direction[a] = m.depth_direction[index_in_measured(ja)];
+    for (Eigen::Index b = 0; b < n; ++b) {
+      const int jb = closed[static_cast<std::size_t>(b)];
+      const bool translations = tree.joint(ja).type == JointType::Prismatic && tree.joint(jb).type == JointType::Prismatic;
+      if (a == b || translations) t.noise(a, b) = m.covariance(index_in_measured(ja), index_in_measured(jb));
+    }
   }
   return t;
 }
@@ -513,13 +525,13 @@ std::optional<CameraTerms> camera_terms(const Measurement& m, const std::vector<
 
 // A measurement at rest weighed against the counted steps (control/step_camera_estimate.hpp).
 void Controller::fuse(const Measurement& m) {
-  const auto terms = camera_terms(m, eyes_.measured_joints(), closed_);
+  const auto terms = camera_terms(m, eyes_.measured_joints(), closed_, tree_);
   if (!terms) {  // the camera did not say how sure it is: it is taken as it is
     restart_from(m);
     return;
   }
   estimator_->advance_to(actuators_.now_s());
-  estimator_->fuse(measured_closed(m), terms->noise_variance, terms->depth_direction);
+  estimator_->fuse(measured_closed(m), terms->noise, terms->depth_direction);
   take_estimate();
   log_.write(actuators_.now_s(), "estimate", "",
              "camera and steps weighed: " + joints_text(tree_, estimate_, closed_) + " (1 sigma " +

@@ -54,12 +54,15 @@ void StepCameraEstimate::check_size(const Eigen::VectorXd& v, const char* what) 
   if (!v.allFinite()) throw InvalidInput(std::string("StepCameraEstimate: ") + what + " is not finite");
 }
 
-void StepCameraEstimate::check_measurement(const Eigen::VectorXd& z, const Eigen::VectorXd& noise_variance,
+void StepCameraEstimate::check_measurement(const Eigen::VectorXd& z, const Eigen::MatrixXd& noise,
                                            const Eigen::VectorXd& g) const {
   check_size(z, "measurement");
-  check_size(noise_variance, "noise variance");
   check_size(g, "depth direction");
-  if (!(noise_variance.minCoeff() > 0)) throw InvalidInput("StepCameraEstimate: a noise variance is not positive");
+  if (noise.rows() != n_ || noise.cols() != n_ || !noise.allFinite())
+    throw InvalidInput("StepCameraEstimate: the noise covariance must be a finite " + std::to_string(n_) + " x " +
+                       std::to_string(n_) + " matrix");
+  if (!noise.isApprox(noise.transpose(), 1e-9) || Eigen::LLT<Eigen::MatrixXd>(noise).info() != Eigen::Success)
+    throw InvalidInput("StepCameraEstimate: the noise covariance is not symmetric positive definite");
 }
 
 Eigen::MatrixXd StepCameraEstimate::observation() const {
@@ -111,15 +114,13 @@ void StepCameraEstimate::carry(const Eigen::VectorXd& travel) {
 
 void StepCameraEstimate::let_depth_bias_change() { P_(bias_index(), bias_index()) += bias_variance_; }
 
-void StepCameraEstimate::fuse(const Eigen::VectorXd& z, const Eigen::VectorXd& noise_variance,
-                              const Eigen::VectorXd& g) {
-  check_measurement(z, noise_variance, g);
+void StepCameraEstimate::fuse(const Eigen::VectorXd& z, const Eigen::MatrixXd& R, const Eigen::VectorXd& g) {
+  check_measurement(z, R, g);
   Eigen::MatrixXd H = observation();
   H.col(bias_index()) = g;
   Eigen::VectorXd innovation = z - counted_ - H * x_;
   for (Eigen::Index k = 0; k < n_; ++k)
     if (wraps_[static_cast<std::size_t>(k)]) innovation[k] = std::remainder(innovation[k], 360.0);
-  const Eigen::MatrixXd R = noise_variance.asDiagonal();
   const Eigen::MatrixXd S = H * P_ * H.transpose() + R;
   const Eigen::MatrixXd gain = S.ldlt().solve(H * P_).transpose();  // P H^T S^-1
   x_ += gain * innovation;

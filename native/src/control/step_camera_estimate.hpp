@@ -9,8 +9,7 @@
 // by direction), r half its reversal error (backlash: where the carriage sits in its dead band),
 // and o an offset that drifts at a constant rate d. A measurement at rest is z = q + g b + v: g
 // the joints' change for 1 mm more depth of the marker, b the mapping's depth bias there, v its
-// noise (kept to its diagonal: the mapping's joint covariance couples y with the rotations, and
-// weighing by it put y 0.1-0.3 mm off on the benchmark).
+// noise, with the covariance the caller gives.
 //
 // Why this shape: the error of counted steps is bounded (out and back, a pitch error cancels; a
 // reversal moves the carriage across its dead band, not further each time), and its parameters
@@ -59,8 +58,9 @@ class StepCameraEstimate {
   void carry(const Eigen::VectorXd& travel);
   // A new set-point: the depth bias there differs from here by about its prior.
   void let_depth_bias_change();
-  // A measurement at rest: z with its noise's variances (positive) and g (above).
-  void fuse(const Eigen::VectorXd& z, const Eigen::VectorXd& noise_variance, const Eigen::VectorXd& depth_direction);
+  // A measurement at rest: z with its noise's covariance (symmetric, positive definite) and g
+  // (above).
+  void fuse(const Eigen::VectorXd& z, const Eigen::MatrixXd& noise, const Eigen::VectorXd& depth_direction);
   // The joints replaced by a measurement that says nothing of its precision, each joint's offset
   // now known to `sigma`; the drives' learnt errors are kept, the depth bias back to its prior.
   void restart(const Eigen::VectorXd& z, const Eigen::VectorXd& sigma);
@@ -69,8 +69,7 @@ class StepCameraEstimate {
   Eigen::Index bias_index() const { return 5 * n_; }
   Eigen::MatrixXd observation() const;  // n x state: the joints' dependence on the state
   void check_size(const Eigen::VectorXd& v, const char* what) const;
-  void check_measurement(const Eigen::VectorXd& z, const Eigen::VectorXd& noise_variance,
-                         const Eigen::VectorXd& g) const;
+  void check_measurement(const Eigen::VectorXd& z, const Eigen::MatrixXd& noise, const Eigen::VectorXd& g) const;
 
   Eigen::Index n_;
   Eigen::VectorXd counted_, forward_, backward_, direction_;  // c, U+, U-, s

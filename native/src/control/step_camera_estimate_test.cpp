@@ -28,6 +28,13 @@ std::vector<DriveErrorModel> steppers() {
   return {linear, linear, rotary};
 }
 
+// A camera's noise at rest: 2 um across its line of sight, 14 um along it, 0.01 deg on the rotation.
+Eigen::Matrix3d camera_noise() {
+  Eigen::Matrix3d c = 0.002 * 0.002 * kAcross * kAcross.transpose() + 0.014 * 0.014 * kDepth * kDepth.transpose();
+  c(2, 2) = 1e-4;
+  return c;
+}
+
 StepCameraEstimate at_home(double bias_sigma_mm = 0.05) {
   return StepCameraEstimate(Eigen::Vector3d(10, 20, 30), Eigen::Vector3d(1e-6, 1e-6, 1e-4), {false, false, true},
                             steppers(), bias_sigma_mm);
@@ -41,7 +48,7 @@ TEST(StepCameraEstimate, TheCamerasDepthBiasDoesNotPullTheSteps) {
   e.carry(Eigen::Vector3d(1, 0, 0));                                    // 10 um of pitch error at 1 sigma
   const Eigen::Vector3d truth = Eigen::Vector3d(11, 20, 30) + 0.008 * kAcross;  // 8 um off, across the sight
   const Eigen::Vector3d z = truth + 0.060 * kDepth;
-  for (int i = 0; i < 20; ++i) e.fuse(z, Eigen::Vector3d(4e-6, 4e-6, 1e-4), kDepth);
+  for (int i = 0; i < 20; ++i) e.fuse(z, camera_noise(), kDepth);
   const Eigen::Vector3d err = e.joints() - truth;
   // Along the sight the steps' own error is unknown to the camera (10 um at 1 sigma, 6 of them
   // along the sight), and of the 60 um bias at most the share 10^2 / (10^2 + 50^2) goes in.
@@ -56,7 +63,7 @@ TEST(StepCameraEstimate, TheCamerasDepthBiasDoesNotPullTheSteps) {
 TEST(StepCameraEstimate, TheCameraTakesOutTheStepsBacklash) {
   StepCameraEstimate e = at_home();
   e.carry(Eigen::Vector3d(0, 0, 330.05));  // counted 360.05, i.e. 0.05
-  e.fuse(Eigen::Vector3d(10, 20, 359.95), Eigen::Vector3d(1e-6, 1e-6, 1e-4), kDepth);
+  e.fuse(Eigen::Vector3d(10, 20, 359.95), Eigen::Vector3d(1e-6, 1e-6, 1e-4).asDiagonal(), kDepth);
   EXPECT_NEAR(std::remainder(e.joints()[2] - 359.95, 360.0), 0.0, 0.002);
   EXPECT_LT(e.sigma()[2], 0.011);
 }
@@ -87,8 +94,7 @@ TEST(StepCameraEstimate, TheOffsetDriftsWithTime) {
 
 // A simulated lead-screw stage (pitch errors of +0.8 % and -0.9 %, backlash of 9 and 11 um)
 // driven to 40 random set-points within a millimetre, measured by a camera whose depth bias
-// changes from pose to pose (30 um at 1 sigma, as the mapping's) with 3 um of noise across the
-// sight. The camera across its line of sight teaches the drives' errors, and they then carry the
+// changes from pose to pose (30 um at 1 sigma, as the mapping's), its noise as camera_noise(). The camera across its line of sight teaches the drives' errors, and they then carry the
 // depth: the last 20 set-points end within 4 um of the truth (the camera alone: 30 um along the
 // sight; seen 2.2 um), and the pitch and backlash are learnt.
 TEST(StepCameraEstimate, LearnsTheDrivesErrorsAcrossTheSightAndKeepsTheDepth) {
@@ -113,8 +119,8 @@ TEST(StepCameraEstimate, LearnsTheDrivesErrorsAcrossTheSightAndKeepsTheDepth) {
     e.let_depth_bias_change();
     const double bias = 0.030 * normal(rng);
     for (int frame = 0; frame < 3; ++frame) {
-      const Eigen::Vector3d z = truth + bias * kDepth + 0.003 * normal(rng) * kAcross;
-      e.fuse(z, Eigen::Vector3d(9e-6, 9e-6, 1e-4), kDepth);
+      const Eigen::Vector3d z = truth + (bias + 0.014 * normal(rng)) * kDepth + 0.002 * normal(rng) * kAcross;
+      e.fuse(z, camera_noise(), kDepth);
     }
     if (set_point >= 20) worst = std::max(worst, (e.joints() - truth).head<2>().norm());
   }
@@ -134,7 +140,7 @@ TEST(StepCameraEstimate, ARestartTakesTheMeasurement) {
   EXPECT_LT((e.joints() - z).norm(), 1e-12);
   EXPECT_NEAR(e.sigma()[0], 0.04, 1e-12);
   EXPECT_NEAR(e.depth_bias_sigma_mm(), 0.05, 1e-12);
-  e.fuse(z, Eigen::Vector3d(1e-6, 1e-6, 1e-4), kDepth);
+  e.fuse(z, Eigen::Vector3d(1e-6, 1e-6, 1e-4).asDiagonal(), kDepth);
   EXPECT_LT((e.joints() - z).norm(), 1e-12);
   EXPECT_LT(e.sigma()[0], 0.04);
   const double before = e.depth_bias_sigma_mm();
@@ -152,10 +158,14 @@ TEST(StepCameraEstimate, RefusesWrongSizesAndBadSigmas) {
   EXPECT_THROW(StepCameraEstimate(Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones(), {false, false, false}, bad, 0.05),
                InvalidInput);
   StepCameraEstimate e = at_home();
-  EXPECT_THROW(e.fuse(Eigen::Vector2d::Zero(), Eigen::Vector3d::Ones(), kDepth), InvalidInput);
+  EXPECT_THROW(e.fuse(Eigen::Vector2d::Zero(), camera_noise(), kDepth), InvalidInput);
   EXPECT_THROW(e.carry(Eigen::Vector3d(NAN, 0, 0)), InvalidInput);
-  EXPECT_THROW(e.fuse(Eigen::Vector3d(10, 20, 30), Eigen::Vector3d(1e-6, 0, 1e-4), kDepth), InvalidInput);
+  EXPECT_THROW(e.fuse(Eigen::Vector3d(10, 20, 30), Eigen::Vector3d(1e-6, 0, 1e-4).asDiagonal(), kDepth), InvalidInput);
   EXPECT_THROW(e.advance_to(INFINITY), InvalidInput);
+  Eigen::Matrix3d lopsided = camera_noise();
+  lopsided(0, 1) += 1e-3;
+  EXPECT_THROW(e.fuse(Eigen::Vector3d(10, 20, 30), lopsided, kDepth), InvalidInput);
+  EXPECT_THROW(e.fuse(Eigen::Vector3d(10, 20, 30), Eigen::Matrix2d::Identity(), kDepth), InvalidInput);
   EXPECT_EQ(e.joints(), Eigen::Vector3d(10, 20, 30));  // a refused input leaves it as it was
 }
 

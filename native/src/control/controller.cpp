@@ -96,6 +96,9 @@ Controller::Controller(const Setup& setup, Actuators& actuators, FrameGrabber& c
     drives.push_back(drive_error_model(actuators_.axes()[static_cast<std::size_t>(axis_of_[i])].actuator, j.step));
   }
   estimator_.emplace(q, variance, wraps, drives, options_.depth_bias_sigma_mm, actuators_.now_s());
+  std::vector<bool> prismatic;
+  for (int i : closed_) prismatic.push_back(tree_.joint(i).type == JointType::Prismatic);
+  bias_direction_.emplace(prismatic, options_.depth_bias_sigma_mm * options_.depth_bias_sigma_mm);
   state_.goal = state_.estimate = estimate_;
   state_.error = Eigen::VectorXd::Zero(tree_.dof());
   log_.write(actuators_.now_s(), "start", "",
@@ -531,13 +534,22 @@ void Controller::fuse(const Measurement& m) {
     return;
   }
   estimator_->advance_to(actuators_.now_s());
-  estimator_->fuse(measured_closed(m), terms->noise, terms->depth_direction);
+  const Eigen::VectorXd z = measured_closed(m);
+  const Eigen::VectorXd along = bias_direction_->direction(terms->depth_direction);
+  Eigen::VectorXd disagreement = z - estimator_->joints();
+  for (std::size_t k = 0; k < closed_.size(); ++k)
+    if (tree_.joint(closed_[k]).wraps)
+      disagreement[static_cast<Eigen::Index>(k)] = std::remainder(disagreement[static_cast<Eigen::Index>(k)], 360.0);
+  bias_direction_->add(disagreement, terms->depth_direction);
+  estimator_->fuse(z, terms->noise, along);
   take_estimate();
   log_.write(actuators_.now_s(), "estimate", "",
              "camera and steps weighed: " + joints_text(tree_, estimate_, closed_) + " (1 sigma " +
                  sigma_text(tree_, estimator_->sigma(), closed_) + "); depth bias " +
                  format_value(estimator_->depth_bias_mm()) + " mm (1 sigma " +
-                 format_value(estimator_->depth_bias_sigma_mm()) + ")");
+                 format_value(estimator_->depth_bias_sigma_mm()) + ") along " + sigma_text(tree_, along, closed_) +
+                 "; the camera's 1 sigma " +
+                 sigma_text(tree_, terms->noise.diagonal().cwiseSqrt(), closed_));
 }
 
 // The mapping could not say how sure it is: ten tolerances, so that the next measurement counts.

@@ -25,6 +25,7 @@
 #include "collision/motion_limit.hpp"
 #include "control/actuators.hpp"
 #include "control/camera_measurement.hpp"
+#include "control/depth_bias_direction.hpp"
 #include "control/step_camera_estimate.hpp"
 #include "control/control_log.hpp"
 
@@ -180,6 +181,7 @@ class Controller {
   std::vector<int> axis_of_;        // configuration index -> actuators().axes() index, -1 if not actuated
   Configuration estimate_, last_setpoint_;
   std::optional<StepCameraEstimate> estimator_;  // of estimate_[closed_]: the drives' errors, the camera's depth bias
+  std::optional<DepthBiasDirection> bias_direction_;  // which way that bias goes, over closed_
   std::atomic<bool> emergency_{false};
   mutable std::mutex state_mutex_;
   LoopState state_;

@@ -541,7 +541,8 @@ void Controller::fuse(const Measurement& m) {
     if (tree_.joint(closed_[k]).wraps)
       disagreement[static_cast<Eigen::Index>(k)] = std::remainder(disagreement[static_cast<Eigen::Index>(k)], 360.0);
   bias_direction_->add(disagreement, terms->depth_direction);
-  estimator_->fuse(z, terms->noise, along);
+  const Eigen::MatrixXd noise = bias_direction_->aimed_noise(terms->noise, along);
+  estimator_->fuse(z, noise, along);
   take_estimate();
   log_.write(actuators_.now_s(), "estimate", "",
              "camera and steps weighed: " + joints_text(tree_, estimate_, closed_) + " (1 sigma " +
@@ -549,7 +550,7 @@ void Controller::fuse(const Measurement& m) {
                  format_value(estimator_->depth_bias_mm()) + " mm (1 sigma " +
                  format_value(estimator_->depth_bias_sigma_mm()) + ") along " + sigma_text(tree_, along, closed_) +
                  "; the camera's 1 sigma " +
-                 sigma_text(tree_, terms->noise.diagonal().cwiseSqrt(), closed_));
+                 sigma_text(tree_, noise.diagonal().cwiseSqrt(), closed_));
 }
 
 // The mapping could not say how sure it is: ten tolerances, so that the next measurement counts.

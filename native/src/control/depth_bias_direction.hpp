@@ -29,6 +29,13 @@ class DepthBiasDirection {
   // The direction at a measurement whose line of sight's joint change is g0.
   Eigen::VectorXd direction(const Eigen::VectorXd& line_of_sight) const;
   int count() const { return count_; }
+  // The mapping's noise covariance over the joints with its translations' ellipsoid turned so
+  // that its long axis lies along g's translation (the smallest rotation that does it; the
+  // lengths of its axes are kept). The mapping's long axis missed the errors' direction by about
+  // 27 deg on the benchmark (its still frames' errors were 0.4-9 um across the learnt direction,
+  // up to 200 um along it), so across the line of sight it claimed errors of tens of um the
+  // camera did not make. Couplings of translations with other joints are dropped.
+  Eigen::MatrixXd aimed_noise(const Eigen::MatrixXd& noise, const Eigen::VectorXd& g) const;
 
  private:
   std::vector<bool> prismatic_;

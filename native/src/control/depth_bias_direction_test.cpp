@@ -41,12 +41,36 @@ TEST(DepthBiasDirection, NoDepthErrorTeachesNothing) {
   EXPECT_EQ(learnt.count(), 10);
 }
 
+// A noise ellipsoid 80 um long along (1, 0, 0) and 3 um across, turned onto (0.6, 0.6, 0.5):
+// the long axis follows, the lengths stay, the tilt's variance is kept and its coupling dropped.
+TEST(DepthBiasDirection, TurnsTheNoiseOntoTheBiasDirection) {
+  DepthBiasDirection learnt({true, true, true, false}, 0.05 * 0.05);
+  Eigen::Matrix4d noise = Eigen::Matrix4d::Zero();
+  noise.topLeftCorner<3, 3>() = Eigen::Vector3d(0.080 * 0.080, 0.003 * 0.003, 0.003 * 0.003).asDiagonal();
+  noise(3, 3) = 0.03 * 0.03;
+  noise(0, 3) = noise(3, 0) = 0.5 * 0.080 * 0.03;
+  const Eigen::MatrixXd aimed = learnt.aimed_noise(noise, kBias);
+  const Eigen::Vector3d along = kBias.head<3>().normalized();
+  const Eigen::Vector3d across = Eigen::Vector3d(1, -1, 0).normalized();
+  EXPECT_NEAR(along.dot(aimed.block(0, 0, 3, 3) * along), 0.080 * 0.080, 1e-9);
+  EXPECT_NEAR(across.dot(aimed.block(0, 0, 3, 3) * across), 0.003 * 0.003, 1e-9);
+  EXPECT_NEAR(aimed.block(0, 0, 3, 3).trace(), noise.block(0, 0, 3, 3).trace(), 1e-12);
+  EXPECT_EQ(aimed(3, 3), noise(3, 3));
+  EXPECT_EQ(aimed(0, 3), 0.0);
+  // Already along it: unchanged.
+  Eigen::Matrix4d on_axis = Eigen::Matrix4d::Zero();
+  on_axis.topLeftCorner<3, 3>() = 0.08 * 0.08 * along * along.transpose() + 1e-5 * Eigen::Matrix3d::Identity();
+  on_axis(3, 3) = 1e-3;
+  EXPECT_LT((learnt.aimed_noise(on_axis, kBias) - on_axis).norm(), 1e-12);
+}
+
 TEST(DepthBiasDirection, RefusesWrongSizes) {
   EXPECT_THROW(DepthBiasDirection({true}, 0), InvalidInput);
   DepthBiasDirection learnt({true, true, true, false}, 0.05 * 0.05);
   EXPECT_THROW(learnt.add(Eigen::Vector3d::Zero(), kSight), InvalidInput);
   EXPECT_THROW(learnt.add(Eigen::Vector4d(NAN, 0, 0, 0), kSight), InvalidInput);
   EXPECT_THROW(learnt.direction(Eigen::Vector3d::Zero()), InvalidInput);
+  EXPECT_THROW(learnt.aimed_noise(Eigen::Matrix3d::Identity(), kBias), InvalidInput);
 }
 
 }  // namespace

@@ -25,6 +25,7 @@
 #include "collision/motion_limit.hpp"
 #include "control/actuators.hpp"
 #include "control/camera_measurement.hpp"
+#include "control/camera_noise_scale.hpp"
 #include "control/depth_bias_direction.hpp"
 #include "control/step_camera_estimate.hpp"
 #include "control/control_log.hpp"
@@ -182,6 +183,7 @@ class Controller {
   Configuration estimate_, last_setpoint_;
   std::optional<StepCameraEstimate> estimator_;  // of estimate_[closed_]: the drives' errors, the camera's depth bias
   std::optional<DepthBiasDirection> bias_direction_;  // which way that bias goes, over closed_
+  std::optional<CameraNoiseScale> noise_scale_;       // how much of the mapping's noise across it is real
   std::atomic<bool> emergency_{false};
   mutable std::mutex state_mutex_;
   LoopState state_;

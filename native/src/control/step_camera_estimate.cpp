@@ -78,10 +78,12 @@ Eigen::MatrixXd StepCameraEstimate::observation() const {
 
 Eigen::VectorXd StepCameraEstimate::joints() const { return counted_ + observation() * x_; }
 
-Eigen::VectorXd StepCameraEstimate::sigma() const {
+Eigen::MatrixXd StepCameraEstimate::covariance() const {
   const Eigen::MatrixXd H = observation();
-  return (H * P_ * H.transpose()).diagonal().cwiseMax(0.0).cwiseSqrt();
+  return H * P_ * H.transpose();
 }
+
+Eigen::VectorXd StepCameraEstimate::sigma() const { return covariance().diagonal().cwiseMax(0.0).cwiseSqrt(); }
 
 double StepCameraEstimate::depth_bias_sigma_mm() const {
   return std::sqrt(std::max(P_(bias_index(), bias_index()), 0.0));

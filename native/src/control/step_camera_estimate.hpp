@@ -45,6 +45,7 @@ class StepCameraEstimate {
 
   Eigen::VectorXd joints() const;  // not wrapped: the caller keeps its range
   Eigen::VectorXd sigma() const;   // each joint's 1 sigma
+  Eigen::MatrixXd covariance() const;  // of the joints
   double depth_bias_mm() const { return x_[bias_index()]; }
   double depth_bias_sigma_mm() const;
   // Each drive's systematic travel error forwards and backwards and half its reversal, as learnt.

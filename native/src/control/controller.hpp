@@ -47,9 +47,9 @@ struct ControlOptions {
   int max_interruptions = 2;
   double clearance_mm = 0.05;       // the plan keeps this far from contact
   // The mapping's depth error along the line of sight (1 sigma, mm): what still frames do not
-  // average out, and how much it changes from one set-point to the next (tens of um within a
-  // millimetre and a few degrees of home; docs/control.md).
-  double depth_bias_sigma_mm = 0.05;
+  // average out, its mean over the poses and how much it differs from that at each (on the
+  // benchmark 0.04-0.1 mm within a millimetre and a few degrees of home; docs/control.md).
+  double depth_bias_sigma_mm = 0.1;
   // The longest segment of a move (each within the reach of a reference rendered at its end, so
   // that every frame on the way is tracked); only the last segment is settled and measured.
   double segment_mm = 0.6;

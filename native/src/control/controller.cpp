@@ -99,7 +99,6 @@ Controller::Controller(const Setup& setup, Actuators& actuators, FrameGrabber& c
   std::vector<bool> prismatic;
   for (int i : closed_) prismatic.push_back(tree_.joint(i).type == JointType::Prismatic);
   bias_direction_.emplace(prismatic, options_.depth_bias_sigma_mm * options_.depth_bias_sigma_mm);
-  noise_scale_.emplace(prismatic);
   state_.goal = state_.estimate = estimate_;
   state_.error = Eigen::VectorXd::Zero(tree_.dof());
   log_.write(actuators_.now_s(), "start", "",
@@ -542,9 +541,7 @@ void Controller::fuse(const Measurement& m) {
     if (tree_.joint(closed_[k]).wraps)
       disagreement[static_cast<Eigen::Index>(k)] = std::remainder(disagreement[static_cast<Eigen::Index>(k)], 360.0);
   bias_direction_->add(disagreement, terms->depth_direction);
-  const Eigen::MatrixXd aimed = bias_direction_->aimed_noise(terms->noise, along);
-  const Eigen::MatrixXd noise = noise_scale_->scaled(aimed, along);
-  noise_scale_->observe(disagreement, aimed, estimator_->covariance(), along);
+  const Eigen::MatrixXd noise = bias_direction_->aimed_noise(terms->noise, along);
   estimator_->fuse(z, noise, along);
   take_estimate();
   log_.write(actuators_.now_s(), "estimate", "",
@@ -552,7 +549,7 @@ void Controller::fuse(const Measurement& m) {
                  sigma_text(tree_, estimator_->sigma(), closed_) + "); depth bias " +
                  format_value(estimator_->depth_bias_mm()) + " mm (1 sigma " +
                  format_value(estimator_->depth_bias_sigma_mm()) + ") along " + sigma_text(tree_, along, closed_) +
-                 "; the camera's 1 sigma (" + format_value(noise_scale_->scale()) + " of the mapping's across it) " +
+                 "; the camera's 1 sigma " +
                  sigma_text(tree_, noise.diagonal().cwiseSqrt(), closed_));
 }
 

@@ -25,7 +25,6 @@
 #include "collision/motion_limit.hpp"
 #include "control/actuators.hpp"
 #include "control/camera_measurement.hpp"
-#include "control/camera_noise_scale.hpp"
 #include "control/depth_bias_direction.hpp"
 #include "control/step_camera_estimate.hpp"
 #include "control/control_log.hpp"
@@ -47,9 +46,9 @@ struct ControlOptions {
   int max_interruptions = 2;
   double clearance_mm = 0.05;       // the plan keeps this far from contact
   // The mapping's depth error along the line of sight (1 sigma, mm): what still frames do not
-  // average out, its mean over the poses and how much it differs from that at each (on the
-  // benchmark 0.04-0.1 mm within a millimetre and a few degrees of home; docs/control.md).
-  double depth_bias_sigma_mm = 0.1;
+  // average out, and how much it changes from one set-point to the next (tens of um within a
+  // millimetre and a few degrees of home; docs/control.md).
+  double depth_bias_sigma_mm = 0.05;
   // The longest segment of a move (each within the reach of a reference rendered at its end, so
   // that every frame on the way is tracked); only the last segment is settled and measured.
   double segment_mm = 0.6;
@@ -183,7 +182,6 @@ class Controller {
   Configuration estimate_, last_setpoint_;
   std::optional<StepCameraEstimate> estimator_;  // of estimate_[closed_]: the drives' errors, the camera's depth bias
   std::optional<DepthBiasDirection> bias_direction_;  // which way that bias goes, over closed_
-  std::optional<CameraNoiseScale> noise_scale_;       // how much of the mapping's noise across it is real
   std::atomic<bool> emergency_{false};
   mutable std::mutex state_mutex_;
   LoopState state_;

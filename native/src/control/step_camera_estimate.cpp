@@ -33,8 +33,8 @@ StepCameraEstimate::StepCameraEstimate(const Eigen::VectorXd& q, const Eigen::Ve
     if (!usable(d.travel_error) || !usable(d.reversal) || !usable(d.random_travel_error) || !usable(d.drift_per_s))
       throw InvalidInput("StepCameraEstimate: a drive's errors must be finite and not negative");
   forward_ = backward_ = direction_ = Eigen::VectorXd::Zero(n_);
-  x_ = Eigen::VectorXd::Zero(5 * n_ + 2);
-  P_ = Eigen::MatrixXd::Zero(5 * n_ + 2, 5 * n_ + 2);
+  x_ = Eigen::VectorXd::Zero(5 * n_ + 1);
+  P_ = Eigen::MatrixXd::Zero(5 * n_ + 1, 5 * n_ + 1);
   for (Eigen::Index k = 0; k < n_; ++k) {
     const DriveErrorModel& d = drives_[static_cast<std::size_t>(k)];
     const double travel = d.travel_error * d.travel_error;
@@ -44,7 +44,7 @@ StepCameraEstimate::StepCameraEstimate(const Eigen::VectorXd& q, const Eigen::Ve
     P_(3 * n_ + k, 3 * n_ + k) = d.reversal * d.reversal;
     P_(4 * n_ + k, 4 * n_ + k) = d.drift_per_s * d.drift_per_s;
   }
-  P_(bias_index(), bias_index()) = P_(pose_bias_index(), pose_bias_index()) = bias_variance_;
+  P_(bias_index(), bias_index()) = bias_variance_;
 }
 
 void StepCameraEstimate::check_size(const Eigen::VectorXd& v, const char* what) const {
@@ -66,7 +66,7 @@ void StepCameraEstimate::check_measurement(const Eigen::VectorXd& z, const Eigen
 }
 
 Eigen::MatrixXd StepCameraEstimate::observation() const {
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n_, 5 * n_ + 2);
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n_, 5 * n_ + 1);
   for (Eigen::Index k = 0; k < n_; ++k) {
     H(k, k) = 1;
     H(k, n_ + k) = forward_[k];
@@ -78,18 +78,13 @@ Eigen::MatrixXd StepCameraEstimate::observation() const {
 
 Eigen::VectorXd StepCameraEstimate::joints() const { return counted_ + observation() * x_; }
 
-Eigen::MatrixXd StepCameraEstimate::covariance() const {
+Eigen::VectorXd StepCameraEstimate::sigma() const {
   const Eigen::MatrixXd H = observation();
-  return H * P_ * H.transpose();
+  return (H * P_ * H.transpose()).diagonal().cwiseMax(0.0).cwiseSqrt();
 }
 
-Eigen::VectorXd StepCameraEstimate::sigma() const { return covariance().diagonal().cwiseMax(0.0).cwiseSqrt(); }
-
-double StepCameraEstimate::depth_bias_mm() const { return x_[bias_index()] + x_[pose_bias_index()]; }
-
 double StepCameraEstimate::depth_bias_sigma_mm() const {
-  const Eigen::Index a = bias_index(), b = pose_bias_index();
-  return std::sqrt(std::max(P_(a, a) + P_(b, b) + 2 * P_(a, b), 0.0));
+  return std::sqrt(std::max(P_(bias_index(), bias_index()), 0.0));
 }
 
 void StepCameraEstimate::advance_to(double t_s) {
@@ -117,19 +112,12 @@ void StepCameraEstimate::carry(const Eigen::VectorXd& travel) {
   }
 }
 
-void StepCameraEstimate::let_depth_bias_change() {
-  const Eigen::Index b = pose_bias_index();
-  x_[b] = 0;
-  P_.row(b).setZero();
-  P_.col(b).setZero();
-  P_(b, b) = bias_variance_;
-}
+void StepCameraEstimate::let_depth_bias_change() { P_(bias_index(), bias_index()) += bias_variance_; }
 
 void StepCameraEstimate::fuse(const Eigen::VectorXd& z, const Eigen::MatrixXd& R, const Eigen::VectorXd& g) {
   check_measurement(z, R, g);
   Eigen::MatrixXd H = observation();
   H.col(bias_index()) = g;
-  H.col(pose_bias_index()) = g;
   Eigen::VectorXd innovation = z - counted_ - H * x_;
   for (Eigen::Index k = 0; k < n_; ++k)
     if (wraps_[static_cast<std::size_t>(k)]) innovation[k] = std::remainder(innovation[k], 360.0);
@@ -148,15 +136,13 @@ void StepCameraEstimate::restart(const Eigen::VectorXd& z, const Eigen::VectorXd
   for (Eigen::Index k = 0; k < n_; ++k)
     if (wraps_[static_cast<std::size_t>(k)]) shift[k] = std::remainder(shift[k], 360.0);
   x_.head(n_) += shift;
+  x_[bias_index()] = 0;
   P_.topRows(n_).setZero();
   P_.leftCols(n_).setZero();
   P_.topLeftCorner(n_, n_) = sigma.cwiseProduct(sigma).asDiagonal();
-  for (const Eigen::Index b : {bias_index(), pose_bias_index()}) {
-    x_[b] = 0;
-    P_.row(b).setZero();
-    P_.col(b).setZero();
-    P_(b, b) = bias_variance_;
-  }
+  P_.row(bias_index()).setZero();
+  P_.col(bias_index()).setZero();
+  P_(bias_index(), bias_index()) = bias_variance_;
 }
 
 }  // namespace semtwin::control

@@ -9,11 +9,7 @@
 // by direction), r half its reversal error (backlash: where the carriage sits in its dead band),
 // and o an offset that drifts at a constant rate d. A measurement at rest is z = q + g b + v: g
 // the joints' change for 1 mm more depth of the marker, b the mapping's depth bias there, v its
-// noise, with the covariance the caller gives. b is a mean over all poses plus this pose's own
-// part, drawn anew at each set-point: the bias changes from one pose to the next by about as
-// much as it is (on the benchmark 0.04-0.1 mm around a mean of 0.03-0.09 mm), and a random walk
-// of b instead carried one pose's bias into the next, the excess leaking into the joints (a
-// drift of 18 um along the line of sight over 40 set-points).
+// noise, with the covariance the caller gives.
 //
 // Why this shape: the error of counted steps is bounded (out and back, a pitch error cancels; a
 // reversal moves the carriage across its dead band, not further each time), and its parameters
@@ -42,16 +38,14 @@ class StepCameraEstimate {
  public:
   // q: the joints at the start, each known to within `variance`; wraps: the joints that are
   // angles modulo 360 degrees (their innovations are taken the short way round); one drive per
-  // joint; the depth bias' mean and its part at each pose start at 0, each with
-  // depth_bias_sigma_mm; the clock at t_s. InvalidInput on
+  // joint; the depth bias starts at 0 with depth_bias_sigma_mm; the clock at t_s. InvalidInput on
   // sizes, a sigma not positive or a drive's figure negative or not finite.
   StepCameraEstimate(const Eigen::VectorXd& q, const Eigen::VectorXd& variance, std::vector<bool> wraps,
                      const std::vector<DriveErrorModel>& drives, double depth_bias_sigma_mm, double t_s = 0);
 
   Eigen::VectorXd joints() const;  // not wrapped: the caller keeps its range
   Eigen::VectorXd sigma() const;   // each joint's 1 sigma
-  Eigen::MatrixXd covariance() const;  // of the joints
-  double depth_bias_mm() const;  // here: the mean and this pose's part
+  double depth_bias_mm() const { return x_[bias_index()]; }
   double depth_bias_sigma_mm() const;
   // Each drive's systematic travel error forwards and backwards and half its reversal, as learnt.
   Eigen::VectorXd travel_error_forward() const { return x_.segment(n_, n_); }
@@ -62,7 +56,7 @@ class StepCameraEstimate {
   void advance_to(double t_s);
   // A move by counted steps: the joints' counted `travel`.
   void carry(const Eigen::VectorXd& travel);
-  // A new set-point: the depth bias there is the mean plus a part of its own, of the prior's size.
+  // A new set-point: the depth bias there differs from here by about its prior.
   void let_depth_bias_change();
   // A measurement at rest: z with its noise's covariance (symmetric, positive definite) and g
   // (above).
@@ -72,15 +66,14 @@ class StepCameraEstimate {
   void restart(const Eigen::VectorXd& z, const Eigen::VectorXd& sigma);
 
  private:
-  Eigen::Index bias_index() const { return 5 * n_; }           // the depth bias' mean
-  Eigen::Index pose_bias_index() const { return 5 * n_ + 1; }  // this pose's part of it
+  Eigen::Index bias_index() const { return 5 * n_; }
   Eigen::MatrixXd observation() const;  // n x state: the joints' dependence on the state
   void check_size(const Eigen::VectorXd& v, const char* what) const;
   void check_measurement(const Eigen::VectorXd& z, const Eigen::MatrixXd& noise, const Eigen::VectorXd& g) const;
 
   Eigen::Index n_;
   Eigen::VectorXd counted_, forward_, backward_, direction_;  // c, U+, U-, s
-  Eigen::VectorXd x_;  // o, f+, f-, r, d (n each), b's mean, b's part here
+  Eigen::VectorXd x_;  // o, f+, f-, r, d (n each), b
   Eigen::MatrixXd P_;
   std::vector<bool> wraps_;
   std::vector<DriveErrorModel> drives_;

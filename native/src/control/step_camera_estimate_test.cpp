@@ -131,25 +131,6 @@ TEST(StepCameraEstimate, LearnsTheDrivesErrorsAcrossTheSightAndKeepsTheDepth) {
   EXPECT_NEAR(-e.reversal()[1], half_backlash[1], 0.001);
 }
 
-// The camera's depth bias: 60 um on average, each pose its own 50 um more or less. Twenty
-// set-points at the same place (the steps good to a micrometre there): the mean is learnt, and
-// a pose's own part does not carry to the next set-point.
-TEST(StepCameraEstimate, LearnsTheBiasMeanNotOnePosesPart) {
-  StepCameraEstimate e = at_home();
-  std::mt19937 rng(11);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  const Eigen::Vector3d home(10, 20, 30);
-  for (int set_point = 0; set_point < 20; ++set_point) {
-    e.let_depth_bias_change();
-    const double bias = 0.060 + 0.050 * normal(rng);
-    e.fuse(home + bias * kDepth, camera_noise(), kDepth);
-    EXPECT_NEAR(e.depth_bias_mm(), bias, 0.02);  // one measurement: 14 um of noise along the sight
-  }
-  e.let_depth_bias_change();
-  EXPECT_NEAR(e.depth_bias_mm(), 0.060, 0.025);  // the mean only
-  EXPECT_LT((e.joints() - home).head<2>().norm(), 0.002);
-}
-
 // A restart takes the measurement at the sigmas given; the same measurement again then changes
 // nothing. At a new set-point the bias is less known.
 TEST(StepCameraEstimate, ARestartTakesTheMeasurement) {
@@ -158,7 +139,7 @@ TEST(StepCameraEstimate, ARestartTakesTheMeasurement) {
   e.restart(z, Eigen::Vector3d(0.04, 0.04, 0.2));
   EXPECT_LT((e.joints() - z).norm(), 1e-12);
   EXPECT_NEAR(e.sigma()[0], 0.04, 1e-12);
-  EXPECT_NEAR(e.depth_bias_sigma_mm(), std::sqrt(2.0) * 0.05, 1e-12);  // its mean and this pose's part
+  EXPECT_NEAR(e.depth_bias_sigma_mm(), 0.05, 1e-12);
   e.fuse(z, Eigen::Vector3d(1e-6, 1e-6, 1e-4).asDiagonal(), kDepth);
   EXPECT_LT((e.joints() - z).norm(), 1e-12);
   EXPECT_LT(e.sigma()[0], 0.04);

@@ -94,9 +94,10 @@ TEST(StepCameraEstimate, TheOffsetDriftsWithTime) {
 
 // A simulated lead-screw stage (pitch errors of +0.8 % and -0.9 %, backlash of 9 and 11 um)
 // driven to 40 random set-points within a millimetre, measured by a camera whose depth bias
-// changes from pose to pose (30 um at 1 sigma, as the mapping's), its noise as camera_noise(). The camera across its line of sight teaches the drives' errors, and they then carry the
-// depth: the last 20 set-points end within 4 um of the truth (the camera alone: 30 um along the
-// sight; seen 2.2 um), and the pitch and backlash are learnt.
+// changes from pose to pose (30 um at 1 sigma, as the mapping's), its noise as camera_noise().
+// The camera across its line of sight teaches the drives' errors, and they then carry the depth:
+// the last 20 set-points end within 4 um of the truth (the camera alone: 30 um along the sight),
+// and the pitch and backlash are learnt.
 TEST(StepCameraEstimate, LearnsTheDrivesErrorsAcrossTheSightAndKeepsTheDepth) {
   std::mt19937 rng(7);
   std::normal_distribution<double> normal(0.0, 1.0);

@@ -495,16 +495,14 @@ namespace {
 
 // What a measurement says of the joints `closed` (in that order): its noise covariance and the
 // joints' change for 1 mm of the mapping's depth bias. nullopt if the mapping did not say (lost,
-// or no covariance). The translations' couplings are kept (the noise lies along the line of
-// sight: across it the camera is precise), those of a translation with a rotation are not (the
-// mapping's covariance couples y with the rotations, and weighing by it once put y 0.1-0.3 mm
-// off on the benchmark).
+// or no covariance). The noise is the mapping's whole covariance; DepthBiasDirection::aimed_noise
+// keeps the translations' couplings and drops those of a translation with a rotation.
 struct CameraTerms {
   Eigen::MatrixXd noise;
   Eigen::VectorXd depth_direction;
 };
 std::optional<CameraTerms> camera_terms(const Measurement& m, const std::vector<int>& measured,
-                                        const std::vector<int>& closed, const KinematicTree& tree) {
+                                        const std::vector<int>& closed) {
   const Eigen::Index seen = static_cast<Eigen::Index>(measured.size());
   if (m.covariance.rows() != seen || m.depth_direction.size() != seen) return std::nullopt;
   const Eigen::Index n = static_cast<Eigen::Index>(closed.size());
@@ -515,11 +513,8 @@ std::optional<CameraTerms> camera_terms(const Measurement& m, const std::vector<
   for (Eigen::Index a = 0; a < n; ++a) {
     const int ja = closed[static_cast<std::size_t>(a)];
     t.depth_direction[a] = m.depth_direction[index_in_measured(ja)];
-    for (Eigen::Index b = 0; b < n; ++b) {
-      const int jb = closed[static_cast<std::size_t>(b)];
-      const bool translations = tree.joint(ja).type == JointType::Prismatic && tree.joint(jb).type == JointType::Prismatic;
-      if (a == b || translations) t.noise(a, b) = m.covariance(index_in_measured(ja), index_in_measured(jb));
-    }
+    for (Eigen::Index b = 0; b < n; ++b)
+      t.noise(a, b) = m.covariance(index_in_measured(ja), index_in_measured(closed[static_cast<std::size_t>(b)]));
   }
   return t;
 }
@@ -528,7 +523,7 @@ std::optional<CameraTerms> camera_terms(const Measurement& m, const std::vector<
 
 // A measurement at rest weighed against the counted steps (control/step_camera_estimate.hpp).
 void Controller::fuse(const Measurement& m) {
-  const auto terms = camera_terms(m, eyes_.measured_joints(), closed_, tree_);
+  const auto terms = camera_terms(m, eyes_.measured_joints(), closed_);
   if (!terms) {  // the camera did not say how sure it is: it is taken as it is
     restart_from(m);
     return;

@@ -67,10 +67,9 @@ Eigen::MatrixXd DepthBiasDirection::aimed_noise(const Eigen::MatrixXd& noise, co
   const Eigen::MatrixXd K = b * a.transpose() - a * b.transpose();
   const Eigen::MatrixXd R = Eigen::MatrixXd::Identity(m, m) + K + K * K / (1 + c);
   const Eigen::MatrixXd turned = R * S * R.transpose();
-  for (Eigen::Index k = 0; k < n; ++k)
-    for (Eigen::Index i : t) {
-      if (!prismatic_[static_cast<std::size_t>(k)]) out(k, i) = out(i, k) = 0;
-    }
+  for (Eigen::Index k = 0; k < n; ++k)  // a translation's couplings with the other joints: none
+    if (!prismatic_[static_cast<std::size_t>(k)])
+      for (Eigen::Index i : t) out(k, i) = out(i, k) = 0;
   for (Eigen::Index i = 0; i < m; ++i)
     for (Eigen::Index j = 0; j < m; ++j) out(t[i], t[j]) = turned(i, j);
   return out;

@@ -34,7 +34,8 @@ class DepthBiasDirection {
   // lengths of its axes are kept). The mapping's long axis missed the errors' direction by about
   // 27 deg on the benchmark (its still frames' errors were 0.4-9 um across the learnt direction,
   // up to 200 um along it), so across the line of sight it claimed errors of tens of um the
-  // camera did not make. Couplings of translations with other joints are dropped.
+  // camera did not make. Couplings of translations with other joints are dropped (the mapping's
+  // covariance couples y with the rotations, and weighing by it once put y 0.1-0.3 mm off).
   Eigen::MatrixXd aimed_noise(const Eigen::MatrixXd& noise, const Eigen::VectorXd& g) const;
 
  private:

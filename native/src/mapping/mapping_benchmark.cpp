@@ -90,6 +90,7 @@ void BM_PhotometricAlignment(benchmark::State& state) {
   PhotometricOptions o;
   o.frame_response = s.setup.camera.response;
   o.noise_bands.bands = static_cast<int>(state.range(0));
+  o.response_exponent = state.range(1) != 0;  // the camera's exponent fitted, or held at the set-up's
   int iterations = 0;
   for (auto _ : state) {
     const PhotometricAlignment a = align_marker_surface(map.surface, f, s.camera, start, o);
@@ -99,7 +100,13 @@ void BM_PhotometricAlignment(benchmark::State& state) {
   state.counters["pixels"] = double(map.surface.size());
   state.counters["iterations"] = iterations;
 }
-BENCHMARK(BM_PhotometricAlignment)->Arg(NoiseBandsOptions{}.bands)->Arg(1)->Unit(benchmark::kMillisecond);
+// Args: noise bands, the response exponent fitted (1) or held (0).
+BENCHMARK(BM_PhotometricAlignment)
+    ->Args({NoiseBandsOptions{}.bands, 1})
+    ->Args({NoiseBandsOptions{}.bands, 0})
+    ->Args({1, 1})
+    ->Args({1, 0})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_StageInverseKinematics(benchmark::State& state) {
   const Scene& s = scene();

@@ -1,10 +1,11 @@
 // The photometric step's Gauss-Newton normal equations, summed pixel by pixel. Its parameters are a
 // dense block (pose, blur, anisotropy, offset: every pixel's Jacobian has them) and one gain per
 // brightness group, whose Jacobian entry is minus the group's component (times the brightness
-// model's local slope) and is non-zero only for
-// the few groups active at a pixel. Fixed-size arrays hold the sums and one vectorised pass adds
-// every pixel (a rank update of a dynamic Eigen matrix per pixel cost several times more), in the
-// same order and rounding as that rank update.
+// model's local slope) and is non-zero only for the few groups active at a pixel. The dense
+// block's sums are matrix products over blocks of pixels (their weighted Jacobians side by side),
+// the gains' sparse terms a loop over each pixel's active groups: a loop adding every pixel's
+// outer product in place cost five times more, the compiler shuffling its 13 x 16 sums through
+// memory.
 #pragma once
 
 #include <cstddef>
@@ -17,7 +18,7 @@ namespace semtwin::mapping {
 // rotation 3, translation 3, blur, anisotropy, offset, the gain's slope across the frame in x and
 // in y, its fall-off from the principal point, the response's exponent
 constexpr int kPhotometricDense = 13;
-constexpr int kPhotometricLanes = 16;  // a dense row padded to whole vectors of four
+constexpr int kPhotometricLanes = 16;  // a Jacobian row padded to whole vectors of four
 constexpr int kPhotometricMaxGroups = 16;  // brightness groups: at most 12 face kinds and the rest
 
 // One pixel's linearisation: the residual (frame - model) and its derivatives in the dense
@@ -48,9 +49,7 @@ class PhotometricNormalEquations {
 
  private:
   static constexpr int kDense = kPhotometricDense, kMaxGroups = kPhotometricMaxGroups;
-  friend void add_pixels(PhotometricNormalEquations&, const PixelLinearisation*, const char*, std::size_t,
-                         const PixelGroups&, double);
-  double dense_[kDense][kPhotometricLanes] = {};              // [column][row]: the lower triangle, row >= column
+  Eigen::Matrix<double, kDense, kDense> dense_ = Eigen::Matrix<double, kDense, kDense>::Zero();  // lower triangle
   double cross_[kMaxGroups][kDense] = {};      // [gain][dense parameter]
   double gains_[kMaxGroups][kMaxGroups] = {};  // [column][row]
   double gradient_[kDense + kMaxGroups] = {};

@@ -44,6 +44,8 @@ py::dict live_dict(const live::LiveEngine& e, const live::LiveResult& r) {
   d["sigma"] = named_subset(e.solved_joints(), r.sigma);
   d["raw_sigma"] = named_subset(e.solved_joints(), r.raw_sigma);
   d["reference"] = r.reference;
+  d["reference_joints"] = named(e.kinematics(), r.reference_joints);
+  d["rest_probability"] = r.rest_probability;
   Eigen::MatrixX2d outline(r.outline_px.size(), 2);
   for (std::size_t i = 0; i < r.outline_px.size(); ++i) outline.row(static_cast<Eigen::Index>(i)) = r.outline_px[i].transpose();
   d["outline_px"] = outline;
@@ -73,6 +75,7 @@ py::dict stats_dict(const live::LiveStats& s) {
   d["registration_offset_mm"] = s.registration_offset_mm;
   d["registration_rotation_deg"] = s.registration_rotation_deg;
   d["registration_spread_mm"] = s.registration_spread_mm;
+  d["reference_pull"] = s.reference_pull;
   return d;
 }
 
@@ -102,7 +105,7 @@ void bind_live(py::module_& m) {
       .def(py::init([](const Setup& setup, const JointValues& start, double replay_rate_hz, bool lossless, bool filter,
                        double covariance_scale, double reference_drift_mm, double reference_drift_deg,
                        bool photometric, const std::optional<JointValues>& acceleration_density, bool response_exponent,
-                       double rest_density_fraction) {
+                       double rest_density_fraction, bool reference_pull) {
              auto p = std::make_unique<PyLiveEngine>();
              p->setup = setup;
              const KinematicTree tree(p->setup);
@@ -114,6 +117,7 @@ void bind_live(py::module_& m) {
              o.covariance_scale = covariance_scale;
              o.reference_drift_mm = reference_drift_mm;
              o.reference_drift_deg = reference_drift_deg;
+             o.reference_pull = reference_pull;
              o.mapper.photometric = photometric;
              o.mapper.photometric_alignment.response_exponent = response_exponent;
              o.mapper.surf.hessian_threshold = o.reference_hessian_threshold;
@@ -139,9 +143,12 @@ void bind_live(py::module_& m) {
            py::arg("acceleration_density") = py::none(),
            py::arg("response_exponent") = mapping::PhotometricOptions{}.response_exponent,
            py::arg("rest_density_fraction") = live::LiveOptions{}.rest_density_fraction,
+           py::arg("reference_pull") = live::LiveOptions{}.reference_pull,
            "start: the configuration the frames begin near (home for joints not named); replay_rate_hz: recordings "
            "replayed at this rate (0: as fast as taken); lossless: batch, no frame dropped, references in line; "
-           "covariance_scale, rest_density_fraction: the motion filter's weight on each frame and its rest model's walk.")
+           "covariance_scale, rest_density_fraction: the motion filter's weight on each frame and its rest model's walk; "
+           "reference_pull: each frame's joints freed "
+           "of the pull of the reference it was mapped against, measured on the twin in the first seconds.")
       .def(
           "start",
           [](PyLiveEngine& p, const std::optional<std::string>& source) {

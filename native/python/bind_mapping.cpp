@@ -68,6 +68,8 @@ py::dict result_dict(const KinematicTree& tree, const mapping::FrameResult& r) {
   d["status"] = mapping::to_string(r.status);
   d["message"] = r.message;
   d["joints"] = named(tree, r.joints);
+  // before the snap to the steps (a frame refused before the mapper ran has only the last good joints)
+  d["measured_joints"] = named(tree, r.measured_joints.size() == r.joints.size() ? r.measured_joints : r.joints);
   d["camera_from_marker"] = matrix(r.camera_from_marker);
   d["camera_from_marker_kinematic"] = matrix(r.camera_from_marker_kinematic);
   d["covariance"] = r.covariance;

@@ -3,6 +3,7 @@
 
 #include <map>
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include "kinematics/kinematic_tree.hpp"
@@ -20,6 +21,9 @@ inline Configuration configuration(const KinematicTree& tree, const JointValues&
 }
 
 inline JointValues named(const KinematicTree& tree, const Configuration& q) {
+  if (q.size() != tree.dof())
+    throw std::logic_error("a configuration of " + std::to_string(q.size()) + " values for " +
+                           std::to_string(tree.dof()) + " joints");
   JointValues out;
   for (int i = 0; i < tree.dof(); ++i) out[tree.joint_names()[i]] = q[i];
   return out;

@@ -3,6 +3,7 @@ track it writes, what it refuses, and the native renderer's API."""
 import csv
 import os
 import shutil
+import time
 
 import numpy as np
 import pytest
@@ -158,3 +159,46 @@ def test_the_native_renderer_refuses_what_it_cannot_render():
     image, mask, box = renderer.render({})
     assert image.shape == (576, 604) and mask.shape == image.shape and mask.sum() > 5000
     assert image[0, 0] == 0 and renderer.marker_box({}) == box
+
+
+def mapped_against_a_reference_at(start, pull, frames=8):
+    """The recording's first frames (the stage at home) mapped one by one against a reference
+    rendered at `start`, which stays (no drift renders a new one), the motion filter off; the
+    engine's stats and the mean of each joint's error."""
+    import cv2
+
+    setup = _native.load_setup(SETUP)
+    engine = _native.LiveEngine(setup, start, filter=False, reference_drift_mm=1e3, reference_drift_deg=1e3,
+                                reference_pull=pull)
+    engine.start()
+    began = time.perf_counter()
+    while pull and engine.stats()["reference_pull"].size == 0 and time.perf_counter() - began < 120:
+        time.sleep(0.05)
+    results = []
+    for i in range(frames):
+        engine.push(cv2.imread(os.path.join(REPLAY, f"frame_{i:04d}.png"), cv2.IMREAD_GRAYSCALE), index=i)
+        while engine.latest(len(results)) is None:
+            time.sleep(0.002)
+        results.append(engine.latest(len(results)))
+    stats = engine.stats()
+    engine.stop()
+    home = _native.KinematicTree(setup).home()
+    good = [r for r in results if r["status"] != "lost"]
+    assert len(good) >= frames - 1
+    return stats, {j: np.mean([(r["joints"][j] - home[j] + 180) % 360 - 180 for r in good]) for j in home
+                   if j.startswith("stage.")}
+
+
+def test_a_reference_off_in_tilt_no_longer_pulls_the_mapped_tilt_towards_it():
+    """A reference 2 deg off in tilt pulls the mapped tilt 0.4 deg towards it (a whole 0.5 deg step
+    once snapped): the engine measures that pull on the twin in its first seconds and takes it out
+    of every frame. The reference set-up's pull: 0.2 of the offset, tilt on tilt."""
+    start = {"stage.tilt": 2.0}
+    _, uncorrected = mapped_against_a_reference_at(start, pull=False)
+    stats, corrected = mapped_against_a_reference_at(start, pull=True)
+    joints = _native.LiveEngine(_native.load_setup(SETUP), {}, lossless=True).solved_joints
+    pull = stats["reference_pull"]
+    tilt = joints.index("stage.tilt")
+    assert pull.shape == (5, 5) and 0.1 < pull[tilt, tilt] < 0.3, pull
+    assert abs(uncorrected["stage.tilt"]) >= 0.25, uncorrected  # a step off
+    assert abs(corrected["stage.tilt"]) < 0.1, corrected

@@ -92,6 +92,10 @@ LiveEngine::LiveEngine(const Setup& setup, const Configuration& start, const Liv
   filter_ = MotionFilter(filter_options(tree_, solved_index_, options_));
   double ms = 0;
   mapping::ReferenceMap map = build_reference(reference_q_, ms);
+  require(!options.reference_pull || (options.pull_delta_deg > 0 && options.pull_delta_deg <= 10), "pull_delta_deg",
+          options.pull_delta_deg, "within (0, 10]");
+  if (options_.reference_pull && !options_.lossless)
+    pull_calibration_.emplace(tree_, reference_q_, solved_index_, map.image, options_.pull_delta_deg);
   mapper_ = std::make_unique<mapping::FrameMapper>(setup_, std::move(map), reference_q_, options_.mapper);
   stats_.references = 1;
   stats_.reference_ms = ms;
@@ -225,7 +229,7 @@ void LiveEngine::mapper_loop() {
     mapping::FrameResult& f = r.frame;
     f = map_frame(p);
     if (f.status == mapping::FrameStatus::lost) {
-      f.joints = mapper_->configuration();
+      f.joints = f.measured_joints = mapper_->configuration();
       ask_reference_when_lost();
     } else {
       lost_in_a_row_ = 0;
@@ -238,6 +242,8 @@ void LiveEngine::mapper_loop() {
       follow_with_reference();
     }
     r.joints = shown_;
+    r.reference_joints = reference_q_;
+    r.rest_probability = options_.filter ? filter_.rest_probability() : 0.0;
     const Eigen::Isometry3d camera_from_marker = displayed_camera_from_marker(shown_);
     for (const Eigen::Vector3d& c : marker_.corners()) {
       const Eigen::Vector3d p3 = camera_from_marker * c;
@@ -269,6 +275,10 @@ bool LiveEngine::take_frame(Pending& p) {
     mapper_->set_reference(std::move(reference_ready_->first));
     reference_q_ = reference_ready_->second;
     reference_ready_.reset();
+  }
+  if (pull_ready_) {
+    pull_ = std::move(*pull_ready_);
+    pull_ready_.reset();
   }
   if (registration_request_) {
     registering_ = std::move(registration_request_);
@@ -311,14 +321,22 @@ void LiveEngine::ask_reference_when_lost() {
 void LiveEngine::filter_joints(const mapping::FrameResult& f, double time_s, LiveResult& r) {
   const Eigen::Index n = static_cast<Eigen::Index>(solved_index_.size());
   Eigen::VectorXd z(n);
-  for (Eigen::Index k = 0; k < n; ++k) z[k] = f.joints[solved_index_[k]];
+  // Off the steps: a tilt 0.26 deg off its step, snapped, would be a whole 0.5 deg step off in every frame,
+  // which no averaging takes back.
+  Eigen::VectorXd reference(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    z[k] = f.measured_joints[solved_index_[k]];
+    reference[k] = reference_q_[solved_index_[k]];
+  }
+  z = pull_.corrected(z, reference);
   Eigen::Matrix<double, 6, 6> pose_cov = f.covariance * options_.covariance_scale;
   pose_cov.diagonal().head<3>().array() += options_.pose_floor_deg * options_.pose_floor_deg;
   pose_cov.diagonal().tail<3>().array() += options_.pose_floor_mm * options_.pose_floor_mm;
   const auto cov = joint_covariance(tree_, f.joints, "marker", solved_index_, pose_cov);
   const Eigen::MatrixXd R = cov ? *cov : Eigen::MatrixXd(Eigen::MatrixXd::Identity(n, n) * (kFallbackSigma * kFallbackSigma));
   r.raw_sigma = R.diagonal().cwiseSqrt();
-  Configuration shown = f.joints;
+  Configuration shown = f.measured_joints;
+  for (Eigen::Index k = 0; k < n; ++k) shown[solved_index_[k]] = z[k];
   if (options_.filter) {
     if (start_at_registration_ > 0) filter_.start_at(time_s, z, R / start_at_registration_);
     else filter_.update(time_s, z, R);
@@ -332,7 +350,8 @@ void LiveEngine::filter_joints(const mapping::FrameResult& f, double time_s, Liv
   } else {
     r.sigma = r.raw_sigma;
   }
-  shown_ = tree_.quantised(shown);
+  // On the stage's steps, the translations taking up what the rotations' snap moved the marker.
+  shown_ = snap_to_steps(tree_, "marker", tree_.chamber_from_frame("marker", shown), solved_, shown);
 }
 
 void LiveEngine::follow_with_reference() {
@@ -434,8 +453,14 @@ void LiveEngine::reference_loop() {
     Configuration q;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      reference_wanted_.wait(lock, [&] { return reference_request_.has_value() || stopping_; });
+      const auto calibrating = [&] { return pull_calibration_ && !pull_calibration_->done(); };
+      reference_wanted_.wait(lock, [&] { return reference_request_.has_value() || stopping_ || calibrating(); });
       if (stopping_) break;
+      if (!reference_request_) {  // the operator's references first, the calibration in between
+        lock.unlock();
+        calibrate_pull_step();
+        continue;
+      }
       q = *reference_request_;
       reference_request_.reset();
       reference_busy_ = true;
@@ -455,6 +480,30 @@ void LiveEngine::reference_loop() {
       ++stats_.references;
       stats_.reference_ms = ms;
     }
+  }
+}
+
+void LiveEngine::calibrate_pull_step() {
+  PullCalibration& c = *pull_calibration_;
+  std::optional<Configuration> mapped;
+  try {
+    double ms = 0;
+    const Configuration at = c.next();
+    mapping::FrameMapper mapper(setup_, build_reference(at, ms), at, options_.mapper);
+    const mapping::FrameResult f = mapper.process(c.frame());
+    if (f.status != mapping::FrameStatus::lost) mapped = f.measured_joints;
+  } catch (const std::exception&) {
+    // a reference that cannot be rendered there: the pull stays unknown
+  }
+  c.record(mapped);
+  if (!c.done()) return;
+  const ReferencePull pull = c.result();
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (pull.known()) {
+    pull_ready_ = pull;
+    stats_.reference_pull = pull.matrix();
+  } else {
+    stats_.last_message = "the reference pull could not be measured: frames are mapped without its correction";
   }
 }
 

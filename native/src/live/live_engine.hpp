@@ -24,6 +24,8 @@
 #include "live/camera_registration.hpp"
 #include "live/frame_source.hpp"
 #include "live/motion_filter.hpp"
+#include "live/reference_pull.hpp"
+#include "live/reference_pull_calibration.hpp"
 #include "mapping/frame_mapper.hpp"
 #include "render/ir_renderer.hpp"
 
@@ -43,9 +45,16 @@ struct LiveOptions {
   double rest_reference_drift_mm = 0.03;
   double rest_reference_drift_deg = 0.05;
   double rest_probability = 0.9;
-  // (Rendering it where the filter expects the stage once the render is done was tried: with
-  // renders of a second and more beside the mapper, the prediction overshot at stops and lost
-  // the marker.) Lost for 10 frames in a row, a reference is rendered at the last good pose.
+  // (Rendering it where the filter expects the stage once the render is done was tried twice: the
+  // whole render time ahead overshot at stops and lost the marker; half of it was no better than
+  // none, seed 4's x 119 um moving against 108, one run each.) Lost for 10 frames in a row, a
+  // reference is rendered at the last good pose.
+  // Each frame's joints freed of the pull of the reference it was mapped against
+  // (live/reference_pull.hpp), measured on the twin at the start with references this far off
+  // along each rotation joint, on the reference thread in the first seconds. Not in lossless mode,
+  // whose references are rendered where the twin is.
+  bool reference_pull = true;
+  double pull_delta_deg = 1.0;
   // Replay rate of recordings, frames per second; 0 as fast as the mapper takes them (lossless
   // mode) or, live, as fast as they can be read; below 0, the recording's own rate (a video's),
   // else the set-up's camera rate.
@@ -79,6 +88,8 @@ struct LiveResult {
   Eigen::VectorXd sigma;               // 1 sigma of each mapped joint (solved_joints order); 0: unknown
   Eigen::VectorXd raw_sigma;           // the single frame's, from its pose covariance
   int reference = 0;                   // how many references had been rendered when it was mapped
+  Configuration reference_joints;      // where the reference it was mapped against was rendered
+  double rest_probability = 0;         // the motion filter's belief that the stage stands still
   std::vector<Eigen::Vector2d> outline_px;  // every marker box corner (8 per box) at the shown joints
 };
 
@@ -98,6 +109,8 @@ struct LiveStats {
   Eigen::Vector3d registration_offset_mm = Eigen::Vector3d::Zero();  // camera frame, z: line of sight
   double registration_rotation_deg = 0;
   Eigen::Vector3d registration_spread_mm = Eigen::Vector3d::Zero();
+  // The reference pull once measured (solved joints x solved joints; empty before, or off).
+  Eigen::MatrixXd reference_pull;
 };
 
 class LiveEngine {
@@ -164,6 +177,7 @@ class LiveEngine {
   void filter_joints(const mapping::FrameResult& f, double time_s, LiveResult& r);
   void follow_with_reference();
   void reference_loop();
+  void calibrate_pull_step();  // one reference of the pull's calibration (the reference thread's)
   mapping::ReferenceMap build_reference(const Configuration& q, double& ms) const;
   void publish(LiveResult r);
   bool needs_reference(const Configuration& q, double drift_mm, double drift_deg) const;
@@ -203,6 +217,9 @@ class LiveEngine {
   std::optional<Configuration> reference_request_;
   std::optional<std::pair<mapping::ReferenceMap, Configuration>> reference_ready_;
   bool reference_busy_ = false;
+  std::optional<PullCalibration> pull_calibration_;  // the reference thread's
+  std::optional<ReferencePull> pull_ready_;          // measured, under mutex_, for the mapper
+  ReferencePull pull_;                               // the mapper thread's
   std::deque<LiveResult> results_;
   std::optional<LiveResult> newest_;
   GrayImage newest_frame_;

@@ -102,7 +102,7 @@ geometry::Pose FrameMapper::kinematic_pose(const Configuration& q) const {
 // configuration as it was.
 FrameResult FrameMapper::process(const GrayImage& frame) {
   FrameResult r;
-  r.joints = state_.joints;
+  r.joints = r.measured_joints = state_.joints;
   if (frame.width() != width_ || frame.height() != height_)
     return lose(r, "the frame is " + std::to_string(frame.width()) + "x" + std::to_string(frame.height()) +
                        " px; the camera gives " + std::to_string(width_) + "x" + std::to_string(height_));
@@ -157,7 +157,9 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
     return r;
   }
 
-  r.joints = ik.q;
+  r.measured_joints = ik.q;
+  r.joints = snap_to_steps(tree_, "marker", chamber_from_marker(refined.pose.pose), solved_, ik.q,
+                           ik_options());
   r.camera_from_marker_kinematic = kinematic_pose(ik.q);
   r.reprojection_px = kinematic_reprojection_px(ik.q, refined.support);  // the paper's figure of merit
   judge(r, ik);
@@ -192,11 +194,22 @@ FrameMapper::Refined FrameMapper::refine(const GrayImage& frame, const MarkerPos
   return out;
 }
 
-InverseKinematicsResult FrameMapper::solve_joints(const geometry::Pose& camera_from_marker) const {
-  const Eigen::Isometry3d chamber_from_marker = tree_.chamber_from_camera(state_.joints) * isometry_of(camera_from_marker);
+Eigen::Isometry3d FrameMapper::chamber_from_marker(const geometry::Pose& camera_from_marker) const {
+  return tree_.chamber_from_camera(state_.joints) * isometry_of(camera_from_marker);
+}
+
+InverseKinematicsOptions FrameMapper::ik_options() const {
   InverseKinematicsOptions options;
   options.length_scale_mm = options_.ik_length_scale_mm;
-  return solve_inverse_kinematics(tree_, "marker", chamber_from_marker, solved_, state_.joints, options);
+  return options;
+}
+
+// Off the steps: the snap is made afterwards (snap_to_steps), so that the result keeps both.
+InverseKinematicsResult FrameMapper::solve_joints(const geometry::Pose& camera_from_marker) const {
+  InverseKinematicsOptions options = ik_options();
+  options.quantise = false;
+  return solve_inverse_kinematics(tree_, "marker", chamber_from_marker(camera_from_marker), solved_, state_.joints,
+                                  options);
 }
 
 // Tracked, or low-confidence with the doubts as its message.
@@ -315,7 +328,7 @@ double FrameMapper::kinematic_reprojection_px(const Configuration& q, const Pose
 FrameResult FrameMapper::lose(FrameResult& r, std::string why) {
   r.status = FrameStatus::lost;
   r.message = std::move(why);
-  r.joints = state_.joints;
+  r.joints = r.measured_joints = state_.joints;
   ++state_.lost_streak;
   state_.radius_px = options_.acquire_radius_px;
   if (state_.lost_streak >= options_.global_after_lost) state_.pose.reset();

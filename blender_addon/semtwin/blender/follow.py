@@ -182,11 +182,9 @@ class FollowSession:
         if self.engine is None:
             return
         engine = self.engine
-        if engine.running:
-            # Frames already mapped are kept; what the source still delivers is not waited for.
-            threading.Thread(target=engine.stop, daemon=True).start()
-        else:
-            engine.stop()  # the source ended: nothing left to wait for
+        # Frames already mapped are kept; what the source still delivers is not waited for, nor a
+        # reference still being rendered (the reference pull's are, in the first seconds).
+        threading.Thread(target=engine.stop, daemon=True).start()
         if self.record:
             for r in engine.drain():
                 self._keyframe(r)

@@ -85,32 +85,6 @@ Attempt descend(const KinematicTree& tree, const std::string& frame, const Eigen
   return a;
 }
 
-// The solution on the joints' step grid nearest the target: rounding every joint alone would move
-// the frame by what the coarse joints' rounding leaves (the stage's 0.5 deg tilt step is 87 um at
-// the marker with the length scale), which the fine joints could have taken up. So the joint whose
-// step moves the frame most is snapped first and the others solved again from there, until what is
-// left has steps too fine to matter; those are rounded together.
-Configuration snapped_to_steps(const KinematicTree& tree, const std::string& frame, const Eigen::Isometry3d& target,
-                               std::vector<int> free, Configuration q, const InverseKinematicsOptions& opt) {
-  constexpr double kFineStepMm = 0.005;  // below this effect at the frame a step is simply rounded
-  q = tree.wrapped(q);
-  while (!free.empty()) {
-    Eigen::Matrix<double, 6, Eigen::Dynamic> jac = tree.frame_jacobian(frame, q, free);
-    jac.bottomRows<3>() *= opt.length_scale_mm;
-    std::size_t coarsest = 0;
-    double effect = -1;
-    for (std::size_t k = 0; k < free.size(); ++k) {
-      const double e = jac.col(static_cast<Eigen::Index>(k)).norm() * tree.joint(free[k]).step;
-      if (e > effect) effect = e, coarsest = k;
-    }
-    if (effect < kFineStepMm) break;
-    q[free[coarsest]] = tree.quantised(q)[free[coarsest]];
-    free.erase(free.begin() + static_cast<std::ptrdiff_t>(coarsest));
-    if (!free.empty()) q = descend(tree, frame, target, free, q, opt).q;
-  }
-  return tree.quantised(q);
-}
-
 }  // namespace
 
 InverseKinematicsResult solve_inverse_kinematics(const KinematicTree& tree, const std::string& frame,
@@ -145,8 +119,7 @@ InverseKinematicsResult solve_inverse_kinematics(const KinematicTree& tree, cons
   }
 
   InverseKinematicsResult r;
-  r.q = options.quantise ? snapped_to_steps(tree, frame, chamber_from_target, joints, best.q, options)
-                         : tree.wrapped(best.q);
+  r.q = options.quantise ? tree.quantised(best.q) : tree.wrapped(best.q);
   r.iterations = best.iterations;
   r.converged = best.converged;
   const Eigen::Matrix<double, 6, 1> e = pose_error(chamber_from_target, tree.chamber_from_frame(frame, r.q));
@@ -158,18 +131,6 @@ InverseKinematicsResult solve_inverse_kinematics(const KinematicTree& tree, cons
       r.at_limit.push_back(jt.name);
   }
   return r;
-}
-
-Configuration snap_to_steps(const KinematicTree& tree, const std::string& frame,
-                            const Eigen::Isometry3d& chamber_from_target, const std::vector<std::string>& joint_names,
-                            const Configuration& q, const InverseKinematicsOptions& options) {
-  if (!chamber_from_target.matrix().allFinite()) throw InvalidInput("snap_to_steps: the target pose is not finite");
-  if (q.size() != tree.dof() || !q.allFinite())
-    throw InvalidInput("snap_to_steps: " + std::to_string(q.size()) + " finite joint values wanted, one per joint (" +
-                       std::to_string(tree.dof()) + ")");
-  std::vector<int> joints;
-  for (const std::string& n : joint_names) joints.push_back(tree.joint_index(n));
-  return snapped_to_steps(tree, frame, chamber_from_target, joints, q, options);
 }
 
 }  // namespace semtwin

@@ -16,9 +16,7 @@ struct InverseKinematicsOptions {
   double length_scale_mm = 10.0;
   int max_iterations = 100;
   double tolerance_mm = 1e-9;  // stop when an update moves the frame less than this
-  // Put the result on the joints' step grid: the joint whose step moves the frame most is snapped
-  // first and the others are solved again, and so on (not each joint rounded alone).
-  bool quantise = true;
+  bool quantise = true;        // snap the result to the joints' steps
 };
 
 struct InverseKinematicsResult {
@@ -38,11 +36,5 @@ InverseKinematicsResult solve_inverse_kinematics(const KinematicTree& tree, cons
                                                  const std::vector<std::string>& joints,
                                                  const Configuration& seed,
                                                  const InverseKinematicsOptions& options = {});
-
-// A solution q (e.g. solve_inverse_kinematics' with quantise off) put on the joints' step grid as
-// quantise does: the joint whose step moves the frame most snapped first, the others solved again.
-Configuration snap_to_steps(const KinematicTree& tree, const std::string& frame,
-                            const Eigen::Isometry3d& chamber_from_target, const std::vector<std::string>& joints,
-                            const Configuration& q, const InverseKinematicsOptions& options = {});
 
 }  // namespace semtwin

@@ -33,35 +33,6 @@ TEST(InverseKinematics, RecoversRandomStageConfigurations) {
   }
 }
 
-TEST(InverseKinematics, OnTheStepGridTheFineJointsTakeUpTheCoarseJointsRounding) {
-  // A marker pose between the tilt's 0.5 deg steps: rounding each joint alone leaves the tilt's
-  // rounding at the marker; snapping the tilt first and solving x, y, z again leaves only what the
-  // translations cannot make up, and the result is still on every joint's grid.
-  const KinematicTree tree(load_setup(kReference));
-  std::mt19937 rng(5);
-  double snapped_sum = 0, rounded_sum = 0;
-  for (int trial = 0; trial < 20; ++trial) {
-    Configuration q = tree.home();
-    for (const std::string& n : kStage) {
-      const Joint& j = tree.joint(tree.joint_index(n));
-      const double middle = 0.5 * (j.lower + j.upper), reach = j.wraps ? 180.0 : 0.3 * (j.upper - j.lower);
-      q[tree.joint_index(n)] = std::uniform_real_distribution<double>(middle - reach, middle + reach)(rng);
-    }
-    const Eigen::Isometry3d target = tree.chamber_from_frame("marker", q);
-    InverseKinematicsOptions continuous;
-    continuous.quantise = false;
-    const InverseKinematicsResult exact = solve_inverse_kinematics(tree, "marker", target, kStage, tree.home(), continuous);
-    const InverseKinematicsResult snapped = solve_inverse_kinematics(tree, "marker", target, kStage, tree.home());
-    const Configuration rounded = tree.quantised(exact.q);
-    const double rounded_mm = (tree.chamber_from_frame("marker", rounded).translation() - target.translation()).norm();
-    EXPECT_LE(snapped.position_error_mm, rounded_mm + 1e-9) << "trial " << trial;
-    snapped_sum += snapped.position_error_mm;
-    rounded_sum += rounded_mm;
-    EXPECT_EQ(tree.quantised(snapped.q), snapped.q) << "trial " << trial;
-  }
-  EXPECT_LT(snapped_sum, 0.6 * rounded_sum);  // measured: 0.45 of it (4.4 um a trial against 9.8)
-}
-
 TEST(InverseKinematics, TargetBeyondTheLimitsEndsOnTheLimit) {
   const KinematicTree tree(load_setup(kReference));
   Eigen::Isometry3d target = tree.chamber_from_frame("marker", tree.home());

@@ -7,6 +7,7 @@
 #include "core/error.hpp"
 #include "geometry/pose.hpp"
 #include "live/joint_covariance.hpp"
+#include "live/reference_pull_calibration.hpp"
 
 #ifdef __linux__
 #include <sys/resource.h>
@@ -94,8 +95,10 @@ LiveEngine::LiveEngine(const Setup& setup, const Configuration& start, const Liv
   mapping::ReferenceMap map = build_reference(reference_q_, ms);
   require(!options.reference_pull || (options.pull_delta_deg > 0 && options.pull_delta_deg <= 10), "pull_delta_deg",
           options.pull_delta_deg, "within (0, 10]");
-  if (options_.reference_pull && !options_.lossless)
-    pull_calibration_.emplace(tree_, reference_q_, solved_index_, map.image, options_.pull_delta_deg);
+  if (options_.reference_pull && !options_.lossless) {
+    pull_ = measure_pull(map.image);
+    stats_.reference_pull = pull_.matrix();
+  }
   mapper_ = std::make_unique<mapping::FrameMapper>(setup_, std::move(map), reference_q_, options_.mapper);
   stats_.references = 1;
   stats_.reference_ms = ms;
@@ -276,10 +279,6 @@ bool LiveEngine::take_frame(Pending& p) {
     reference_q_ = reference_ready_->second;
     reference_ready_.reset();
   }
-  if (pull_ready_) {
-    pull_ = std::move(*pull_ready_);
-    pull_ready_.reset();
-  }
   if (registration_request_) {
     registering_ = std::move(registration_request_);
     registration_request_.reset();
@@ -325,7 +324,7 @@ void LiveEngine::filter_joints(const mapping::FrameResult& f, double time_s, Liv
   // which no averaging takes back.
   Eigen::VectorXd reference(n);
   for (Eigen::Index k = 0; k < n; ++k) {
-    z[k] = f.measured_joints[solved_index_[k]];
+    z[k] = f.joints[solved_index_[k]];
     reference[k] = reference_q_[solved_index_[k]];
   }
   z = pull_.corrected(z, reference);
@@ -335,7 +334,7 @@ void LiveEngine::filter_joints(const mapping::FrameResult& f, double time_s, Liv
   const auto cov = joint_covariance(tree_, f.joints, "marker", solved_index_, pose_cov);
   const Eigen::MatrixXd R = cov ? *cov : Eigen::MatrixXd(Eigen::MatrixXd::Identity(n, n) * (kFallbackSigma * kFallbackSigma));
   r.raw_sigma = R.diagonal().cwiseSqrt();
-  Configuration shown = f.measured_joints;
+  Configuration shown = f.joints;
   for (Eigen::Index k = 0; k < n; ++k) shown[solved_index_[k]] = z[k];
   if (options_.filter) {
     if (start_at_registration_ > 0) filter_.start_at(time_s, z, R / start_at_registration_);
@@ -350,8 +349,7 @@ void LiveEngine::filter_joints(const mapping::FrameResult& f, double time_s, Liv
   } else {
     r.sigma = r.raw_sigma;
   }
-  // On the stage's steps, the translations taking up what the rotations' snap moved the marker.
-  shown_ = snap_to_steps(tree_, "marker", tree_.chamber_from_frame("marker", shown), solved_, shown);
+  shown_ = tree_.quantised(shown);
 }
 
 void LiveEngine::follow_with_reference() {
@@ -399,7 +397,7 @@ void LiveEngine::collect_registration(mapping::FrameResult& f) {
   camera_correction_ = reg.correction;
   start_at_registration_ = reg.frames;
   // This frame, as the others collected, stood at the known configuration: it starts the twin there.
-  f.joints = registering_->known;
+  f.joints = f.measured_joints = registering_->known;
   registering_.reset();
   std::lock_guard<std::mutex> lock(mutex_);
   stats_.registration_frames_left = 0;
@@ -453,14 +451,8 @@ void LiveEngine::reference_loop() {
     Configuration q;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      const auto calibrating = [&] { return pull_calibration_ && !pull_calibration_->done(); };
-      reference_wanted_.wait(lock, [&] { return reference_request_.has_value() || stopping_ || calibrating(); });
+      reference_wanted_.wait(lock, [&] { return reference_request_.has_value() || stopping_; });
       if (stopping_) break;
-      if (!reference_request_) {  // the operator's references first, the calibration in between
-        lock.unlock();
-        calibrate_pull_step();
-        continue;
-      }
       q = *reference_request_;
       reference_request_.reset();
       reference_busy_ = true;
@@ -483,28 +475,32 @@ void LiveEngine::reference_loop() {
   }
 }
 
-void LiveEngine::calibrate_pull_step() {
-  PullCalibration& c = *pull_calibration_;
-  std::optional<Configuration> mapped;
-  try {
-    double ms = 0;
-    const Configuration at = c.next();
-    mapping::FrameMapper mapper(setup_, build_reference(at, ms), at, options_.mapper);
-    const mapping::FrameResult f = mapper.process(c.frame());
-    if (f.status != mapping::FrameStatus::lost) mapped = f.measured_joints;
-  } catch (const std::exception&) {
-    // a reference that cannot be rendered there: the pull stays unknown
+ReferencePull LiveEngine::measure_pull(const GrayImage& frame) const {
+  PullCalibration c(tree_, reference_q_, solved_index_, frame, options_.pull_delta_deg);
+  render::IrRenderOptions o = options_.pull_renderer;
+  o.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const render::IrRenderer renderer(setup_, o);
+  mapping::ReferenceMapOptions map_options;
+  map_options.surf.hessian_threshold = options_.reference_hessian_threshold;
+  while (!c.done()) {
+    std::optional<Configuration> mapped;
+    try {
+      const Configuration at = c.next();
+      const render::IrRender view = renderer.render_marker_box(at);
+      const Eigen::Isometry3d camera_from_marker =
+          tree_.chamber_from_camera(at).inverse() * tree_.chamber_from_frame("marker", at);
+      mapping::FrameMapper mapper(setup_,
+                                  mapping::build_reference_map(view.image, view.marker_mask, marker_, camera_,
+                                                               pose_of(camera_from_marker), map_options),
+                                  at, options_.mapper);
+      const mapping::FrameResult f = mapper.process(c.frame());
+      if (f.status != mapping::FrameStatus::lost) mapped = f.measured_joints;
+    } catch (const InvalidInput&) {
+      // a reference that cannot be rendered there (the marker out of view): the pull stays unknown
+    }
+    c.record(mapped);
   }
-  c.record(mapped);
-  if (!c.done()) return;
-  const ReferencePull pull = c.result();
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (pull.known()) {
-    pull_ready_ = pull;
-    stats_.reference_pull = pull.matrix();
-  } else {
-    stats_.last_message = "the reference pull could not be measured: frames are mapped without its correction";
-  }
+  return c.result();
 }
 
 void LiveEngine::stop() {

@@ -25,7 +25,6 @@
 #include "live/frame_source.hpp"
 #include "live/motion_filter.hpp"
 #include "live/reference_pull.hpp"
-#include "live/reference_pull_calibration.hpp"
 #include "mapping/frame_mapper.hpp"
 #include "render/ir_renderer.hpp"
 
@@ -51,10 +50,21 @@ struct LiveOptions {
   // reference is rendered at the last good pose.
   // Each frame's joints freed of the pull of the reference it was mapped against
   // (live/reference_pull.hpp), measured on the twin at the start with references this far off
-  // along each rotation joint, on the reference thread in the first seconds. Not in lossless mode,
+  // along each rotation joint, when the engine is made. Not in lossless mode,
   // whose references are rendered where the twin is.
   bool reference_pull = true;
   double pull_delta_deg = 1.0;
+  // The calibration's references: fewer samples than the live ones (a third of the time: the
+  // engine is made in 2.4-2.6 s instead of 0.8-1.0). Its columns are differences of two such
+  // renders, so much of what their sampling does to the shading cancels: tilt on tilt 0.15-0.17
+  // against 0.19-0.20 with the live references' samples, rz on rz 0.07-0.16 against 0.08-0.13.
+  render::IrRenderOptions pull_renderer = [] {
+    render::IrRenderOptions o;
+    o.pixel_samples = 2;
+    o.light_samples = 2;
+    o.bounce_samples = 2;
+    return o;
+  }();
   // Replay rate of recordings, frames per second; 0 as fast as the mapper takes them (lossless
   // mode) or, live, as fast as they can be read; below 0, the recording's own rate (a video's),
   // else the set-up's camera rate.
@@ -177,7 +187,8 @@ class LiveEngine {
   void filter_joints(const mapping::FrameResult& f, double time_s, LiveResult& r);
   void follow_with_reference();
   void reference_loop();
-  void calibrate_pull_step();  // one reference of the pull's calibration (the reference thread's)
+  // The reference pull measured at the start (frame: the first reference's render).
+  ReferencePull measure_pull(const GrayImage& frame) const;
   mapping::ReferenceMap build_reference(const Configuration& q, double& ms) const;
   void publish(LiveResult r);
   bool needs_reference(const Configuration& q, double drift_mm, double drift_deg) const;
@@ -217,9 +228,7 @@ class LiveEngine {
   std::optional<Configuration> reference_request_;
   std::optional<std::pair<mapping::ReferenceMap, Configuration>> reference_ready_;
   bool reference_busy_ = false;
-  std::optional<PullCalibration> pull_calibration_;  // the reference thread's
-  std::optional<ReferencePull> pull_ready_;          // measured, under mutex_, for the mapper
-  ReferencePull pull_;                               // the mapper thread's
+  ReferencePull pull_;  // the mapper thread's once started
   std::deque<LiveResult> results_;
   std::optional<LiveResult> newest_;
   GrayImage newest_frame_;

@@ -158,8 +158,7 @@ FrameResult FrameMapper::process(const GrayImage& frame) {
   }
 
   r.measured_joints = ik.q;
-  r.joints = snap_to_steps(tree_, "marker", chamber_from_marker(refined.pose.pose), solved_, ik.q,
-                           ik_options());
+  r.joints = tree_.quantised(ik.q);
   r.camera_from_marker_kinematic = kinematic_pose(ik.q);
   r.reprojection_px = kinematic_reprojection_px(ik.q, refined.support);  // the paper's figure of merit
   judge(r, ik);
@@ -194,22 +193,13 @@ FrameMapper::Refined FrameMapper::refine(const GrayImage& frame, const MarkerPos
   return out;
 }
 
-Eigen::Isometry3d FrameMapper::chamber_from_marker(const geometry::Pose& camera_from_marker) const {
-  return tree_.chamber_from_camera(state_.joints) * isometry_of(camera_from_marker);
-}
-
-InverseKinematicsOptions FrameMapper::ik_options() const {
+// Off the steps: they are snapped afterwards, so that the result keeps both.
+InverseKinematicsResult FrameMapper::solve_joints(const geometry::Pose& camera_from_marker) const {
+  const Eigen::Isometry3d chamber_from_marker = tree_.chamber_from_camera(state_.joints) * isometry_of(camera_from_marker);
   InverseKinematicsOptions options;
   options.length_scale_mm = options_.ik_length_scale_mm;
-  return options;
-}
-
-// Off the steps: the snap is made afterwards (snap_to_steps), so that the result keeps both.
-InverseKinematicsResult FrameMapper::solve_joints(const geometry::Pose& camera_from_marker) const {
-  InverseKinematicsOptions options = ik_options();
   options.quantise = false;
-  return solve_inverse_kinematics(tree_, "marker", chamber_from_marker(camera_from_marker), solved_, state_.joints,
-                                  options);
+  return solve_inverse_kinematics(tree_, "marker", chamber_from_marker, solved_, state_.joints, options);
 }
 
 // Tracked, or low-confidence with the doubts as its message.

@@ -89,7 +89,7 @@ struct FrameResult {
   FrameStatus status = FrameStatus::lost;
   std::string message;                   // why, when not tracked
   Configuration joints;                  // full configuration on the joints' steps (the last good one when lost)
-  Configuration measured_joints;         // the same before the snap to the steps (what a filter over frames takes)
+  Configuration measured_joints;         // the same before the snap to the steps (finer than a step)
   geometry::Pose camera_from_marker;     // measured by the pose estimate
   geometry::Pose camera_from_marker_kinematic;  // as the joints put it
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
@@ -178,8 +178,6 @@ class FrameMapper {
   void align_photometrically(const GrayImage& frame, const PosePoints& support, geometry::RefinedPose& refined,
                              FrameResult& r) const;
   InverseKinematicsResult solve_joints(const geometry::Pose& camera_from_marker) const;  // off the steps
-  Eigen::Isometry3d chamber_from_marker(const geometry::Pose& camera_from_marker) const;
-  InverseKinematicsOptions ik_options() const;
   double kinematic_reprojection_px(const Configuration& q, const PosePoints& support) const;
   void judge(FrameResult& r, const InverseKinematicsResult& ik) const;
   FrameResult lose(FrameResult& r, std::string why);

@@ -98,6 +98,8 @@ LiveEngine::LiveEngine(const Setup& setup, const Configuration& start, const Liv
   if (options_.reference_pull && !options_.lossless) {
     pull_ = measure_pull(map.image);
     stats_.reference_pull = pull_.matrix();
+    if (!pull_.known())
+      stats_.last_message = "the reference pull could not be measured: frames are mapped without its correction";
   }
   mapper_ = std::make_unique<mapping::FrameMapper>(setup_, std::move(map), reference_q_, options_.mapper);
   stats_.references = 1;
@@ -112,8 +114,13 @@ double LiveEngine::now_s() const {
 }
 
 mapping::ReferenceMap LiveEngine::build_reference(const Configuration& q, double& ms) const {
+  return build_reference(renderer_, q, ms);
+}
+
+mapping::ReferenceMap LiveEngine::build_reference(const render::IrRenderer& renderer, const Configuration& q,
+                                                  double& ms) const {
   const auto begin = std::chrono::steady_clock::now();
-  const render::IrRender view = renderer_.render_marker_box(q);
+  const render::IrRender view = renderer.render_marker_box(q);
   const Eigen::Isometry3d camera_from_marker = tree_.chamber_from_camera(q).inverse() * tree_.chamber_from_frame("marker", q);
   mapping::ReferenceMapOptions o;
   o.surf.hessian_threshold = options_.reference_hessian_threshold;
@@ -320,8 +327,7 @@ void LiveEngine::ask_reference_when_lost() {
 void LiveEngine::filter_joints(const mapping::FrameResult& f, double time_s, LiveResult& r) {
   const Eigen::Index n = static_cast<Eigen::Index>(solved_index_.size());
   Eigen::VectorXd z(n);
-  // Off the steps: a tilt 0.26 deg off its step, snapped, would be a whole 0.5 deg step off in every frame,
-  // which no averaging takes back.
+  // The frame as it would have come out against a reference at its own pose (live/reference_pull.hpp).
   Eigen::VectorXd reference(n);
   for (Eigen::Index k = 0; k < n; ++k) {
     z[k] = f.joints[solved_index_[k]];
@@ -480,19 +486,12 @@ ReferencePull LiveEngine::measure_pull(const GrayImage& frame) const {
   render::IrRenderOptions o = options_.pull_renderer;
   o.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const render::IrRenderer renderer(setup_, o);
-  mapping::ReferenceMapOptions map_options;
-  map_options.surf.hessian_threshold = options_.reference_hessian_threshold;
   while (!c.done()) {
     std::optional<Configuration> mapped;
     try {
       const Configuration at = c.next();
-      const render::IrRender view = renderer.render_marker_box(at);
-      const Eigen::Isometry3d camera_from_marker =
-          tree_.chamber_from_camera(at).inverse() * tree_.chamber_from_frame("marker", at);
-      mapping::FrameMapper mapper(setup_,
-                                  mapping::build_reference_map(view.image, view.marker_mask, marker_, camera_,
-                                                               pose_of(camera_from_marker), map_options),
-                                  at, options_.mapper);
+      double ms = 0;
+      mapping::FrameMapper mapper(setup_, build_reference(renderer, at, ms), at, options_.mapper);
       const mapping::FrameResult f = mapper.process(c.frame());
       if (f.status != mapping::FrameStatus::lost) mapped = f.measured_joints;
     } catch (const InvalidInput&) {

@@ -189,7 +189,8 @@ class LiveEngine {
   void reference_loop();
   // The reference pull measured at the start (frame: the first reference's render).
   ReferencePull measure_pull(const GrayImage& frame) const;
-  mapping::ReferenceMap build_reference(const Configuration& q, double& ms) const;
+  mapping::ReferenceMap build_reference(const Configuration& q, double& ms) const;  // with renderer_
+  mapping::ReferenceMap build_reference(const render::IrRenderer& renderer, const Configuration& q, double& ms) const;
   void publish(LiveResult r);
   bool needs_reference(const Configuration& q, double drift_mm, double drift_deg) const;
   void launch();

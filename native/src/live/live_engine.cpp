@@ -87,14 +87,14 @@ LiveEngine::LiveEngine(const Setup& setup, const Configuration& start, const Liv
   require(options.pose_floor_deg >= 0, "pose_floor_deg", options.pose_floor_deg, "0 or more");
   require(options.pose_floor_mm >= 0, "pose_floor_mm", options.pose_floor_mm, "0 or more");
   require(options.keep_results > 0, "keep_results", static_cast<double>(options.keep_results), "at least 1");
+  require(!options.reference_pull || (options.pull_delta_deg > 0 && options.pull_delta_deg <= 10), "pull_delta_deg",
+          options.pull_delta_deg, "within (0, 10]");
   reference_q_ = shown_ = tree_.validated(start);
   solved_ = tree_.joints_moving("marker");
   for (const std::string& j : solved_) solved_index_.push_back(tree_.joint_index(j));
   filter_ = MotionFilter(filter_options(tree_, solved_index_, options_));
   double ms = 0;
   mapping::ReferenceMap map = build_reference(reference_q_, ms);
-  require(!options.reference_pull || (options.pull_delta_deg > 0 && options.pull_delta_deg <= 10), "pull_delta_deg",
-          options.pull_delta_deg, "within (0, 10]");
   if (options_.reference_pull && !options_.lossless) {
     pull_ = measure_pull(map.image);
     stats_.reference_pull = pull_.matrix();

@@ -1,8 +1,9 @@
 // The reference pull (live/reference_pull.hpp) measured on the twin itself: its render at q taken
-// as the frame, mapped against references rendered at q +- delta along each rotation joint. One
-// reference a step, so that a live engine's reference thread serves the operator's references in
-// between. On the reference set-up the twin's pull and that of captured frames agree within
-// 0.02 deg on the rotations (docs/live.md).
+// as the frame, mapped against references rendered at q +- delta along each rotation joint. The
+// caller renders and maps; this class plans the references and turns what they gave into the
+// pull. On the reference set-up the rotations' pull measured so (full samples) and on captured
+// frames agree within 0.02 deg per degree; with the engine's cheaper calibration renders tilt on
+// tilt comes out 0.03-0.04 lower (docs/live.md).
 //
 //   PullCalibration c(tree, q, solved, render_at_q, 1.0);
 //   while (!c.done()) { map c.frame() against a reference at c.next(); c.record(its measured joints); }

@@ -32,6 +32,18 @@ std::string sigma_text(const KinematicTree& tree, const Eigen::VectorXd& sigma, 
   return s.str();
 }
 
+// What the estimator has learnt of each drive: its travel error forwards and backwards (a fraction)
+// and half its dead band (the joint's units), over `joints`.
+std::string drives_text(const KinematicTree& tree, const StepCameraEstimate& e, const std::vector<int>& joints) {
+  std::ostringstream s;
+  for (std::size_t k = 0; k < joints.size(); ++k) {
+    const Eigen::Index i = static_cast<Eigen::Index>(k);
+    s << (k ? " " : "") << tree.joint_names()[joints[k]] << "=" << format_value(e.travel_error_forward()[i]) << "/"
+      << format_value(e.travel_error_backward()[i]) << "/" << format_value(e.reversal()[i]);
+  }
+  return s.str();
+}
+
 // What the drive's datasheet figures in the set-up say of its counted steps' error
 // (control/step_camera_estimate.hpp). A stepper's travel error is its lead screw's pitch, the
 // same both ways; a stick-slip channel's steps differ by direction and also from move to move
@@ -41,7 +53,8 @@ DriveErrorModel drive_error_model(const Actuator& a, double step) {
   d.travel_error = a.travel_error;
   d.same_both_ways = a.drive == DriveType::Stepper;
   d.random_travel_error = a.drive == DriveType::Stepper ? 0.0 : a.travel_error;
-  d.reversal = 0.5 * a.reversal_error_steps * step;  // the carriage sits on one side of its dead band
+  d.reversal = 0.5 * a.reversal_error_steps * step;  // a long move leaves the carriage this far behind
+  d.reversal_sigma = 0.5 * d.reversal;               // a datasheet's backlash is a typical figure
   d.drift_per_s = a.drift_per_s;
   return d;
 }
@@ -99,6 +112,7 @@ Controller::Controller(const Setup& setup, Actuators& actuators, FrameGrabber& c
   std::vector<bool> prismatic;
   for (int i : closed_) prismatic.push_back(tree_.joint(i).type == JointType::Prismatic);
   bias_direction_.emplace(prismatic, options_.depth_bias_sigma_mm * options_.depth_bias_sigma_mm);
+  across_noise_.emplace(prismatic);
   state_.goal = state_.estimate = estimate_;
   state_.error = Eigen::VectorXd::Zero(tree_.dof());
   log_.write(actuators_.now_s(), "start", "",
@@ -322,28 +336,36 @@ std::string Controller::plan_goal(ControlResult& r, const MotionOptions& mo) {
 }
 
 Controller::Steps Controller::bounded_steps(const Eigen::VectorXd& err, bool& segment) const {
-  Steps steps(static_cast<std::size_t>(tree_.dof()), 0);
+  // What each joint outside its tolerance should move by.
+  Eigen::VectorXd move = Eigen::VectorXd::Zero(tree_.dof());
   for (const std::vector<int>* set : {&closed_, &open_})
     for (int i : *set) {
-      const Axis& a = actuators_.axes()[axis_of_[i]];
-      const double tol = set == &open_ ? 0.5 * a.step
+      const double tol = set == &open_ ? 0.5 * actuators_.axes()[axis_of_[i]].step
                          : tree_.joint(i).type == JointType::Revolute ? options_.tolerance_deg
                                                                      : options_.tolerance_mm;
-      if (std::abs(err[i]) <= tol) continue;
-      const long long cap = a.actuator.max_steps_per_command;
-      steps[i] = std::max(-cap, std::min(cap, std::llround(err[i] / a.step)));
+      if (std::abs(err[i]) > tol) move[i] = err[i];
     }
   // A long way goes in segments the camera can follow (each within the reach of the reference
   // rendered at its end), on one straight line; only the last one is settled and measured.
   double scale = 1.0;
   for (int i : closed_) {
     const double limit = tree_.joint(i).type == JointType::Revolute ? options_.segment_deg : options_.segment_mm;
-    const double travel = std::abs(static_cast<double>(steps[i]) * tree_.joint(i).step);
-    if (travel > limit) scale = std::min(scale, limit / travel);
+    if (std::abs(move[i]) > limit) scale = std::min(scale, limit / std::abs(move[i]));
   }
   segment = scale < 1.0;
-  if (segment)
-    for (int i : closed_) steps[i] = static_cast<long long>(std::trunc(static_cast<double>(steps[i]) * scale));
+  // Closed-loop joints move by the drives' learnt model: a reversal takes up the dead band first
+  // (whole, in the first segment), the travel error is taken out.
+  Eigen::VectorXd change(static_cast<Eigen::Index>(closed_.size()));
+  for (std::size_t k = 0; k < closed_.size(); ++k) change[static_cast<Eigen::Index>(k)] = scale * move[closed_[k]];
+  const Eigen::VectorXd travel = estimator_->travel_for(change);
+  for (std::size_t k = 0; k < closed_.size(); ++k) move[closed_[k]] = travel[static_cast<Eigen::Index>(k)];
+  Steps steps(static_cast<std::size_t>(tree_.dof()), 0);
+  for (const std::vector<int>* set : {&closed_, &open_})
+    for (int i : *set) {
+      const Axis& a = actuators_.axes()[axis_of_[i]];
+      const long long cap = a.actuator.max_steps_per_command;
+      steps[i] = std::max(-cap, std::min(cap, std::llround(move[i] / a.step)));
+    }
   return steps;
 }
 
@@ -536,7 +558,9 @@ void Controller::fuse(const Measurement& m) {
     if (tree_.joint(closed_[k]).wraps)
       disagreement[static_cast<Eigen::Index>(k)] = std::remainder(disagreement[static_cast<Eigen::Index>(k)], 360.0);
   bias_direction_->add(disagreement, terms->depth_direction);
-  const Eigen::MatrixXd noise = bias_direction_->aimed_noise(terms->noise, along);
+  const Eigen::MatrixXd aimed = bias_direction_->aimed_noise(terms->noise, along);
+  const Eigen::MatrixXd noise = across_noise_->scaled(aimed, along);
+  across_noise_->add(disagreement, aimed, along);
   estimator_->fuse(z, noise, along);
   take_estimate();
   log_.write(actuators_.now_s(), "estimate", "",
@@ -544,8 +568,11 @@ void Controller::fuse(const Measurement& m) {
                  sigma_text(tree_, estimator_->sigma(), closed_) + "); depth bias " +
                  format_value(estimator_->depth_bias_mm()) + " mm (1 sigma " +
                  format_value(estimator_->depth_bias_sigma_mm()) + ") along " + sigma_text(tree_, along, closed_) +
-                 "; the camera's 1 sigma " +
-                 sigma_text(tree_, noise.diagonal().cwiseSqrt(), closed_));
+                 "; the camera's 1 sigma (across its line of sight " + format_value(std::sqrt(across_noise_->scale())) +
+                 " of the mapping's) " +
+                 sigma_text(tree_, noise.diagonal().cwiseSqrt(), closed_) +
+                 "; the drives' travel error forwards/backwards and half dead band " +
+                 drives_text(tree_, *estimator_, closed_));
 }
 
 // The mapping could not say how sure it is: ten tolerances, so that the next measurement counts.

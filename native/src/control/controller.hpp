@@ -23,6 +23,7 @@
 
 #include "collision/collision_world.hpp"
 #include "collision/motion_limit.hpp"
+#include "control/across_sight_noise.hpp"
 #include "control/actuators.hpp"
 #include "control/camera_measurement.hpp"
 #include "control/depth_bias_direction.hpp"
@@ -182,6 +183,7 @@ class Controller {
   Configuration estimate_, last_setpoint_;
   std::optional<StepCameraEstimate> estimator_;  // of estimate_[closed_]: the drives' errors, the camera's depth bias
   std::optional<DepthBiasDirection> bias_direction_;  // which way that bias goes, over closed_
+  std::optional<AcrossSightNoise> across_noise_;      // how precise the camera is across it
   std::atomic<bool> emergency_{false};
   mutable std::mutex state_mutex_;
   LoopState state_;

@@ -21,13 +21,16 @@ SimulatedPlant::SimulatedPlant(const Setup& setup, const Configuration& start, c
                   options.stick_slip_jitter >= 0 && options.stick_slip_jitter < 0.5 &&
                   options.stick_slip_load_loss >= 0 && options.stick_slip_load_loss < 1 &&
                   options.stepper_pitch_error >= 0 && options.stepper_pitch_error < 0.5 &&
-                  options.stepper_backlash_steps >= 0 && options.stepper_drift_mm_per_s >= 0 &&
+                  options.stepper_backlash_steps >= 0 && options.stepper_backlash_spread >= 0 &&
+                  options.stepper_backlash_spread < 1 && options.stepper_drift_mm_per_s >= 0 &&
                   options.stepper_drift_deg_per_s >= 0;
   if (!ok)
     throw InvalidInput("SimulatedPlant: latency, backlash and drift must not be negative; the direction factor, "
-                       "load loss, jitter and pitch error must stay below 1 (jitter, pitch below 0.5)");
+                       "load loss, jitter, backlash spread and pitch error must stay below 1 (jitter, pitch below 0.5)");
   start_ = tree_.validated(start);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  // The backlash from a stream of its own: the other draws stay those of plants before it varied.
+  std::mt19937_64 backlash_rng(options.seed ^ 0xba61a5ULL);
   for (const Axis& a : axes()) {
     AxisState s;
     if (a.actuator.drive == DriveType::StickSlip) {
@@ -37,6 +40,7 @@ SimulatedPlant::SimulatedPlant(const Setup& setup, const Configuration& start, c
       s.pitch = 1.0 + options.stepper_pitch_error * unit(rng_);
       const double rate = std::string(a.unit) == "deg" ? options.stepper_drift_deg_per_s : options.stepper_drift_mm_per_s;
       s.drift = rate / a.step * unit(rng_);  // steps per second
+      s.backlash = options.stepper_backlash_steps * (1.0 + options.stepper_backlash_spread * unit(backlash_rng));
     }
     state_.push_back(s);
   }
@@ -122,7 +126,7 @@ void SimulatedPlant::take_step(std::size_t i, int direction, double t) {
     s.load += direction * size;
   } else {
     // The motor turns one step; the carriage follows once the screw's dead band is taken up.
-    const double half = 0.5 * options_.stepper_backlash_steps;
+    const double half = 0.5 * s.backlash;
     s.motor += direction;
     const double carriage = s.load / s.pitch;
     if (s.motor - carriage > half) s.load = (s.motor - half) * s.pitch;

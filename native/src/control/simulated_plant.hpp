@@ -35,7 +35,8 @@ struct PlantOptions {
   // Steppers. A lead-screw stage without encoders: 10 um of backlash and 1 % of pitch error at
   // 0.5 um a step, a thermal drift of up to 0.25 um/s (rotations: 0.0005 deg/s).
   double stepper_pitch_error = 0.01;    // relative, drawn per axis within +- this
-  double stepper_backlash_steps = 20;   // dead band taken up on a reversal
+  double stepper_backlash_steps = 20;   // dead band taken up on a reversal (nominal)...
+  double stepper_backlash_spread = 0.3; // ...each axis' drawn within +- this share of it
   double stepper_drift_mm_per_s = 2.5e-4;   // per axis, a constant rate drawn within +- this...
   double stepper_drift_deg_per_s = 5e-4;    // ...for a revolute axis
 };
@@ -75,7 +76,7 @@ class SimulatedPlant : public Actuators {
     double next_step_s = 0;
     double motor = 0;              // stepper: motor position, steps
     double load = 0;               // true position in steps of nominal size (stepper: the carriage)
-    double forward = 1, backward = 1, pitch = 1, drift = 0;  // drawn once per axis
+    double forward = 1, backward = 1, pitch = 1, drift = 0, backlash = 0;  // drawn once per axis
     MotionState state = MotionState::idle;
     std::string message;
   };

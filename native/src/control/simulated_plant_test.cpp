@@ -109,6 +109,7 @@ TEST(SimulatedPlant, StepperHasBacklashPitchErrorAndDrift) {
   Plant s;
   PlantOptions o;
   o.seed = 7;
+  o.stepper_backlash_spread = 0;  // the nominal dead band
   SimulatedPlant p(s.setup, o);
   const int x = s.index("stage.x");
   const double step = 0.0005;
@@ -127,6 +128,33 @@ TEST(SimulatedPlant, StepperHasBacklashPitchErrorAndDrift) {
   const double crept = p.truth()[x] - still;
   EXPECT_GT(std::abs(crept), 0);
   EXPECT_LE(std::abs(crept), 10 * o.stepper_drift_mm_per_s + 1e-12);
+}
+
+// Each stepper's dead band is drawn within 30 % of the nominal 20 steps: after a long move, the
+// steps back that do not move the carriage (the band crossed) differ per axis.
+TEST(SimulatedPlant, EachStepperDrawsItsOwnBacklash) {
+  Plant s;
+  PlantOptions o;
+  o.seed = 7;
+  o.stepper_drift_mm_per_s = 0;
+  SimulatedPlant p(s.setup, o);
+  std::vector<int> bands;
+  for (const char* joint : {"stage.x", "stage.y", "stage.z"}) {
+    const int i = s.index(joint);
+    move(p, joint, 1000, i);  // the band taken up forwards
+    const double there = p.truth()[i];
+    int idle = 0;
+    while (idle < 100 && p.truth()[i] == there) {
+      move(p, joint, -1, i);
+      ++idle;
+    }
+    bands.push_back(idle - 1);  // the last step moved it
+  }
+  for (int b : bands) {
+    EXPECT_GE(b, 0.7 * o.stepper_backlash_steps - 1);
+    EXPECT_LE(b, 1.3 * o.stepper_backlash_steps + 1);
+  }
+  EXPECT_FALSE(bands[0] == bands[1] && bands[1] == bands[2]);
 }
 
 TEST(SimulatedPlant, StickSlipStepsDependOnDirectionVaryAndShrinkUnderLoad) {

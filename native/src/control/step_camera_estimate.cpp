@@ -30,19 +30,23 @@ StepCameraEstimate::StepCameraEstimate(const Eigen::VectorXd& q, const Eigen::Ve
   if (!q.allFinite() || !std::isfinite(t_s)) throw InvalidInput("StepCameraEstimate: the start is not finite");
   check_size(variance, "variance");
   for (const DriveErrorModel& d : drives_)
-    if (!usable(d.travel_error) || !usable(d.reversal) || !usable(d.random_travel_error) || !usable(d.drift_per_s))
+    if (!usable(d.travel_error) || !usable(d.reversal) || !usable(d.reversal_sigma) ||
+        !usable(d.random_travel_error) || !usable(d.drift_per_s))
       throw InvalidInput("StepCameraEstimate: a drive's errors must be finite and not negative");
-  forward_ = backward_ = direction_ = Eigen::VectorXd::Zero(n_);
-  x_ = Eigen::VectorXd::Zero(5 * n_ + 1);
-  P_ = Eigen::MatrixXd::Zero(5 * n_ + 1, 5 * n_ + 1);
+  forward_ = backward_ = Eigen::VectorXd::Zero(n_);
+  x_ = Eigen::VectorXd::Zero(6 * n_ + 1);
+  P_ = Eigen::MatrixXd::Zero(6 * n_ + 1, 6 * n_ + 1);
   for (Eigen::Index k = 0; k < n_; ++k) {
     const DriveErrorModel& d = drives_[static_cast<std::size_t>(k)];
     const double travel = d.travel_error * d.travel_error;
     P_(k, k) = variance[k];
     P_(n_ + k, n_ + k) = P_(2 * n_ + k, 2 * n_ + k) = travel;
     if (d.same_both_ways) P_(n_ + k, 2 * n_ + k) = P_(2 * n_ + k, n_ + k) = travel;
-    P_(3 * n_ + k, 3 * n_ + k) = d.reversal * d.reversal;
+    x_[3 * n_ + k] = d.reversal;
+    P_(3 * n_ + k, 3 * n_ + k) = d.reversal_sigma * d.reversal_sigma;
     P_(4 * n_ + k, 4 * n_ + k) = d.drift_per_s * d.drift_per_s;
+    // Where in its dead band the carriage starts is not known: uniform over it.
+    P_(5 * n_ + k, 5 * n_ + k) = d.reversal * d.reversal / 3.0;
   }
   P_(bias_index(), bias_index()) = bias_variance_;
 }
@@ -66,12 +70,12 @@ void StepCameraEstimate::check_measurement(const Eigen::VectorXd& z, const Eigen
 }
 
 Eigen::MatrixXd StepCameraEstimate::observation() const {
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n_, 5 * n_ + 1);
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n_, 6 * n_ + 1);
   for (Eigen::Index k = 0; k < n_; ++k) {
     H(k, k) = 1;
     H(k, n_ + k) = forward_[k];
     H(k, 2 * n_ + k) = backward_[k];
-    H(k, 3 * n_ + k) = direction_[k];
+    H(k, 5 * n_ + k) = 1;
   }
   return H;
 }
@@ -85,6 +89,21 @@ Eigen::VectorXd StepCameraEstimate::sigma() const {
 
 double StepCameraEstimate::depth_bias_sigma_mm() const {
   return std::sqrt(std::max(P_(bias_index(), bias_index()), 0.0));
+}
+
+Eigen::VectorXd StepCameraEstimate::travel_for(const Eigen::VectorXd& change) const {
+  check_size(change, "change");
+  Eigen::VectorXd t = Eigen::VectorXd::Zero(n_);
+  for (Eigen::Index k = 0; k < n_; ++k) {
+    const double c = change[k];
+    if (c == 0) continue;
+    const double half = std::max(x_[3 * n_ + k], 0.0), play = std::min(std::max(x_[5 * n_ + k], -half), half);
+    // Forwards the carriage moves once the motor is h ahead of it (play -h), backwards h behind.
+    const double take_up = c > 0 ? play + half : play - half;
+    const double gain = 1 + x_[(c > 0 ? 1 : 2) * n_ + k];
+    t[k] = take_up + c / (gain > 0.5 ? gain : 1.0);
+  }
+  return t;
 }
 
 void StepCameraEstimate::advance_to(double t_s) {
@@ -106,7 +125,26 @@ void StepCameraEstimate::carry(const Eigen::VectorXd& travel) {
     if (t == 0) continue;
     counted_[k] += t;
     (t > 0 ? forward_ : backward_)[k] += t;
-    direction_[k] = t > 0 ? 1 : -1;
+    // The play: p - t held within [-h, h]. Its row of the Jacobian is that of the branch taken.
+    const Eigen::Index p = 5 * n_ + k, h = 3 * n_ + k;
+    const double free = x_[p] - t, half = std::max(x_[h], 0.0);
+    Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(P_.cols());
+    if (free < -half) {
+      x_[p] = -half;
+      row[h] = -1;
+    } else if (free > half) {
+      x_[p] = half;
+      row[h] = 1;
+    } else {
+      x_[p] = free;
+      row[p] = 1;
+    }
+    // P = F P F^T with F the identity but for p's row.
+    const Eigen::RowVectorXd fp = row * P_;
+    const double pp = fp.dot(row);
+    P_.row(p) = fp;
+    P_.col(p) = fp.transpose();
+    P_(p, p) = pp;
     const double random = drives_[static_cast<std::size_t>(k)].random_travel_error * t;
     P_(k, k) += random * random;
   }

@@ -2,14 +2,15 @@
 // measurements at rest: a Kalman filter over the drives' own errors and the mapping's depth bias.
 //
 // A joint is where its counted steps put it plus its drive's error, and that error has a shape:
-//   q = c + o + f+ U+ + f- U- + r s,
-// c the counted position, U+ and U- the travel counted forwards and backwards since the start,
-// s the last move's direction (+-1, 0 before any); f+ and f- the drive's systematic travel error
-// each way (a lead screw's pitch error is one number, f+ = f-; a stick-slip channel's steps differ
-// by direction), r half its reversal error (backlash: where the carriage sits in its dead band),
-// and o an offset that drifts at a constant rate d. A measurement at rest is z = q + g b + v: g
-// the joints' change for 1 mm more depth of the marker, b the mapping's depth bias there, v its
-// noise, with the covariance the caller gives.
+//   q = c + o + f+ U+ + f- U- + p,
+// c the counted position, U+ and U- the travel counted forwards and backwards since the start;
+// f+ and f- the drive's systematic travel error each way (a lead screw's pitch error is one
+// number, f+ = f-; a stick-slip channel's steps differ by direction); p where the carriage sits in
+// its dead band (backlash) of half-width h: a move by t takes p to p - t held within [-h, h], so
+// a long move leaves the carriage h behind the motor, and a short reversal (|t| < 2h) does not
+// move it at all; o an offset that drifts at a constant rate d. A measurement at rest is
+// z = q + g b + v: g the joints' change for 1 mm more depth of the marker, b the mapping's depth
+// bias there, v its noise, with the covariance the caller gives.
 //
 // Why this shape: the error of counted steps is bounded (out and back, a pitch error cancels; a
 // reversal moves the carriage across its dead band, not further each time), and its parameters
@@ -18,6 +19,11 @@
 // averaged frames or not) cannot be trusted with. A random walk of the counted position instead
 // (each move adding its travel error) forgets the steps after a few dozen moves and lets b back in
 // (docs/control.md). Random travel error (a stick-slip step's spread) is still a random walk of o.
+// The dead band is a clamp, so the filter is extended: each move's Jacobian takes the branch
+// where p's estimate falls. A dead band modelled as a fixed reversal error instead (q = c + r s,
+// s the last move's sign) says a short correction back moves the joint by t + 2h: on the
+// benchmark's stage that model learnt 0.4 of the 5 um half-band and left every set-point 5-9 um
+// off on the side it was approached from.
 #pragma once
 
 #include <Eigen/Core>
@@ -29,7 +35,9 @@ namespace semtwin::control {
 struct DriveErrorModel {
   double travel_error = 0;         // systematic, a fraction of the travel
   bool same_both_ways = true;      // a lead screw's pitch (f+ = f-), or independent per direction
-  double reversal = 0;             // how far a reversal moves the joint from its counted place
+  double reversal = 0;             // half the dead band's width (nominal): how far a long move leaves the
+                                   // carriage behind the motor
+  double reversal_sigma = 0;       // that half-width's uncertainty
   double random_travel_error = 0;  // a fraction of each move's travel, independent move to move
   double drift_per_s = 0;          // the offset's rate of drift
 };
@@ -47,14 +55,22 @@ class StepCameraEstimate {
   Eigen::VectorXd sigma() const;   // each joint's 1 sigma
   double depth_bias_mm() const { return x_[bias_index()]; }
   double depth_bias_sigma_mm() const;
-  // Each drive's systematic travel error forwards and backwards and half its reversal, as learnt.
+  // Each drive's systematic travel error forwards and backwards and half its dead band, as learnt;
+  // where each carriage sits in its dead band now (-reversal: pushed forwards).
   Eigen::VectorXd travel_error_forward() const { return x_.segment(n_, n_); }
   Eigen::VectorXd travel_error_backward() const { return x_.segment(2 * n_, n_); }
   Eigen::VectorXd reversal() const { return x_.segment(3 * n_, n_); }
+  Eigen::VectorXd play() const { return x_.segment(5 * n_, n_); }
+
+  // The counted travel that moves each joint by `change`, by the learnt drives: the dead band
+  // taken up first where the move reverses (backlash compensation), the travel error taken out.
+  // A short correction back would otherwise leave the carriage where it was.
+  Eigen::VectorXd travel_for(const Eigen::VectorXd& change) const;
 
   // The clock moves on to t_s (not backwards): the offsets drift.
   void advance_to(double t_s);
-  // A move by counted steps: the joints' counted `travel`.
+  // A move by counted steps: the joints' counted `travel` (the carriages follow once their dead
+  // band is taken up).
   void carry(const Eigen::VectorXd& travel);
   // A new set-point: the depth bias there differs from here by about its prior.
   void let_depth_bias_change();
@@ -62,18 +78,19 @@ class StepCameraEstimate {
   // (above).
   void fuse(const Eigen::VectorXd& z, const Eigen::MatrixXd& noise, const Eigen::VectorXd& depth_direction);
   // The joints replaced by a measurement that says nothing of its precision, each joint's offset
-  // now known to `sigma`; the drives' learnt errors are kept, the depth bias back to its prior.
+  // now known to `sigma`; the drives' learnt errors and where each carriage sits in its dead band
+  // are kept, the depth bias back to its prior.
   void restart(const Eigen::VectorXd& z, const Eigen::VectorXd& sigma);
 
  private:
-  Eigen::Index bias_index() const { return 5 * n_; }
+  Eigen::Index bias_index() const { return 6 * n_; }
   Eigen::MatrixXd observation() const;  // n x state: the joints' dependence on the state
   void check_size(const Eigen::VectorXd& v, const char* what) const;
   void check_measurement(const Eigen::VectorXd& z, const Eigen::MatrixXd& noise, const Eigen::VectorXd& g) const;
 
   Eigen::Index n_;
-  Eigen::VectorXd counted_, forward_, backward_, direction_;  // c, U+, U-, s
-  Eigen::VectorXd x_;  // o, f+, f-, r, d (n each), b
+  Eigen::VectorXd counted_, forward_, backward_;  // c, U+, U-
+  Eigen::VectorXd x_;  // o, f+, f-, h, d, p (n each), b
   Eigen::MatrixXd P_;
   std::vector<bool> wraps_;
   std::vector<DriveErrorModel> drives_;

@@ -21,9 +21,11 @@ std::vector<DriveErrorModel> steppers() {
   DriveErrorModel linear;
   linear.travel_error = 0.01;
   linear.reversal = 0.005;
+  linear.reversal_sigma = 0.0025;
   linear.drift_per_s = 2.5e-4;
   DriveErrorModel rotary = linear;
   rotary.reversal = 0.05;
+  rotary.reversal_sigma = 0.025;
   rotary.drift_per_s = 5e-4;
   return {linear, linear, rotary};
 }
@@ -34,6 +36,9 @@ Eigen::Matrix3d camera_noise() {
   c(2, 2) = 1e-4;
   return c;
 }
+
+// Where in its 10 um dead band a carriage starts is not known: uniform, 1 sigma 5 / sqrt(3) um.
+const double kStartPlay = 0.005 / std::sqrt(3.0);
 
 StepCameraEstimate at_home(double bias_sigma_mm = 0.05) {
   return StepCameraEstimate(Eigen::Vector3d(10, 20, 30), Eigen::Vector3d(1e-6, 1e-6, 1e-4), {false, false, true},
@@ -77,19 +82,83 @@ TEST(StepCameraEstimate, OutAndBackDoesNotAddUp) {
     e.carry(Eigen::Vector3d(1, 0, 0));
     e.carry(Eigen::Vector3d(-1, 0, 0));
   }
-  EXPECT_NEAR(e.joints()[0], 10.0, 1e-12);
+  EXPECT_NEAR(e.joints()[0], 10.005, 1e-12);  // the carriage on the far side of its dead band
   EXPECT_LT(e.sigma()[0], 0.0051);
   e.carry(Eigen::Vector3d(1, 0, 0));
-  EXPECT_NEAR(e.sigma()[0], std::hypot(0.010, 0.005), 1e-4);
+  EXPECT_NEAR(e.joints()[0], 10.995, 1e-12);
+  EXPECT_NEAR(e.sigma()[0], std::sqrt(0.001 * 0.001 + 0.010 * 0.010 + 0.0025 * 0.0025), 1e-6);
+}
+
+// A short move back (less than the dead band) leaves the carriage where it was; a longer one
+// moves it by what is left once the band is crossed. A fixed reversal error (q = c + r s) would
+// have said the first moved the joint 6 um forwards.
+TEST(StepCameraEstimate, AShortReversalStaysInTheDeadBand) {
+  StepCameraEstimate e = at_home();
+  e.carry(Eigen::Vector3d(0.5, 0, 0));
+  const double there = e.joints()[0];
+  EXPECT_NEAR(there, 10.495, 1e-12);
+  e.carry(Eigen::Vector3d(-0.004, 0, 0));
+  EXPECT_NEAR(e.joints()[0], there, 1e-12);
+  EXPECT_NEAR(e.play()[0], -0.001, 1e-12);
+  e.carry(Eigen::Vector3d(-0.011, 0, 0));  // 6 um left of the band to cross, then 5 um of motion
+  EXPECT_NEAR(e.joints()[0], there - 0.005, 1e-12);
+  EXPECT_NEAR(e.play()[0], 0.005, 1e-12);
+  e.carry(Eigen::Vector3d(0.003, 0, 0));
+  EXPECT_NEAR(e.joints()[0], there - 0.005, 1e-12);
+  // To go 2 um forwards from here (the carriage 2 um ahead of the motor) the motor first takes up 7 um.
+  const Eigen::Vector3d t = e.travel_for(Eigen::Vector3d(0.002, -0.001, 0));
+  EXPECT_NEAR(t[0], 0.007 + 0.002, 1e-12);
+  EXPECT_NEAR(t[1], -0.005 - 0.001, 1e-12);  // y starts in the middle of its band
+  EXPECT_EQ(t[2], 0.0);
+  e.carry(t);
+  EXPECT_NEAR(e.joints()[0], there - 0.003, 1e-12);
+}
+
+// Corrections after each set-point that mostly stay inside the dead band, the camera precise
+// across its line of sight: the half-band and the pitch are learnt all the same, and the last
+// set-points end within 2 um.
+TEST(StepCameraEstimate, LearnsTheDeadBandFromShortCorrections) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> within(-1.0, 1.0);
+  const double pitch = 0.007, half_band = 0.006;
+  const Eigen::Vector3d home(10, 20, 30);
+  StepCameraEstimate e = at_home();
+  double motor = 10, carriage = 10;  // x: the motor's counted place and the carriage's true one
+  const auto move = [&](double t) {
+    e.carry(Eigen::Vector3d(t, 0, 0));
+    motor += t;
+    const double m = 10 + (1 + pitch) * (motor - 10);  // where the screw puts a carriage in contact
+    carriage = std::min(std::max(carriage, m - half_band), m + half_band);
+  };
+  double worst = 0;
+  for (int set_point = 0; set_point < 40; ++set_point) {
+    move(10 + within(rng) - e.joints()[0]);
+    e.let_depth_bias_change();
+    const double bias = 0.030 * normal(rng);
+    for (int correction = 0; correction < 3; ++correction) {
+      const Eigen::Vector3d truth(carriage, 20, 30);
+      const Eigen::Vector3d z = truth + (bias + 0.014 * normal(rng)) * kDepth + 0.002 * normal(rng) * kAcross;
+      e.fuse(z, camera_noise(), kDepth);
+      move(0.004 * within(rng));
+    }
+    const Eigen::Vector3d truth(carriage, 20, 30);
+    e.fuse(truth + bias * kDepth + 0.002 * normal(rng) * kAcross, camera_noise(), kDepth);
+    if (set_point >= 20) worst = std::max(worst, std::abs(e.joints()[0] - carriage));
+  }
+  EXPECT_LT(worst, 0.002);
+  EXPECT_NEAR(e.reversal()[0], half_band, 0.001);
+  EXPECT_NEAR(e.travel_error_forward()[0], pitch, 0.001);
 }
 
 // The offsets drift at a constant rate: their sigma grows in proportion to the time.
 TEST(StepCameraEstimate, TheOffsetDriftsWithTime) {
   StepCameraEstimate e = at_home();
   e.advance_to(100);
-  EXPECT_NEAR(e.sigma()[0], std::hypot(0.001, 2.5e-4 * 100), 1e-6);
+  const double sigma = std::sqrt(0.001 * 0.001 + kStartPlay * kStartPlay + 2.5e-4 * 100 * 2.5e-4 * 100);
+  EXPECT_NEAR(e.sigma()[0], sigma, 1e-6);
   e.advance_to(50);  // the clock does not go back
-  EXPECT_NEAR(e.sigma()[0], std::hypot(0.001, 2.5e-4 * 100), 1e-6);
+  EXPECT_NEAR(e.sigma()[0], sigma, 1e-6);
 }
 
 // A simulated lead-screw stage (pitch errors of +0.8 % and -0.9 %, backlash of 9 and 11 um)
@@ -128,8 +197,8 @@ TEST(StepCameraEstimate, LearnsTheDrivesErrorsAcrossTheSightAndKeepsTheDepth) {
   EXPECT_LT(worst, 0.004);
   EXPECT_NEAR(e.travel_error_forward()[0], pitch[0], 0.0015);
   EXPECT_NEAR(e.travel_error_backward()[1], pitch[1], 0.0015);
-  EXPECT_NEAR(-e.reversal()[0], half_backlash[0], 0.001);
-  EXPECT_NEAR(-e.reversal()[1], half_backlash[1], 0.001);
+  EXPECT_NEAR(e.reversal()[0], half_backlash[0], 0.001);
+  EXPECT_NEAR(e.reversal()[1], half_backlash[1], 0.001);
 }
 
 // A restart takes the measurement at the sigmas given; the same measurement again then changes
@@ -139,7 +208,7 @@ TEST(StepCameraEstimate, ARestartTakesTheMeasurement) {
   const Eigen::Vector3d z(11, 21, 31);
   e.restart(z, Eigen::Vector3d(0.04, 0.04, 0.2));
   EXPECT_LT((e.joints() - z).norm(), 1e-12);
-  EXPECT_NEAR(e.sigma()[0], 0.04, 1e-12);
+  EXPECT_NEAR(e.sigma()[0], std::hypot(0.04, kStartPlay), 1e-12);  // the dead band's play is still unknown
   EXPECT_NEAR(e.depth_bias_sigma_mm(), 0.05, 1e-12);
   e.fuse(z, Eigen::Vector3d(1e-6, 1e-6, 1e-4).asDiagonal(), kDepth);
   EXPECT_LT((e.joints() - z).norm(), 1e-12);

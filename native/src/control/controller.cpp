@@ -231,7 +231,7 @@ ControlResult Controller::go_to(const Configuration& setpoint_in) {
   MotionOptions mo;
   mo.clearance_mm = options_.clearance_mm;
   const std::string blocked = plan_goal(r, mo);
-  estimator_->let_depth_bias_change();  // a new pose: the depth bias there is less known
+  estimator_->let_depth_bias_change();  // a new pose: the depth bias there is not known
   const auto end = [&](const Ending& e) {
     r.time_s = actuators_.now_s() - t0;
     return finish(r, e.status, e.reason);

@@ -150,7 +150,13 @@ void StepCameraEstimate::carry(const Eigen::VectorXd& travel) {
   }
 }
 
-void StepCameraEstimate::let_depth_bias_change() { P_(bias_index(), bias_index()) += bias_variance_; }
+void StepCameraEstimate::let_depth_bias_change() {
+  const Eigen::Index b = bias_index();
+  x_[b] = 0;
+  P_.row(b).setZero();
+  P_.col(b).setZero();
+  P_(b, b) = kUnknownBiasMm * kUnknownBiasMm;
+}
 
 void StepCameraEstimate::fuse(const Eigen::VectorXd& z, const Eigen::MatrixXd& R, const Eigen::VectorXd& g) {
   check_measurement(z, R, g);

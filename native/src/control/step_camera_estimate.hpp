@@ -44,6 +44,8 @@ struct DriveErrorModel {
 
 class StepCameraEstimate {
  public:
+  static constexpr double kUnknownBiasMm = 1.0;  // a new pose's depth bias, 1 sigma: not known
+
   // q: the joints at the start, each known to within `variance`; wraps: the joints that are
   // angles modulo 360 degrees (their innovations are taken the short way round); one drive per
   // joint; the depth bias starts at 0 with depth_bias_sigma_mm; the clock at t_s. InvalidInput on
@@ -72,7 +74,13 @@ class StepCameraEstimate {
   // A move by counted steps: the joints' counted `travel` (the carriages follow once their dead
   // band is taken up).
   void carry(const Eigen::VectorXd& travel);
-  // A new set-point: the depth bias there differs from here by about its prior.
+  // A new set-point: the depth bias there is unknown, nothing of the last pose's is carried over.
+  // The camera's bias has a mean over the poses (after the registration at home, +30 to +90 um
+  // on the benchmark), which the drives' offset and drift along the line of sight cannot be told
+  // apart from: a bias remembered from pose to pose as a zero-mean random walk let that mean seep
+  // into the offset, and the loop drifted 8-10 um along the line of sight over 50 set-points.
+  // Along the depth direction the camera then corrects within a pose only; the drives' model,
+  // learnt across it, carries the joints from pose to pose.
   void let_depth_bias_change();
   // A measurement at rest: z with its noise's covariance (symmetric, positive definite) and g
   // (above).

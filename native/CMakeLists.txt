@@ -61,6 +61,17 @@ function(semtwin_add_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE semtwin_core GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE ${SEMTWIN_DATA_DEFINITIONS})
+  # GoogleTest and Eigen parsed once for every test binary (their flags are the same): about a
+  # third of a fresh build's compile time went into parsing them again for each test file. The
+  # first test binary builds the header; an object library would build it with -fPIC, which the
+  # executables' -fPIE cannot use.
+  get_property(pch_owner GLOBAL PROPERTY SEMTWIN_TEST_PCH_OWNER)
+  if(pch_owner)
+    target_precompile_headers(${name} REUSE_FROM ${pch_owner})
+  else()
+    target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <Eigen/Core> <Eigen/Dense> <string> <vector>)
+    set_property(GLOBAL PROPERTY SEMTWIN_TEST_PCH_OWNER ${name})
+  endif()
   add_test(NAME ${name} COMMAND ${name})
   foreach(entry ${SEMTWIN_TEST_SECONDS})
     if(entry MATCHES "^${name}=([0-9]+)$")

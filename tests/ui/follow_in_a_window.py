@@ -207,6 +207,11 @@ def step_shot_following():
     session = follow.current()
     if session is not None and session.latest is None and time.perf_counter() - state["started"] < 30:
         return "again"  # the first frame is not mapped yet
+    if session is not None and session.latest is not None and "first_result" not in state:
+        # The panel grows with the first result; Blender animates its layout for a few tenths of
+        # a second, and a shot taken at once caught the panels half-way over each other.
+        state["first_result"] = time.perf_counter()
+        return 0.6
     check(session is not None and session.latest is not None, "following: results arrive while the UI runs")
     screenshot("following.png")
     return 0.2

@@ -38,6 +38,9 @@ checks = []
 ticks = []
 
 
+EXPECTED_CHECKS = 14  # the checks of a whole run, this one's own not counted
+
+
 def check(ok, what):
     checks.append((bool(ok), what))
     print(("PASS " if ok else "FAIL ") + what, flush=True)
@@ -211,7 +214,7 @@ def step_shot_following():
         # The panel grows with the first result; Blender animates its layout for a few tenths of
         # a second, and a shot taken at once caught the panels half-way over each other.
         state["first_result"] = time.perf_counter()
-        return 0.6
+        return ("again", 0.6)
     check(session is not None and session.latest is not None, "following: results arrive while the UI runs")
     screenshot("following.png")
     return 0.2
@@ -261,6 +264,9 @@ def step_wait_end():
 
 
 def step_done():
+    # A step that moved on without its checks (as the following shot once did) fails the run.
+    ran = len(checks)
+    check(ran == EXPECTED_CHECKS, f"every check ran: {ran} of {EXPECTED_CHECKS}")
     finish(0 if all(ok for ok, _ in checks) else 1)
 
 
@@ -274,6 +280,8 @@ def run_steps():
         t = time.perf_counter()
         delay = step()
         print(f"step {step.__name__} at {t - ticks[0] if ticks else 0:.2f} s took {time.perf_counter() - t:.2f} s", flush=True)
+        if isinstance(delay, tuple) and delay[0] == "again":
+            return delay[1]  # the same step again, after this long
         if delay == "again" or (step is step_wait_end and delay == 0.2 and follow.current() is not None):
             return 0.05  # not done yet: the same step again
         steps.pop(0)

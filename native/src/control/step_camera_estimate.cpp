@@ -34,19 +34,20 @@ StepCameraEstimate::StepCameraEstimate(const Eigen::VectorXd& q, const Eigen::Ve
         !usable(d.random_travel_error) || !usable(d.drift_per_s))
       throw InvalidInput("StepCameraEstimate: a drive's errors must be finite and not negative");
   forward_ = backward_ = Eigen::VectorXd::Zero(n_);
-  x_ = Eigen::VectorXd::Zero(6 * n_ + 1);
-  P_ = Eigen::MatrixXd::Zero(6 * n_ + 1, 6 * n_ + 1);
+  x_ = Eigen::VectorXd::Zero(bias_index() + 1);
+  P_ = Eigen::MatrixXd::Zero(bias_index() + 1, bias_index() + 1);
   for (Eigen::Index k = 0; k < n_; ++k) {
     const DriveErrorModel& d = drives_[static_cast<std::size_t>(k)];
     const double travel = d.travel_error * d.travel_error;
     P_(k, k) = variance[k];
-    P_(n_ + k, n_ + k) = P_(2 * n_ + k, 2 * n_ + k) = travel;
-    if (d.same_both_ways) P_(n_ + k, 2 * n_ + k) = P_(2 * n_ + k, n_ + k) = travel;
-    x_[3 * n_ + k] = d.reversal;
-    P_(3 * n_ + k, 3 * n_ + k) = d.reversal_sigma * d.reversal_sigma;
-    P_(4 * n_ + k, 4 * n_ + k) = d.drift_per_s * d.drift_per_s;
+    const Eigen::Index f = block(kForward) + k, b = block(kBackward) + k, h = block(kHalfBand) + k;
+    P_(f, f) = P_(b, b) = travel;
+    if (d.same_both_ways) P_(f, b) = P_(b, f) = travel;
+    x_[h] = d.reversal;
+    P_(h, h) = d.reversal_sigma * d.reversal_sigma;
+    P_(block(kDrift) + k, block(kDrift) + k) = d.drift_per_s * d.drift_per_s;
     // Where in its dead band the carriage starts is not known: uniform over it.
-    P_(5 * n_ + k, 5 * n_ + k) = d.reversal * d.reversal / 3.0;
+    P_(block(kPlay) + k, block(kPlay) + k) = d.reversal * d.reversal / 3.0;
   }
   P_(bias_index(), bias_index()) = bias_variance_;
 }
@@ -70,12 +71,12 @@ void StepCameraEstimate::check_measurement(const Eigen::VectorXd& z, const Eigen
 }
 
 Eigen::MatrixXd StepCameraEstimate::observation() const {
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n_, 6 * n_ + 1);
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n_, bias_index() + 1);
   for (Eigen::Index k = 0; k < n_; ++k) {
     H(k, k) = 1;
-    H(k, n_ + k) = forward_[k];
-    H(k, 2 * n_ + k) = backward_[k];
-    H(k, 5 * n_ + k) = 1;
+    H(k, block(kForward) + k) = forward_[k];
+    H(k, block(kBackward) + k) = backward_[k];
+    H(k, block(kPlay) + k) = 1;
   }
   return H;
 }
@@ -97,10 +98,11 @@ Eigen::VectorXd StepCameraEstimate::travel_for(const Eigen::VectorXd& change) co
   for (Eigen::Index k = 0; k < n_; ++k) {
     const double c = change[k];
     if (c == 0) continue;
-    const double half = std::max(x_[3 * n_ + k], 0.0), play = std::min(std::max(x_[5 * n_ + k], -half), half);
+    const double half = std::max(x_[block(kHalfBand) + k], 0.0),
+                 play = std::min(std::max(x_[block(kPlay) + k], -half), half);
     // Forwards the carriage moves once the motor is h ahead of it (play -h), backwards h behind.
     const double take_up = c > 0 ? play + half : play - half;
-    const double gain = 1 + x_[(c > 0 ? 1 : 2) * n_ + k];
+    const double gain = 1 + x_[block(c > 0 ? kForward : kBackward) + k];
     t[k] = take_up + c / (gain > 0.5 ? gain : 1.0);
   }
   return t;
@@ -112,7 +114,7 @@ void StepCameraEstimate::advance_to(double t_s) {
   if (dt <= 0) return;
   // o += d dt: P = F P F^T with F the identity plus dt in the (o, d) blocks.
   Eigen::MatrixXd F = Eigen::MatrixXd::Identity(P_.rows(), P_.cols());
-  F.block(0, 4 * n_, n_, n_) = dt * Eigen::MatrixXd::Identity(n_, n_);
+  F.block(block(kOffset), block(kDrift), n_, n_) = dt * Eigen::MatrixXd::Identity(n_, n_);
   x_ = F * x_;
   P_ = F * P_ * F.transpose();
   t_s_ = t_s;
@@ -126,7 +128,7 @@ void StepCameraEstimate::carry(const Eigen::VectorXd& travel) {
     counted_[k] += t;
     (t > 0 ? forward_ : backward_)[k] += t;
     // The play: p - t held within [-h, h]. Its row of the Jacobian is that of the branch taken.
-    const Eigen::Index p = 5 * n_ + k, h = 3 * n_ + k;
+    const Eigen::Index p = block(kPlay) + k, h = block(kHalfBand) + k;
     const double free = x_[p] - t, half = std::max(x_[h], 0.0);
     Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(P_.cols());
     if (free < -half) {

@@ -59,10 +59,10 @@ class StepCameraEstimate {
   double depth_bias_sigma_mm() const;
   // Each drive's systematic travel error forwards and backwards and half its dead band, as learnt;
   // where each carriage sits in its dead band now (-reversal: pushed forwards).
-  Eigen::VectorXd travel_error_forward() const { return x_.segment(n_, n_); }
-  Eigen::VectorXd travel_error_backward() const { return x_.segment(2 * n_, n_); }
-  Eigen::VectorXd reversal() const { return x_.segment(3 * n_, n_); }
-  Eigen::VectorXd play() const { return x_.segment(5 * n_, n_); }
+  Eigen::VectorXd travel_error_forward() const { return x_.segment(block(kForward), n_); }
+  Eigen::VectorXd travel_error_backward() const { return x_.segment(block(kBackward), n_); }
+  Eigen::VectorXd reversal() const { return x_.segment(block(kHalfBand), n_); }
+  Eigen::VectorXd play() const { return x_.segment(block(kPlay), n_); }
 
   // The counted travel that moves each joint by `change`, by the learnt drives: the dead band
   // taken up first where the move reverses (backlash compensation), the travel error taken out.
@@ -91,7 +91,10 @@ class StepCameraEstimate {
   void restart(const Eigen::VectorXd& z, const Eigen::VectorXd& sigma);
 
  private:
-  Eigen::Index bias_index() const { return 6 * n_; }
+  // The state: six blocks of one entry a joint, then the depth bias.
+  enum Block { kOffset, kForward, kBackward, kHalfBand, kDrift, kPlay, kBlocks };
+  Eigen::Index block(Block b) const { return b * n_; }
+  Eigen::Index bias_index() const { return kBlocks * n_; }
   Eigen::MatrixXd observation() const;  // n x state: the joints' dependence on the state
   void check_size(const Eigen::VectorXd& v, const char* what) const;
   void check_measurement(const Eigen::VectorXd& z, const Eigen::MatrixXd& noise, const Eigen::VectorXd& g) const;

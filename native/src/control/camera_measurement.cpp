@@ -59,6 +59,9 @@ CameraMeasurement::CameraMeasurement(const Setup& setup, FrameGrabber& grabber, 
       if (tree_.joint(i).wraps) d = std::remainder(d, 360.0);
       offset_[i] = d;
     }
+    // Every later still is mapped with the response the registration's was: else the exponent
+    // learnt from single frames while moving puts them 30-90 um deeper than the registration.
+    mapper_->hold_response(true);
   }
 }
 

@@ -64,6 +64,8 @@ class CameraMeasurement {
   // Configuration indices of the joints the camera measures (those that carry the marker).
   const std::vector<int>& measured_joints() const { return measured_; }
   const Eigen::VectorXd& registration_offset() const { return offset_; }
+  // The camera's response exponent the frames are mapped with (held from the registration on).
+  double response_exponent() const { return mapper_->response_exponent(); }
   int frames() const { return frames_; }
   double frame_period_s() const { return grabber_.frame_period_s(); }
 

@@ -274,7 +274,7 @@ void FrameMapper::align_photometrically(const GrayImage& frame, const PosePoints
     photometric.initial_anisotropy_px2 = state_.blur_anisotropy_px2;
   }
   photometric.initial_response_exponent = response_.exponent;
-  photometric.response_exponent = photometric.response_exponent &&
+  photometric.response_exponent = photometric.response_exponent && !response_.held &&
                                   (response_.fits < options_.response_learning_frames ||
                                    response_.since_fit + 1 >= options_.response_refit_every);
   PhotometricAlignment dense = align_marker_surface(map_.surface, frame, camera_, refined.pose, photometric);

@@ -134,6 +134,14 @@ class FrameMapper {
 
   FrameResult process(const GrayImage& frame);
 
+  // The response exponent held where it is (no more fits) or learnt again. A fit on a noisy frame
+  // reads higher than on a still: noise through the convex linearising curve brightens the dark
+  // faces (on the IR camera model a single frame learns 1.025-1.035 where 32-frame stills fit
+  // 0.99), and each 0.01 of exponent moves the marker ~10 um along the line of sight. A caller
+  // whose stills must agree with each other (a registration and later measurements) holds it.
+  void hold_response(bool held) { response_.held = held; }
+  double response_exponent() const { return response_.exponent; }
+
   // Everything a frame changes, so that a frame can be processed again from where it started.
   struct State {
     Configuration joints;                // the last good configuration
@@ -199,6 +207,7 @@ class FrameMapper {
   struct ResponseEstimate {
     double exponent = 1;
     int fits = 0, since_fit = 0;
+    bool held = false;
   } response_;
 };
 

@@ -142,5 +142,26 @@ TEST(FrameMapper, AMovedCameraKeepsWhatTheFramesTaughtOfTheCamera) {
   EXPECT_TRUE(fresh.process(next).response_fitted);  // a new mapper would learn it again
 }
 
+TEST(FrameMapper, AHeldResponseIsNotFittedAgainUntilReleased) {
+  const Rig rig;
+  const Configuration home = rig.tree.home();
+  FrameMapper mapper(rig.setup, rig.map_at(home), home);  // learning: every one of the first frames fitted
+  const FrameResult first = mapper.process(rig.frame(home, 2.0, 1));
+  ASSERT_NE(first.status, FrameStatus::lost) << first.message;
+  ASSERT_TRUE(first.response_fitted);
+  const double learnt = mapper.response_exponent();
+  EXPECT_DOUBLE_EQ(learnt, first.frame_response_exponent);  // the first fit is the estimate
+  mapper.hold_response(true);
+  for (unsigned k = 2; k <= 4; ++k) {
+    const FrameResult r = mapper.process(rig.frame(home, 2.0, k));
+    ASSERT_NE(r.status, FrameStatus::lost) << r.message;
+    EXPECT_FALSE(r.response_fitted) << k;
+    EXPECT_DOUBLE_EQ(r.frame_response_exponent, learnt) << k;  // aligned with the held exponent
+  }
+  EXPECT_DOUBLE_EQ(mapper.response_exponent(), learnt);
+  mapper.hold_response(false);  // still within the learning frames: fitted again
+  EXPECT_TRUE(mapper.process(rig.frame(home, 2.0, 5)).response_fitted);
+}
+
 }  // namespace
 }  // namespace semtwin::mapping

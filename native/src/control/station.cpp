@@ -63,6 +63,8 @@ StationResult Station::finish(ControlResult r) {
   if (open_loop_) {
     // The same goal, by counted steps only (nothing to drive when the set-point was refused).
     if (r.status != ControlStatus::refused && r.goal.size() == tree_.dof()) out.open_loop_steps = dead_reckon(*open_loop_, r.goal);
+    // Its clock kept with the closed loop's, so that it drifts as long (counting steps is quick).
+    if (plant_->now_s() > open_loop_->now_s()) open_loop_->wait_s(plant_->now_s() - open_loop_->now_s());
     out.open_loop = open_loop_->truth();
   }
   out.control = std::move(r);

@@ -1,8 +1,9 @@
 semtwin_add_area(geometry SOURCES camera.cpp point_checks.cpp pose.cpp homography.cpp grid_error.cpp robust_homography.cpp
+                                  match_frames.cpp
                                   sampson_refinement.cpp posit.cpp refine_pose.cpp estimate_pose.cpp
                           USES core)
 semtwin_add_test(geometry_test camera_test.cpp point_checks_test.cpp homography_test.cpp grid_error_test.cpp
-                 robust_homography_test.cpp
+                 robust_homography_test.cpp match_frames_test.cpp robust_homography_frames_test.cpp
                  robust_homography_real_pairs_test.cpp sampson_refinement_test.cpp
                  posit_test.cpp refine_pose_test.cpp estimate_pose_test.cpp)
 

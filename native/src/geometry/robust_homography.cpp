@@ -11,6 +11,7 @@
 #include "core/error.hpp"
 #include "geometry/homography.hpp"
 #include "geometry/homography_levenberg_marquardt.hpp"
+#include "geometry/match_frames.hpp"
 #include "geometry/sampson_refinement.hpp"
 
 namespace semtwin::geometry {
@@ -115,10 +116,13 @@ inline double transfer_sq(const Eigen::Matrix3d& H, const Eigen::Vector2d& x, co
 // The correspondences split into coordinate arrays, so that the scoring loop vectorises.
 // The matches go in the order `order` gives (a random one, so that a test on the first matches
 // sees a fair sample of them even when the caller sorted them, e.g. by descriptor distance).
+// With the matches' feature frames (f not empty), a match whose frame disagrees with the model
+// (match_frames.hpp) is an outlier whatever its transfer error.
 struct Columns {
   std::vector<double> x, y, u, v;
-  Columns(const Eigen::Matrix2Xd& s, const Eigen::Matrix2Xd& d, const std::vector<int>& order)
-      : x(s.cols()), y(s.cols()), u(s.cols()), v(s.cols()) {
+  FrameColumns f;
+  Columns(const Eigen::Matrix2Xd& s, const Eigen::Matrix2Xd& d, const std::vector<int>& order, FrameColumns frames)
+      : x(s.cols()), y(s.cols()), u(s.cols()), v(s.cols()), f(std::move(frames)) {
     for (Eigen::Index k = 0; k < s.cols(); ++k) {
       const int i = order[k];
       x[k] = s(0, i), y[k] = s(1, i), u[k] = d(0, i), v[k] = d(1, i);
@@ -142,6 +146,7 @@ struct Score {
   double cost = std::numeric_limits<double>::infinity();
   int inliers = 0, tight = 0, seen = 0;
   bool rejected = false;  // stopped by the bail-out or the SPRT
+  bool rejected_by_frames = false;  // passed on points, stopped once the frames were counted
 };
 
 // kStore: each match's squared error (thr2 for one behind the camera) goes to e2_out[k], in the
@@ -203,6 +208,39 @@ Score msac_score(const Eigen::Matrix3d& H, const Columns& P, double thr2, double
   return msac_score_impl<false>(H, P, thr2, bail, sprt, nullptr);
 }
 
+// With frames: the score `s` of H from its points' pass (e2: each match's squared error there, in
+// the columns' order) with each match within t whose frame disagrees with H made an outlier, its
+// cost 1 - (1 - e/t)^2 raised to 1. The frames can only add outliers, so that a model the points'
+// pass rejects needs no frames' pass; and only the matches within t are looked at. (The test in
+// the scoring pass itself, for every match, cost 1.6-1.8x the time per call.)
+Score with_frames(const Eigen::Matrix3d& H, const Columns& P, const double* e2, double thr2, double bail, Score s,
+                  std::vector<double>* scratch) {
+  const double h[9] = {H(0, 0), H(0, 1), H(0, 2), H(1, 0), H(1, 1), H(1, 2), H(2, 0), H(2, 1), H(2, 2)};
+  const double det_h = H.determinant(), inv_thr = 1 / std::sqrt(thr2), tight2 = 0.5 * thr2;
+  const std::size_t n = P.x.size();
+  double* bad = scratch->data();  // 1 or 0 (doubles, so that the loop vectorises)
+  const double *X = P.x.data(), *Y = P.y.data(), *C1 = P.f.c1.data(), *S1 = P.f.s1.data(), *C2 = P.f.c2.data(),
+               *S2 = P.f.s2.data(), *R2 = P.f.r2.data();
+  const double cos2_tol = P.f.cos2_tol, k2 = P.f.k2;
+  // Branch-free (it vectorises): which matches within t disagree; then their costs, one by one.
+  for (std::size_t i = 0; i < n; ++i) {
+    const double x = X[i], y = Y[i];
+    const double iw = 1 / (h[6] * x + h[7] * y + h[8]);
+    const double px = (h[0] * x + h[1] * y + h[2]) * iw, py = (h[3] * x + h[4] * y + h[5]) * iw;
+    const bool agrees = frame_agrees(h, det_h, px, py, iw, C1[i], S1[i], C2[i], S2[i], R2[i], cos2_tol, k2);
+    bad[i] = ((e2[i] < thr2) & !agrees) ? 1.0 : 0.0;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!bad[i]) continue;
+    const double q = 1 - std::sqrt(e2[i]) * inv_thr;
+    s.cost += q * q;
+    s.inliers -= 1;
+    s.tight -= e2[i] < tight2;
+  }
+  s.rejected = !(s.cost <= bail);
+  return s;
+}
+
 double msac_cost(const Eigen::Matrix3d& H, const Columns& P, double thr2, double bail, int* inliers,
                  int* tight = nullptr) {
   const Score s = msac_score(H, P, thr2, bail);
@@ -261,10 +299,9 @@ struct DltSums {
 // Least-squares DLT over the points with e^2 < thr2 under H (all given points if H is null):
 // smallest eigenvector of sum A_i^T A_i. Returns false with fewer than 4 such points.
 bool least_squares_dlt(const Eigen::Matrix2Xd& s, const Eigen::Matrix2Xd& d, const Eigen::Matrix3d* H, double thr2,
-                       const std::vector<std::uint8_t>* mask, Eigen::Matrix3d* out) {
+                       Eigen::Matrix3d* out) {
   DltSums sums;
   for (Eigen::Index i = 0; i < s.cols(); ++i) {
-    if (mask && !(*mask)[i]) continue;
     if (H && !(transfer_sq(*H, s.col(i), d.col(i)) < thr2)) continue;
     sums.add(1.0, s(0, i), s(1, i), d(0, i), d(1, i));
   }
@@ -352,6 +389,7 @@ struct Hypothesis {
   Eigen::Matrix3d H;
   double cost = std::numeric_limits<double>::infinity();
   int inliers = 0, tight = 0;
+  bool sample = false;  // a minimal sample's model, its own four matches counted as outliers
 };
 
 // The randomised search: minimal samples, scored, the promising ones locally optimised, until the
@@ -359,8 +397,12 @@ struct Hypothesis {
 // thr2 in those units.
 class SampleSearch {
  public:
-  SampleSearch(const Eigen::Matrix2Xd& s, const Eigen::Matrix2Xd& d, double thr2, const RobustHomographyOptions& o)
-      : s_(s), d_(d), thr2_(thr2), o_(o), n_(int(s.cols())), rng_(o.seed), cols_(s, d, shuffled(n_, &rng_)),
+  // frames: the matches' frames (null without), for frames scaled by ks (src) and kd (dst) units
+  // per pixel.
+  SampleSearch(const Eigen::Matrix2Xd& s, const Eigen::Matrix2Xd& d, double thr2, const RobustHomographyOptions& o,
+               const MatchFrames* frames, double ks, double kd)
+      : s_(s), d_(d), thr2_(thr2), o_(o), n_(int(s.cols())), rng_(o.seed), order_(shuffled(n_, &rng_)),
+        source_frames_(frames), ks_(ks), kd_(kd), cols_(s, d, order_, FrameColumns{}),
         needed_(o.max_iterations), log_fail_(std::log(1 - o.confidence)) {}
 
   // The best model found (cost infinite if none) and the number of models scored. Only samples
@@ -372,8 +414,10 @@ class SampleSearch {
     int models = 0;
     for (long draws = 0; models < needed_ && models < o_.max_iterations &&
                          draws < kDrawsPerModel * long(o_.max_iterations);
-         ++draws)
-      models += try_sample();
+         ++draws) {
+      if (!try_sample()) continue;
+      if (++models == o_.min_iterations && source_frames_ && hard()) use_frames();
+    }
     *iterations = models;
     return best_;
   }
@@ -398,13 +442,74 @@ class SampleSearch {
     }
   }
 
+  // Few of the matches fit the best model closely: a random sample is all inliers with probability
+  // w^4 below kHardBelow, and the point-only score cannot be trusted to tell the plane's model from
+  // wrong ones either (Oxford graf 1->5, SURF: 12 of 123 matches within 3 px of the true H).
+  bool hard() const {
+    const double w = double(best_.tight) / n_;
+    return w * w * w * w < kHardBelow;
+  }
+
+  // With the matches' frames, once the first min_iterations models show the pair to be hard: from
+  // then on samples are drawn guided while it stays hard and checked against their own frames,
+  // and models are scored with the frames (the best so far scored again). Where the points find a
+  // good model at once the frames are not used: the same results and time as without them (the
+  // frames' test, its set-up and guided samples cost 1.3-1.4x the time per call there, for no gain
+  // on the Oxford pairs).
+  void use_frames() {
+    frames_ = frame_columns(*source_frames_, ks_, kd_, o_.frame_angle_tolerance_deg, o_.frame_scale_tolerance);
+    cols_.f = reordered(frames_, order_);
+    similarities_ = match_similarities(frames_, o_.sample_angle_tolerance_deg, o_.sample_scale_tolerance);
+    auto framed = [&](const Eigen::Matrix3d& H) {
+      const Score points =
+          msac_score_impl<true>(H, cols_, thr2_, std::numeric_limits<double>::infinity(), {}, e2_.data());
+      return with_frames(H, cols_, e2_.data(), thr2_, std::numeric_limits<double>::infinity(), points, &bad_);
+    };
+    if (std::isfinite(best_.cost)) {
+      const Score b = framed(best_.H);
+      best_ = {best_.H, b.cost + (best_.sample ? kSampleSize : 0), b.inliers, b.tight, best_.sample};
+    }
+    if (std::isfinite(best_sample_cost_)) {
+      const Score b = framed(best_sample_H_);
+      best_sample_cost_ = b.cost + kSampleSize, best_sample_inliers_ = b.inliers;
+    }
+    update_needed();
+    update_sprt();
+  }
+
+  // Guided draws while the pair stays hard: where random samples find an all-inlier sample within
+  // a few hundred draws they do as well (guided draws pick matches of similar rotation and scale,
+  // often close together, and their models went to local optimisation more often).
+  bool guided() const { return !similarities_.empty() && hard(); }
+
+  // With frames: the first match at random, the other three among the matches whose similarity
+  // agrees with its own (by rejection, kGuidedTries draws a match at most; false if one finds none).
+  // Where few matches are on the plane this raises the chance of an all-inlier sample by far:
+  // Oxford graf 1->5, SURF: 12 of 123 matches, (12/123)^4 = 1e-4 at random.
+  bool draw_guided(int idx[4]) {
+    idx[0] = rng_.below(n_);
+    for (int k = 1; k < 4; ++k) {
+      int tries = 0;
+      for (;; ++tries) {
+        if (tries == kGuidedTries) return false;
+        idx[k] = rng_.below(n_);
+        bool repeat = false;
+        for (int j = 0; j < k; ++j) repeat |= idx[j] == idx[k];
+        if (!repeat && similarities_.agree(idx[0], idx[k])) break;
+      }
+    }
+    return true;
+  }
+
   // Draws a sample and scores its model; false if the sample gave none.
   bool try_sample() {
     int idx[4];
-    draw(idx);
+    if (!guided()) draw(idx);
+    else if (!draw_guided(idx)) return false;
     if (!sample_ok(s_, d_, idx)) return false;
     Eigen::Matrix3d H;
     if (!minimal_homography(s_, d_, idx, &H)) return false;
+    if (!cols_.f.empty() && !sample_frames_agree(H, idx)) return false;
     // Samples compete with the best *sample* so far, not with the locally optimised best: a sample
     // model rarely scores as well as an optimised one, so that rule would leave LO to the first
     // good samples only, and the search to whichever basin they fell in.
@@ -416,7 +521,8 @@ class SampleSearch {
     // for it, and are scored as outliers (cost 1 each instead of 0). Otherwise, where few matches
     // are good, four wrong matches that fit each other beat the true model's dozen loose ones
     // (Oxford graf 1->5, SURF: 118.1 against 120.6).
-    Score sc = msac_score(H, cols_, thr2_, lo_bound - kSampleSize, sprt_);
+    Score sc = score_sample(H, lo_bound - kSampleSize);
+    if (sc.rejected_by_frames) return true;
     if (sc.rejected) {
       delta_sum_ += double(sc.inliers) / sc.seen;
       delta_models_ += 1;
@@ -425,12 +531,34 @@ class SampleSearch {
     }
     sc.cost += kSampleSize;
     if (!(sc.cost < lo_bound)) return true;
-    if (sc.cost < best_sample_cost_) best_sample_cost_ = sc.cost, best_sample_inliers_ = sc.inliers;
+    if (sc.cost < best_sample_cost_) best_sample_cost_ = sc.cost, best_sample_inliers_ = sc.inliers, best_sample_H_ = H;
     const bool same_basin = agrees_with_best(H);  // with the best before this sample
-    if (sc.cost < best_.cost) best_ = {H, sc.cost, sc.inliers, sc.tight};
-    if (o_.local_optimisation && sc.inliers >= 8 && !same_basin) local_optimise({H, sc.cost, sc.inliers, sc.tight});
+    if (sc.cost < best_.cost) best_ = {H, sc.cost, sc.inliers, sc.tight, true};
+    if (o_.local_optimisation && sc.inliers >= 8 && !same_basin) local_optimise({H, sc.cost, sc.inliers, sc.tight, true});
     update_needed();
     update_sprt();
+    return true;
+  }
+
+  // The sample's score, first on the points alone (the frames can only add outliers, so that a
+  // model the bail-out or the SPRT rejects on points would be rejected with frames too), then,
+  // for the models that pass, with the frames. A model the frames reject is not taken as a bad
+  // model for the SPRT's delta (which is learnt on points).
+  Score score_sample(const Eigen::Matrix3d& H, double bail) {
+    if (cols_.f.empty()) return msac_score_impl<false>(H, cols_, thr2_, bail, sprt_, nullptr);
+    const Score points = msac_score_impl<true>(H, cols_, thr2_, bail, sprt_, e2_.data());
+    if (points.rejected) return points;
+    Score framed = with_frames(H, cols_, e2_.data(), thr2_, bail, points, &bad_);
+    framed.rejected_by_frames = framed.rejected;
+    return framed;
+  }
+
+  // With frames: the model must agree with its own four matches' frames (which it fits exactly in
+  // position, so that they are the first test of it, and free).
+  bool sample_frames_agree(const Eigen::Matrix3d& H, const int idx[4]) const {
+    const double det_h = H.determinant();
+    for (int k = 0; k < 4; ++k)
+      if (!frame_agrees(H, det_h, s_(0, idx[k]), s_(1, idx[k]), frames_, std::size_t(idx[k]))) return false;
     return true;
   }
 
@@ -488,9 +616,16 @@ class SampleSearch {
   // bends the model to take in a second group of matches 4-8 px off the true homography.)
   // Each step's errors come from the scoring pass of the model before it (one pass over the
   // matches a step, not two).
+  // With frames the steps are taken on the points' score (on Oxford graf 1->5 and boat 1->6 the
+  // same answers over 40 seeds as with the frames in every step, at a fraction of the cost), and
+  // the model they reach is then scored with the frames; an unmoved sample is already scored.
   void local_optimise(Hypothesis h) {
+    const bool framed = !cols_.f.empty();
     h.inliers = 0;
-    msac_score_impl<true>(h.H, cols_, thr2_, std::numeric_limits<double>::infinity(), {}, e2_.data());
+    const Score start =
+        msac_score_impl<true>(h.H, cols_, thr2_, std::numeric_limits<double>::infinity(), {}, e2_.data());
+    if (framed) h.cost = start.cost + kSampleSize;  // the sample's points' cost, its own four as outliers
+    bool moved = false;
     for (int pass = 0; pass < 3; ++pass) {
       Eigen::Matrix3d Hn;
       if (!reweighted_dlt(cols_, e2_, h.H, thr2_, &Hn)) break;
@@ -498,8 +633,17 @@ class SampleSearch {
       if (sc.rejected || !(sc.cost < h.cost)) break;
       const bool small = h.cost - sc.cost < 1e-3 * h.cost;
       h = {Hn, sc.cost, sc.inliers, sc.tight};
+      moved = true;
       e2_.swap(e2_next_);
       if (small) break;
+    }
+    if (framed) {
+      if (!moved) return;
+      Score points;
+      points.cost = h.cost, points.inliers = h.inliers, points.tight = h.tight;
+      const Score sc =
+          with_frames(h.H, cols_, e2_.data(), thr2_, std::numeric_limits<double>::infinity(), points, &bad_);
+      h = {h.H, sc.cost, sc.inliers, sc.tight};
     }
     if (h.cost < best_.cost) best_ = h;
   }
@@ -507,13 +651,20 @@ class SampleSearch {
   static constexpr double kSprtA = 1000;
   static constexpr int kSampleSize = 4;
   static constexpr long kDrawsPerModel = 10;
+  static constexpr int kGuidedTries = 50;
+  static constexpr double kHardBelow = 0.01;
   const Eigen::Matrix2Xd& s_;
   const Eigen::Matrix2Xd& d_;
   const double thr2_;
   const RobustHomographyOptions& o_;
   const int n_;
   Rng rng_;
-  const Columns cols_;
+  const std::vector<int> order_;
+  const MatchFrames* const source_frames_;
+  const double ks_, kd_;
+  Columns cols_;                    // frames (cols_.f) only once use_frames() is called
+  FrameColumns frames_;             // the same frames in the matches' own order
+  MatchSimilarities similarities_;
   Hypothesis best_;
   long needed_;
   const double log_fail_;
@@ -521,7 +672,9 @@ class SampleSearch {
   double delta_sum_ = 0.04, delta_models_ = 4;
   int best_sample_inliers_ = 0;
   double best_sample_cost_ = std::numeric_limits<double>::infinity();
+  Eigen::Matrix3d best_sample_H_;
   std::vector<double> e2_ = std::vector<double>(n_), e2_next_ = std::vector<double>(n_);  // local optimisation's errors
+  std::vector<double> bad_ = std::vector<double>(n_);  // with_frames' scratch
   const std::vector<Eigen::Vector2d> corners_ = box_corners(s_);
 };
 
@@ -532,7 +685,7 @@ Eigen::Matrix3d refit_on_inliers(const Eigen::Matrix3d& H0, const Eigen::Matrix2
   Eigen::Matrix3d H = H0;
   for (int round = 0; round < 2; ++round) {
     Eigen::Matrix3d Hn;
-    if (!least_squares_dlt(s, d, &H, thr2, nullptr, &Hn)) break;
+    if (!least_squares_dlt(s, d, &H, thr2, &Hn)) break;
     int a = 0, b = 0;
     if (msac_cost(Hn, cols, thr2, std::numeric_limits<double>::infinity(), &a) <=
         msac_cost(H, cols, thr2, std::numeric_limits<double>::infinity(), &b) * 1.5)
@@ -620,8 +773,11 @@ RobustHomography pixel_result(const Eigen::Matrix3d& H, const Eigen::Matrix2Xd& 
 
 }  // namespace
 
-RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matrix2Xd& dst,
-                                 const RobustHomographyOptions& o) {
+namespace {
+
+// Both find_homography calls: frames null for points only.
+RobustHomography estimate(const Eigen::Matrix2Xd& src, const Eigen::Matrix2Xd& dst, const MatchFrames* frames,
+                          const RobustHomographyOptions& o) {
   check_inputs(src, dst);
   check_options(o);
   RobustHomography none;
@@ -638,23 +794,55 @@ RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matri
   const Eigen::Matrix2Xd d = (Td.topLeftCorner<2, 2>() * dst).colwise() + Td.topRightCorner<2, 1>();
   const double thr = o.threshold_px * Td(0, 0);
   const double thr2 = thr * thr;
+  const double ks = Ts(0, 0), kd = Td(0, 0);
 
   int iterations = 0;
-  SampleSearch search(s, d, thr2, o);
+  SampleSearch search(s, d, thr2, o, frames, ks, kd);
   const Hypothesis best = search.run(&iterations);
   none.iterations = iterations;
   if (best.inliers < 4) return none;
   // The refits may lose a model with few inliers (a fit on 8 matches of which 4 fit it pulled
   // off them): then the step before them is the answer, never "not found" for a found model.
+  // The frames chose the model; the fits and the inliers are the points' alone, as without frames.
+  // (With the frames' test in them too: Oxford boat 1->6 11.76 -> 11.80 px with SURF, 11.31 ->
+  // 11.38 with SIFT; graf 1->4 with SURF 0.673 -> 0.701 px over 40 seeds' median.)
   const Eigen::Matrix3d refit = refit_on_inliers(best.H, s, d, search.columns(), thr2);
   if (o.final_refinement) {
-    const RobustHomography r =
-        pixel_result(refine_at_noise_scale(refit, s, d, Ts(0, 0), Td(0, 0), o.threshold_px, o.src_measured), s, d, Ts,
-                     Td, thr2, iterations);
+    const RobustHomography r = pixel_result(
+        refine_at_noise_scale(refit, s, d, ks, kd, o.threshold_px, o.src_measured), s, d, Ts, Td, thr2, iterations);
     if (r.found) return r;
   }
   const RobustHomography r = pixel_result(refit, s, d, Ts, Td, thr2, iterations);
   return r.found ? r : pixel_result(best.H, s, d, Ts, Td, thr2, iterations);
+}
+
+void check_frames(const MatchFrames& f, Eigen::Index n, const RobustHomographyOptions& o) {
+  if (f.scale_ratio.size() != n || f.src_angle.size() != n || f.dst_angle.size() != n)
+    throw InvalidInput("find_homography: one frame per correspondence");
+  if (!f.src_angle.allFinite() || !f.dst_angle.allFinite() || !(f.scale_ratio.array() > 0).all() ||
+      !f.scale_ratio.allFinite())
+    throw InvalidInput("find_homography: frame angles must be finite and scale ratios positive");
+  if (!(o.frame_angle_tolerance_deg > 0 && o.frame_angle_tolerance_deg < 90))
+    throw InvalidInput("find_homography: frame_angle_tolerance_deg must be in (0, 90)");
+  if (!(o.frame_scale_tolerance > 1) || !std::isfinite(o.frame_scale_tolerance))
+    throw InvalidInput("find_homography: frame_scale_tolerance must be above 1");
+  if (!(o.sample_angle_tolerance_deg > 0 && o.sample_angle_tolerance_deg <= 180))
+    throw InvalidInput("find_homography: sample_angle_tolerance_deg must be in (0, 180]");
+  if (!(o.sample_scale_tolerance > 1) || !std::isfinite(o.sample_scale_tolerance))
+    throw InvalidInput("find_homography: sample_scale_tolerance must be above 1");
+}
+
+}  // namespace
+
+RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matrix2Xd& dst,
+                                 const RobustHomographyOptions& o) {
+  return estimate(src, dst, nullptr, o);
+}
+
+RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matrix2Xd& dst, const MatchFrames& frames,
+                                 const RobustHomographyOptions& o) {
+  check_frames(frames, src.cols(), o);
+  return estimate(src, dst, &frames, o);
 }
 
 }  // namespace semtwin::geometry

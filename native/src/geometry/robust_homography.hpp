@@ -24,13 +24,18 @@
 //    Levenberg-Marquardt on the Sampson error (noise in both images) over the matches within
 //    min(t, 3 sigma), twice (on the forward error when src_measured is false); the inliers are
 //    re-selected with the final H. A refit that leaves fewer than 4 inliers is dropped for the
-//    model before it.
+//    model before it;
+//  - with the matches' feature frames (the second overload) on pairs where few matches fit the
+//    best model, the search also asks each match's scale and orientation to agree with a model's
+//    local map (match_frames.hpp), and draws samples among matches of similar rotation and scale.
 // Deterministic for a given seed.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
 #include <vector>
+
+#include "geometry/match_frames.hpp"
 
 namespace semtwin::geometry {
 
@@ -47,6 +52,17 @@ struct RobustHomographyOptions {
   // false for exact source points (a model, e.g. a marker's plane in mm): on the forward error.
   bool src_measured = true;
   std::uint64_t seed = 0x5e3717;
+  // With the matches' feature frames only (the MatchFrames overload): a match agrees with a model
+  // if H's local map at it turns the source feature's orientation to within this angle of the
+  // destination's, and scales by sqrt det J within this factor of the features' scale ratio
+  // (Oxford pairs, matches within 3 px of the true H: on most pairs 90 % of them within 4-15
+  // degrees and a factor 1.5).
+  double frame_angle_tolerance_deg = 20;
+  double frame_scale_tolerance = 2.0;
+  // With frames: a minimal sample's other three matches are drawn among those whose own rotation
+  // and scale ratio are within these of the first match's.
+  double sample_angle_tolerance_deg = 40;
+  double sample_scale_tolerance = 2.0;
 };
 
 struct RobustHomography {
@@ -61,6 +77,19 @@ struct RobustHomography {
 // Throws InvalidInput for fewer than 4 correspondences, different counts, non-finite coordinates or
 // options out of range (threshold <= 0, confidence outside (0, 1), max_iterations < 1, lo_margin < 0).
 RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matrix2Xd& dst,
+                                 const RobustHomographyOptions& options = {});
+
+// The same, with each match's feature frames (scale ratio and both orientations, match_frames.hpp),
+// used where the points alone are not enough: when the first min_iterations models leave fewer
+// than a third of the matches close to the best (a random sample all inliers with probability
+// under 1 %). From then on a match counts for a model in the search only if its frame agrees
+// with it, a minimal sample's model must agree with its own four, and while the pair stays hard
+// the samples are drawn among matches of similar rotation and scale. The final fit and the
+// inliers are the points' alone, as in the call above. Where the points find a good model at once,
+// the result is the one above, bit for bit. Throws as above, and for frames of the wrong length,
+// non-finite angles, ratios <= 0 or tolerances out of range (frame angle outside (0, 90) degrees,
+// sample angle outside (0, 180], scale factors <= 1).
+RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matrix2Xd& dst, const MatchFrames& frames,
                                  const RobustHomographyOptions& options = {});
 
 // Levenberg-Marquardt on sum_i |H src_i - dst_i|^2 (H(2,2) fixed to 1), from H0: the fit when only

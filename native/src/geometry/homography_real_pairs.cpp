@@ -16,11 +16,16 @@
 // Time: this thread's CPU time per call, the minimum over 3 calls; OpenCV single-threaded.
 //
 // Usage: homography_real_pairs [--quiet] [--cache DIR] [--pairs first|all] [--detectors surf,sift,akaze,orb]
-//                              [--shuffles K]
+//                              [--shuffles K] [--frame-angle DEG] [--frame-scale K] [--sample-angle DEG]
+//                              [--sample-scale K]
 //   --shuffles K: each pair's matches in K orders (the first as detected), each a row of its own:
 //   on pairs with few good matches the outcome is a draw, and one order shows only one draw.
+//   semtwin+frames: find_homography with the features' frames (each match's scale ratio and
+//   orientations); --frame-angle, --frame-scale, --sample-angle, --sample-scale set its tolerances
+//   (by default RobustHomographyOptions').
 //   --cache DIR: keep the matches in DIR (computed on the first run, read on later ones), so that
-//   a change to the estimator is measured without detecting again.
+//   a change to the estimator is measured without detecting again. The files (DIR/<detector>_<seq>_
+//   <I>to<J>_frames) hold each match's points, scale ratio and angles.
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -53,6 +58,7 @@ using namespace semtwin::geometry;
 namespace {
 
 const std::string kData = std::string(SEMTWIN_TEST_DATA_DIR) + "/oxford/";
+RobustHomographyOptions g_frame_options;  // semtwin+frames' tolerances (--frame-angle etc.)
 constexpr double kThresholdPx = 3.0;
 constexpr double kFailPx = 20.0;
 
@@ -62,8 +68,21 @@ double cpu_us() {
   return t.tv_sec * 1e6 + t.tv_nsec * 1e-3;
 }
 
+// Each match's points and its features' frames: scale_ratio = dst feature's scale / src's, the
+// angles in radians (as the detectors measure them, from +x towards +y).
 struct Matches {
   Eigen::Matrix2Xd src, dst;
+  Eigen::VectorXd scale_ratio, src_angle, dst_angle;
+  void resize(Eigen::Index n) {
+    src.resize(2, n), dst.resize(2, n), scale_ratio.resize(n), src_angle.resize(n), dst_angle.resize(n);
+  }
+  // Match i from two features' positions, scales and angles (degrees).
+  void set(Eigen::Index i, double x1, double y1, double s1, double a1, double x2, double y2, double s2, double a2) {
+    src.col(i) << x1, y1;
+    dst.col(i) << x2, y2;
+    scale_ratio(i) = s2 / s1;
+    src_angle(i) = a1 * M_PI / 180, dst_angle(i) = a2 * M_PI / 180;
+  }
 };
 
 using oxford_pairs::read_matrix3;
@@ -72,8 +91,10 @@ bool read_cached(const std::string& path, Matches* m) {
   std::ifstream f(path);
   long n = 0;
   if (!(f >> n) || n < 0) return false;
-  m->src.resize(2, n), m->dst.resize(2, n);
-  for (long i = 0; i < n; ++i) f >> m->src(0, i) >> m->src(1, i) >> m->dst(0, i) >> m->dst(1, i);
+  m->resize(n);
+  for (long i = 0; i < n; ++i)
+    f >> m->src(0, i) >> m->src(1, i) >> m->dst(0, i) >> m->dst(1, i) >> m->scale_ratio(i) >> m->src_angle(i) >>
+        m->dst_angle(i);
   return bool(f);
 }
 
@@ -82,7 +103,8 @@ void write_cached(const std::string& path, const Matches& m) {
   f.precision(17);
   f << m.src.cols() << "\n";
   for (Eigen::Index i = 0; i < m.src.cols(); ++i)
-    f << m.src(0, i) << " " << m.src(1, i) << " " << m.dst(0, i) << " " << m.dst(1, i) << "\n";
+    f << m.src(0, i) << " " << m.src(1, i) << " " << m.dst(0, i) << " " << m.dst(1, i) << " " << m.scale_ratio(i)
+      << " " << m.src_angle(i) << " " << m.dst_angle(i) << "\n";
 }
 
 // One detector's features of the images of a sequence, matched img1 -> imgN.
@@ -105,12 +127,12 @@ class OurSurf : public Detector {
     semtwin::MatchOptions o;
     o.ratio = 0.8;
     const std::vector<semtwin::Match> m = semtwin::match_descriptors(features_[a], features_[b], o);
-    Matches out{Eigen::Matrix2Xd(2, m.size()), Eigen::Matrix2Xd(2, m.size())};
+    Matches out;
+    out.resize(Eigen::Index(m.size()));
     for (std::size_t i = 0; i < m.size(); ++i) {
       const auto& p = features_[a].features[m[i].query];
       const auto& q = features_[b].features[m[i].train];
-      out.src.col(i) << p.x, p.y;
-      out.dst.col(i) << q.x, q.y;
+      out.set(Eigen::Index(i), p.x, p.y, p.scale, p.angle, q.x, q.y, q.scale, q.angle);
     }
     return out;
   }
@@ -134,14 +156,15 @@ class OpenCvFeatures : public Detector {
   Matches match(int a, int b) const override {
     std::vector<std::vector<cv::DMatch>> knn;
     cv::BFMatcher(norm_).knnMatch(descriptors_[a], descriptors_[b], knn, 2);
-    std::vector<std::pair<cv::Point2f, cv::Point2f>> kept;
+    std::vector<std::pair<cv::KeyPoint, cv::KeyPoint>> kept;
     for (const auto& m : knn)
       if (m.size() == 2 && m[0].distance < 0.8 * m[1].distance)
-        kept.push_back({keys_[a][m[0].queryIdx].pt, keys_[b][m[0].trainIdx].pt});
-    Matches out{Eigen::Matrix2Xd(2, kept.size()), Eigen::Matrix2Xd(2, kept.size())};
+        kept.push_back({keys_[a][m[0].queryIdx], keys_[b][m[0].trainIdx]});
+    Matches out;
+    out.resize(Eigen::Index(kept.size()));
     for (std::size_t i = 0; i < kept.size(); ++i) {
-      out.src.col(i) << kept[i].first.x, kept[i].first.y;
-      out.dst.col(i) << kept[i].second.x, kept[i].second.y;
+      const cv::KeyPoint &p = kept[i].first, &q = kept[i].second;
+      out.set(Eigen::Index(i), p.pt.x, p.pt.y, p.size, p.angle, q.pt.x, q.pt.y, q.size, q.angle);
     }
     return out;
   }
@@ -161,6 +184,7 @@ double symmetric_error(const Eigen::Matrix3d& H, const Eigen::Matrix3d& Ht, cv::
 
 struct Method {
   std::string name;
+  bool ours = false;
   std::function<Eigen::Matrix3d(const Matches&)> estimate;  // NaN matrix: no H
 };
 
@@ -177,10 +201,18 @@ Eigen::Matrix3d cv_homography(const Matches& m, int method) {
 
 std::vector<Method> methods() {
   std::vector<Method> m;
-  m.push_back({"semtwin", [](const Matches& x) {
+  m.push_back({"semtwin", true, [](const Matches& x) {
                  RobustHomographyOptions o;
                  o.threshold_px = kThresholdPx;
                  const RobustHomography r = find_homography(x.src, x.dst, o);
+                 return r.found ? r.H : Eigen::Matrix3d::Constant(NAN);
+               }});
+  // The same with the features' frames (scale ratio, orientations): match_frames.hpp.
+  m.push_back({"semtwin+frames", true, [](const Matches& x) {
+                 RobustHomographyOptions o = g_frame_options;
+                 o.threshold_px = kThresholdPx;
+                 const RobustHomography r =
+                     find_homography(x.src, x.dst, MatchFrames{x.scale_ratio, x.src_angle, x.dst_angle}, o);
                  return r.found ? r.H : Eigen::Matrix3d::Constant(NAN);
                }});
   for (auto [name, flag] : std::vector<std::pair<const char*, int>>{{"RANSAC", cv::RANSAC},
@@ -189,7 +221,7 @@ std::vector<Method> methods() {
                                                                      {"USAC_DEFAULT", cv::USAC_DEFAULT},
                                                                      {"USAC_ACCURATE", cv::USAC_ACCURATE},
                                                                      {"USAC_MAGSAC", cv::USAC_MAGSAC}})
-    m.push_back({name, [flag = flag](const Matches& x) { return cv_homography(x, flag); }});
+    m.push_back({name, false, [flag = flag](const Matches& x) { return cv_homography(x, flag); }});
   return m;
 }
 
@@ -242,7 +274,8 @@ void summarise(const char* detector, const char* what, const std::vector<Method>
   // The best OpenCV method on each figure (lowest), to which ours is compared.
   auto best_cv = [&](auto field) {
     double b = INFINITY;
-    for (std::size_t k = 1; k < st.size(); ++k) b = std::min(b, field(st[k]));
+    for (std::size_t k = 0; k < st.size(); ++k)
+      if (!ms[k].ours) b = std::min(b, field(st[k]));
     return b;
   };
   const double bm = best_cv([](const Stat& s) { return s.median; });
@@ -253,16 +286,19 @@ void summarise(const char* detector, const char* what, const std::vector<Method>
   for (std::size_t k = 0; k < ms.size(); ++k)
     std::printf("            %-14s %9.3f %9.3f %9.3f %-13s %4d %12.0f\n", ms[k].name.c_str(), st[k].median, st[k].mean,
                 st[k].worst, ("(" + st[k].worst_pair + ")").c_str(), st[k].failures, st[k].us_median);
-  std::printf("   semtwin / best OpenCV: median %.3f, mean %.3f, worst %.3f\n", st[0].median / bm, st[0].mean / ba,
-              st[0].worst / bw);
   // Time against the OpenCV method with the best median error, pair by pair.
-  std::size_t most_accurate = 1;
-  for (std::size_t k = 1; k < st.size(); ++k)
-    if (st[k].median < st[most_accurate].median) most_accurate = k;
-  std::vector<double> ratio;
-  for (const Row* r : kept) ratio.push_back(r->us[0] / r->us[most_accurate]);
-  std::printf("   time semtwin / %s (the most accurate OpenCV method by median): median ratio %.2f over the pairs\n",
-              ms[most_accurate].name.c_str(), median(ratio));
+  std::size_t most_accurate = ms.size();
+  for (std::size_t k = 0; k < st.size(); ++k)
+    if (!ms[k].ours && (most_accurate == ms.size() || st[k].median < st[most_accurate].median)) most_accurate = k;
+  for (std::size_t k = 0; k < ms.size(); ++k) {
+    if (!ms[k].ours) continue;
+    std::printf("   %s / best OpenCV: median %.3f, mean %.3f, worst %.3f\n", ms[k].name.c_str(), st[k].median / bm,
+                st[k].mean / ba, st[k].worst / bw);
+    std::vector<double> ratio;
+    for (const Row* r : kept) ratio.push_back(r->us[k] / r->us[most_accurate]);
+    std::printf("   time %s / %s (the most accurate OpenCV method by median): median ratio %.2f over the pairs\n",
+                ms[k].name.c_str(), ms[most_accurate].name.c_str(), median(ratio));
+  }
 }
 
 
@@ -274,8 +310,13 @@ Matches shuffled(const Matches& m, int k) {
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = Eigen::Index(i);
   std::mt19937_64 rng{std::uint64_t(k)};
   std::shuffle(order.begin(), order.end(), rng);
-  Matches out{Eigen::Matrix2Xd(2, order.size()), Eigen::Matrix2Xd(2, order.size())};
-  for (std::size_t i = 0; i < order.size(); ++i) out.src.col(i) = m.src.col(order[i]), out.dst.col(i) = m.dst.col(order[i]);
+  Matches out;
+  out.resize(Eigen::Index(order.size()));
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    const Eigen::Index j = order[i];
+    out.src.col(i) = m.src.col(j), out.dst.col(i) = m.dst.col(j);
+    out.scale_ratio(i) = m.scale_ratio(j), out.src_angle(i) = m.src_angle(j), out.dst_angle(i) = m.dst_angle(j);
+  }
   return out;
 }
 
@@ -363,7 +404,8 @@ int main(int argc, char** argv) {
   int shuffles = 1;
   std::string cache, detectors = "surf,sift";
   auto usage = [&] {
-    std::fprintf(stderr, "usage: %s [--quiet] [--cache DIR] [--pairs first|all] [--detectors surf,sift,akaze,orb] [--shuffles K]\n",
+    std::fprintf(stderr, "usage: %s [--quiet] [--cache DIR] [--pairs first|all] [--detectors surf,sift,akaze,orb] [--shuffles K] "
+                 "[--frame-angle DEG] [--frame-scale K] [--sample-angle DEG] [--sample-scale K]\n",
                  argv[0]);
     return 2;
   };
@@ -376,6 +418,10 @@ int main(int argc, char** argv) {
       if (v != "first" && v != "all") return usage();
       all_pairs = v == "all";
     } else if (a == "--detectors" && i + 1 < argc) detectors = argv[++i];
+    else if (a == "--frame-angle" && i + 1 < argc) g_frame_options.frame_angle_tolerance_deg = std::atof(argv[++i]);
+    else if (a == "--frame-scale" && i + 1 < argc) g_frame_options.frame_scale_tolerance = std::atof(argv[++i]);
+    else if (a == "--sample-angle" && i + 1 < argc) g_frame_options.sample_angle_tolerance_deg = std::atof(argv[++i]);
+    else if (a == "--sample-scale" && i + 1 < argc) g_frame_options.sample_scale_tolerance = std::atof(argv[++i]);
     else if (a == "--shuffles" && i + 1 < argc) {
       shuffles = std::atoi(argv[++i]);
       if (shuffles < 1) return usage();
@@ -413,7 +459,7 @@ int main(int argc, char** argv) {
         Eigen::Matrix3d Ht = read_matrix3(dir + "/H1to" + std::to_string(j) + "p");
         if (i > 1) Ht = Ht * read_matrix3(dir + "/H1to" + std::to_string(i) + "p").inverse();
         Matches m;
-        const std::string cached = cache.empty() ? "" : cache + "/" + det->name() + "_" + seq + "_" + ij;
+        const std::string cached = cache.empty() ? "" : cache + "/" + det->name() + "_" + seq + "_" + ij + "_frames";
         if (cached.empty() || !read_cached(cached, &m)) {
           if (!described) {
             for (int k = 1; k <= 6; ++k) det->describe(dir + "/img" + std::to_string(k) + ".png");

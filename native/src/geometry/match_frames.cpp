@@ -1,6 +1,7 @@
 #include "geometry/match_frames.hpp"
 
 #include <Eigen/LU>
+#include <algorithm>
 
 namespace semtwin::geometry {
 
@@ -50,8 +51,29 @@ MatchSimilarities match_similarities(const FrameColumns& f, double angle_toleran
     m.r[i] = std::sqrt(f.r2[i]);
   }
   m.cos_tol = std::cos(angle_tolerance_deg * M_PI / 180);
+  m.angle_tol = angle_tolerance_deg * M_PI / 180;
   m.k = scale_tolerance;
+  m.by_turn.resize(n);
+  std::vector<double> t(n);
+  for (std::size_t i = 0; i < n; ++i) m.by_turn[i] = int(i), t[i] = std::atan2(m.s[i], m.c[i]);
+  std::sort(m.by_turn.begin(), m.by_turn.end(), [&](int a, int b) { return t[a] < t[b]; });
+  m.turn.resize(n);
+  for (std::size_t p = 0; p < n; ++p) m.turn[p] = t[m.by_turn[p]];
   return m;
+}
+
+void MatchSimilarities::turn_window(int i, int* first, int* count) const {
+  // On the circle: the turns from t - tol to t + tol, the range's start brought into [-pi, pi).
+  const int n = int(turn.size());
+  const double t = std::atan2(s[i], c[i]);
+  double lo = t - angle_tol;
+  if (lo < -M_PI) lo += 2 * M_PI;
+  const double hi = lo + 2 * angle_tol;
+  const int a = int(std::lower_bound(turn.begin(), turn.end(), lo) - turn.begin());
+  const int b = hi <= M_PI ? int(std::upper_bound(turn.begin(), turn.end(), hi) - turn.begin())
+                           : n + int(std::upper_bound(turn.begin(), turn.end(), hi - 2 * M_PI) - turn.begin());
+  *first = a;
+  *count = std::clamp(b - a, 1, n);
 }
 
 }  // namespace semtwin::geometry

@@ -69,10 +69,16 @@ bool frame_agrees(const Eigen::Matrix3d& H, double det_h, double x, double y, co
 struct MatchSimilarities {
   std::vector<double> c, s, r;    // cos, sin of dst_angle - src_angle; the scale ratio
   double cos_tol = 0, k = 0;      // two matches agree within this angle and factor
+  double angle_tol = 0;           // the angle in radians
+  std::vector<int> by_turn;       // the matches in increasing order of their turn
+  std::vector<double> turn;       // their turns (radians, in [-pi, pi]), in that order
   bool empty() const { return c.empty(); }
   bool agree(int i, int j) const {
     return c[i] * c[j] + s[i] * s[j] > cos_tol && r[i] < k * r[j] && r[j] < k * r[i];
   }
+  // The matches whose turn is within the angle of match i's: by_turn[(first + m) % n] for
+  // m = 0 .. count - 1 (count >= 1: i itself).
+  void turn_window(int i, int* first, int* count) const;
 };
 
 // From the frames' columns in the matches' own order (no trigonometry again: it was a third of

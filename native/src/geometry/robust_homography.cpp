@@ -409,11 +409,14 @@ class SampleSearch {
   // that pass the checks and give a homography count: on pairs with few good matches most random
   // samples fail the oriented check, and counting those spent the budget on nothing (Oxford graf
   // 2->5, SIFT: the true homography found in 13 of 40 orders of the matches, 27 when counting
-  // models). Draws stop at kDrawsPerModel times the budget, for inputs where nearly no sample passes.
+  // models). Draws stop at kDrawsPerModel times the budget, for inputs where nearly no sample passes
+  // (kFramedDrawsPerModel once the frames are on, their own test refusing most samples: Oxford
+  // graf 1->5, SIFT, the true H within 12 px for 30 / 37 / 40 of 40 seeds at 10 / 20 / 40, at
+  // 4.3 / 8.6 / 17.7 ms a call).
   Hypothesis run(int* iterations) {
     int models = 0;
     for (long draws = 0; models < needed_ && models < o_.max_iterations &&
-                         draws < kDrawsPerModel * long(o_.max_iterations);
+                         draws < (cols_.f.empty() ? kDrawsPerModel : kFramedDrawsPerModel) * long(o_.max_iterations);
          ++draws) {
       if (!try_sample()) continue;
       if (++models == o_.min_iterations && source_frames_ && hard()) use_frames();
@@ -483,16 +486,19 @@ class SampleSearch {
   bool guided() const { return !similarities_.empty() && hard(); }
 
   // With frames: the first match at random, the other three among the matches whose similarity
-  // agrees with its own (by rejection, kGuidedTries draws a match at most; false if one finds none).
-  // Where few matches are on the plane this raises the chance of an all-inlier sample by far:
-  // Oxford graf 1->5, SURF: 12 of 123 matches, (12/123)^4 = 1e-4 at random.
+  // agrees with its own: drawn from those of about the same turn (a window of the matches sorted
+  // by it), kept if the scale agrees too, kGuidedTries draws a match at most (false if one finds
+  // none). Where few matches are on the plane this raises the chance of an all-inlier sample by
+  // far: Oxford graf 1->5, SURF: 12 of 123 matches, (12/123)^4 = 1e-4 at random.
   bool draw_guided(int idx[4]) {
     idx[0] = rng_.below(n_);
+    int first = 0, count = 0;
+    similarities_.turn_window(idx[0], &first, &count);
+    if (count < 4) return false;
     for (int k = 1; k < 4; ++k) {
-      int tries = 0;
-      for (;; ++tries) {
+      for (int tries = 0;; ++tries) {
         if (tries == kGuidedTries) return false;
-        idx[k] = rng_.below(n_);
+        idx[k] = similarities_.by_turn[(first + rng_.below(count)) % n_];
         bool repeat = false;
         for (int j = 0; j < k; ++j) repeat |= idx[j] == idx[k];
         if (!repeat && similarities_.agree(idx[0], idx[k])) break;
@@ -516,7 +522,10 @@ class SampleSearch {
     // A sample within lo_margin of the best sample's cost is optimised too: raw 4-point models
     // are noisy, and on graf 1->3 the samples near the true homography often score a few per
     // cent worse than the best sample of the bent basin, which then went unchallenged.
-    const double lo_bound = best_sample_cost_ * (1 + o_.lo_margin);
+    // With frames the samples that reach scoring have passed their own frames' test, fewer are
+    // junk, and more come within lo_margin of the best (Oxford graf 1->4 with SURF: 2.6x as many
+    // local optimisations over 10 seeds, 2.9x on boat 1->6): a margin of its own.
+    const double lo_bound = best_sample_cost_ * (1 + (cols_.f.empty() ? o_.lo_margin : o_.frame_lo_margin));
     // The sample's own four matches fit its model exactly by construction: they are no evidence
     // for it, and are scored as outliers (cost 1 each instead of 0). Otherwise, where few matches
     // are good, four wrong matches that fit each other beat the true model's dozen loose ones
@@ -651,7 +660,8 @@ class SampleSearch {
   static constexpr double kSprtA = 1000;
   static constexpr int kSampleSize = 4;
   static constexpr long kDrawsPerModel = 10;
-  static constexpr int kGuidedTries = 50;
+  static constexpr long kFramedDrawsPerModel = 20;
+  static constexpr int kGuidedTries = 20;
   static constexpr double kHardBelow = 0.01;
   const Eigen::Matrix2Xd& s_;
   const Eigen::Matrix2Xd& d_;
@@ -830,6 +840,8 @@ void check_frames(const MatchFrames& f, Eigen::Index n, const RobustHomographyOp
     throw InvalidInput("find_homography: sample_angle_tolerance_deg must be in (0, 180]");
   if (!(o.sample_scale_tolerance > 1) || !std::isfinite(o.sample_scale_tolerance))
     throw InvalidInput("find_homography: sample_scale_tolerance must be above 1");
+  if (!(o.frame_lo_margin >= 0) || !std::isfinite(o.frame_lo_margin))
+    throw InvalidInput("find_homography: frame_lo_margin must be >= 0");
 }
 
 }  // namespace

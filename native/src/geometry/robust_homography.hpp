@@ -63,6 +63,10 @@ struct RobustHomographyOptions {
   // and scale ratio are within these of the first match's.
   double sample_angle_tolerance_deg = 40;
   double sample_scale_tolerance = 2.0;
+  // With frames: lo_margin once the frames are on. (0.03: the same answers as 0.1 over 40 seeds
+  // on the Oxford pairs that use the frames, with as many local optimisations as without frames;
+  // 0 lost graf 1->5, SIFT, in 10 of 33 seeds.)
+  double frame_lo_margin = 0.03;
 };
 
 struct RobustHomography {
@@ -88,7 +92,7 @@ RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matri
 // inliers are the points' alone, as in the call above. Where the points find a good model at once,
 // the result is the one above, bit for bit. Throws as above, and for frames of the wrong length,
 // non-finite angles, ratios <= 0 or tolerances out of range (frame angle outside (0, 90) degrees,
-// sample angle outside (0, 180], scale factors <= 1).
+// sample angle outside (0, 180], scale factors <= 1, frame_lo_margin < 0).
 RobustHomography find_homography(const Eigen::Matrix2Xd& src, const Eigen::Matrix2Xd& dst, const MatchFrames& frames,
                                  const RobustHomographyOptions& options = {});
 

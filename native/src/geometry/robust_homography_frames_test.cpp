@@ -139,6 +139,9 @@ TEST(RobustHomographyFrames, BadFramesThrow) {
   o = {};
   o.sample_scale_tolerance = 0.5;
   EXPECT_THROW(find_homography(m.src, m.dst, m.frames, o), InvalidInput);
+  o = {};
+  o.frame_lo_margin = -0.1;
+  EXPECT_THROW(find_homography(m.src, m.dst, m.frames, o), InvalidInput);
 }
 
 }  // namespace

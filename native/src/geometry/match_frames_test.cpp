@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace semtwin::geometry {
 namespace {
@@ -74,6 +76,28 @@ TEST(MatchFrames, SimilaritiesOfTwoMatches) {
   EXPECT_FALSE(m.agree(0, 2));  // scaled 1 and 3
   EXPECT_FALSE(m.agree(1, 2));
   EXPECT_TRUE(m.agree(2, 2));
+}
+
+// The window of matches turned by about the same angle, across the wrap at +-180 degrees.
+TEST(MatchFrames, TurnWindowWrapsAround) {
+  const double turns[] = {-175, -100, 0, 10, 45, 170};  // dst - src, degrees
+  const int n = 6;
+  MatchFrames f{Eigen::VectorXd::Ones(n), Eigen::VectorXd::Zero(n), Eigen::VectorXd(n)};
+  for (int i = 0; i < n; ++i) f.dst_angle(i) = turns[i] * kDeg;
+  const MatchSimilarities m = match_similarities(frame_columns(f, 1, 1, 20, 2), 40, 2.0);
+  auto window = [&](int i) {
+    int first = 0, count = 0;
+    m.turn_window(i, &first, &count);
+    std::vector<int> out;
+    for (int k = 0; k < count; ++k) out.push_back(m.by_turn[(first + k) % n]);
+    std::sort(out.begin(), out.end());
+    return out;
+  };
+  EXPECT_EQ(window(0), (std::vector<int>{0, 5}));  // -175 and 170 are 15 apart
+  EXPECT_EQ(window(5), (std::vector<int>{0, 5}));
+  EXPECT_EQ(window(2), (std::vector<int>{2, 3}));
+  EXPECT_EQ(window(4), (std::vector<int>{3, 4}));
+  EXPECT_EQ(window(1), (std::vector<int>{1}));
 }
 
 }  // namespace

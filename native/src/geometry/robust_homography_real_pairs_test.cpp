@@ -4,6 +4,7 @@
 // (homography_real_pairs, docs/geometry.md; OpenCV is not run here, its figures are stated).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -54,6 +55,40 @@ TEST(RobustHomographyRealPairs, SurfMatchesGiveTheTrueHomography) {
     EXPECT_LT(e, c.bound_px) << c.seq << " 1->" << c.j;
     EXPECT_LE(e, c.opencv_best_px) << c.seq << " 1->" << c.j;
   }
+}
+
+// graf 1->5 (60 degrees of viewpoint change) with our SURF: 12 of the 123 matches are within 3 px
+// of the true H, and under the points' score wrong models beat it (ours 17.6 px on the default
+// seed, RANSAC 6.4, LMEDS, RHO and the USACs above 600 px; RANSAC's worst over the 24 pairs is
+// 12.23 px). With the features' scale and orientation (match_frames.hpp) the true plane is found:
+// 10.8 px here, within 12.2 px for 40 of 40 seeds (docs/geometry.md).
+TEST(RobustHomographyRealPairs, SurfFramesFindTheWideBaselinePlane) {
+  const GrayImage im1 = read_gray_image(oxford("graf/img1.png")), im5 = read_gray_image(oxford("graf/img5.png"));
+  const SurfFeatures f1 = detect_and_describe(im1), f5 = detect_and_describe(im5);
+  const std::vector<Match> m = match_descriptors(f1, f5);
+  const Eigen::Index n = Eigen::Index(m.size());
+  Eigen::Matrix2Xd src(2, n), dst(2, n);
+  MatchFrames frames{Eigen::VectorXd(n), Eigen::VectorXd(n), Eigen::VectorXd(n)};
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Feature &a = f1.features[m[i].query], &b = f5.features[m[i].train];
+    src.col(i) << a.x, a.y;
+    dst.col(i) << b.x, b.y;
+    frames.scale_ratio(i) = b.scale / a.scale;
+    frames.src_angle(i) = a.angle * M_PI / 180, frames.dst_angle(i) = b.angle * M_PI / 180;
+  }
+  Eigen::Matrix3d Ht;
+  std::ifstream f(oxford("graf/H1to5p"));
+  for (int i = 0; i < 9; ++i) f >> Ht(i / 3, i % 3);
+  ASSERT_TRUE(bool(f));
+  const RobustHomography points = find_homography(src, dst), framed = find_homography(src, dst, frames);
+  ASSERT_TRUE(framed.found);
+  const auto error = [&](const RobustHomography& r) {
+    return r.found ? symmetric_grid_error(r.H, Ht, {im1.width(), im1.height()}, {im5.width(), im5.height()}, 10)
+                   : INFINITY;
+  };
+  std::printf("  graf 1->5: %zu SURF matches; points %.3f px, with frames %.3f px (%d inliers)\n", m.size(),
+              error(points), error(framed), framed.num_inliers);
+  EXPECT_LT(error(framed), 12.2);
 }
 
 }  // namespace

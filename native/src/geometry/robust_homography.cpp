@@ -523,8 +523,8 @@ class SampleSearch {
     // are noisy, and on graf 1->3 the samples near the true homography often score a few per
     // cent worse than the best sample of the bent basin, which then went unchallenged.
     // With frames the samples that reach scoring have passed their own frames' test, fewer are
-    // junk, and more come within lo_margin of the best (Oxford graf 1->4 with SURF: 2.6x as many
-    // local optimisations over 10 seeds, 2.9x on boat 1->6): a margin of its own.
+    // junk, and more come within lo_margin of the best (Oxford graf 1->4 with SURF: 2.8x as many
+    // local optimisations over 10 seeds, 3.3x on boat 1->6): a margin of its own.
     const double lo_bound = best_sample_cost_ * (1 + (cols_.f.empty() ? o_.lo_margin : o_.frame_lo_margin));
     // The sample's own four matches fit its model exactly by construction: they are no evidence
     // for it, and are scored as outliers (cost 1 each instead of 0). Otherwise, where few matches

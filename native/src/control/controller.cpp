@@ -561,13 +561,20 @@ void Controller::fuse(const Measurement& m) {
   const Eigen::MatrixXd aimed = bias_direction_->aimed_noise(terms->noise, along);
   const Eigen::MatrixXd noise = across_noise_->scaled(aimed, along);
   across_noise_->add(disagreement, aimed, along);
-  estimator_->fuse(z, noise, along);
+  // The camera's translations read deeper than its rotations say by an offset the same at every
+  // pose (median +22 and +33 um on two benchmark runs): with b alone the rotations set b and that
+  // offset went into the joints along the line of sight, up to 12 um by the 50th set-point.
+  Eigen::VectorXd translation_depth = along;
+  for (std::size_t k = 0; k < closed_.size(); ++k)
+    if (tree_.joint(closed_[k]).type != JointType::Prismatic) translation_depth[static_cast<Eigen::Index>(k)] = 0;
+  estimator_->fuse(z, noise, along, translation_depth);
   take_estimate();
   log_.write(actuators_.now_s(), "estimate", "",
              "camera and steps weighed: " + joints_text(tree_, estimate_, closed_) + " (1 sigma " +
                  sigma_text(tree_, estimator_->sigma(), closed_) + "); depth bias " +
                  format_value(estimator_->depth_bias_mm()) + " mm (1 sigma " +
                  format_value(estimator_->depth_bias_sigma_mm()) + ") along " + sigma_text(tree_, along, closed_) +
+                 "; its translations' depth offset " + format_value(estimator_->depth_offset_mm()) + " mm" +
                  "; the camera's 1 sigma (across its line of sight " + format_value(std::sqrt(across_noise_->scale())) +
                  " of the mapping's) " +
                  sigma_text(tree_, noise.diagonal().cwiseSqrt(), closed_) +

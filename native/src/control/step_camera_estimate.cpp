@@ -34,8 +34,8 @@ StepCameraEstimate::StepCameraEstimate(const Eigen::VectorXd& q, const Eigen::Ve
         !usable(d.random_travel_error) || !usable(d.drift_per_s))
       throw InvalidInput("StepCameraEstimate: a drive's errors must be finite and not negative");
   forward_ = backward_ = Eigen::VectorXd::Zero(n_);
-  x_ = Eigen::VectorXd::Zero(bias_index() + 1);
-  P_ = Eigen::MatrixXd::Zero(bias_index() + 1, bias_index() + 1);
+  x_ = Eigen::VectorXd::Zero(states());
+  P_ = Eigen::MatrixXd::Zero(states(), states());
   for (Eigen::Index k = 0; k < n_; ++k) {
     const DriveErrorModel& d = drives_[static_cast<std::size_t>(k)];
     const double travel = d.travel_error * d.travel_error;
@@ -50,6 +50,7 @@ StepCameraEstimate::StepCameraEstimate(const Eigen::VectorXd& q, const Eigen::Ve
     P_(block(kPlay) + k, block(kPlay) + k) = d.reversal * d.reversal / 3.0;
   }
   P_(bias_index(), bias_index()) = bias_variance_;
+  P_(offset_index(), offset_index()) = bias_variance_;
 }
 
 void StepCameraEstimate::check_size(const Eigen::VectorXd& v, const char* what) const {
@@ -71,7 +72,7 @@ void StepCameraEstimate::check_measurement(const Eigen::VectorXd& z, const Eigen
 }
 
 Eigen::MatrixXd StepCameraEstimate::observation() const {
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n_, bias_index() + 1);
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n_, states());
   for (Eigen::Index k = 0; k < n_; ++k) {
     H(k, k) = 1;
     H(k, block(kForward) + k) = forward_[k];
@@ -160,10 +161,13 @@ void StepCameraEstimate::let_depth_bias_change() {
   P_(b, b) = kUnknownBiasMm * kUnknownBiasMm;
 }
 
-void StepCameraEstimate::fuse(const Eigen::VectorXd& z, const Eigen::MatrixXd& R, const Eigen::VectorXd& g) {
+void StepCameraEstimate::fuse(const Eigen::VectorXd& z, const Eigen::MatrixXd& R, const Eigen::VectorXd& g,
+                              const Eigen::VectorXd& translation_depth) {
   check_measurement(z, R, g);
+  if (translation_depth.size() != 0) check_size(translation_depth, "translation depth");
   Eigen::MatrixXd H = observation();
   H.col(bias_index()) = g;
+  if (translation_depth.size() != 0) H.col(offset_index()) = translation_depth;
   Eigen::VectorXd innovation = z - counted_ - H * x_;
   for (Eigen::Index k = 0; k < n_; ++k)
     if (wraps_[static_cast<std::size_t>(k)]) innovation[k] = std::remainder(innovation[k], 360.0);

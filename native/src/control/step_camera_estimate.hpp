@@ -57,6 +57,7 @@ class StepCameraEstimate {
   Eigen::VectorXd sigma() const;   // each joint's 1 sigma
   double depth_bias_mm() const { return x_[bias_index()]; }
   double depth_bias_sigma_mm() const;
+  double depth_offset_mm() const { return x_[offset_index()]; }  // m (fuse)
   // Each drive's systematic travel error forwards and backwards and half its dead band, as learnt;
   // where each carriage sits in its dead band now (-reversal: pushed forwards).
   Eigen::VectorXd travel_error_forward() const { return x_.segment(block(kForward), n_); }
@@ -83,25 +84,30 @@ class StepCameraEstimate {
   // learnt across it, carries the joints from pose to pose.
   void let_depth_bias_change();
   // A measurement at rest: z with its noise's covariance (symmetric, positive definite) and g
-  // (above).
-  void fuse(const Eigen::VectorXd& z, const Eigen::MatrixXd& noise, const Eigen::VectorXd& depth_direction);
+  // (above). `translation_depth` (g's translations, its rotations 0; empty: none) is how the
+  // camera's persistent depth offset m shows: its translations read m deeper than its rotations
+  // say, at every pose away from where it was registered.
+  void fuse(const Eigen::VectorXd& z, const Eigen::MatrixXd& noise, const Eigen::VectorXd& depth_direction,
+            const Eigen::VectorXd& translation_depth = {});
   // The joints replaced by a measurement that says nothing of its precision, each joint's offset
   // now known to `sigma`; the drives' learnt errors and where each carriage sits in its dead band
   // are kept, the depth bias back to its prior.
   void restart(const Eigen::VectorXd& z, const Eigen::VectorXd& sigma);
 
  private:
-  // The state: six blocks of one entry a joint, then the depth bias.
+  // The state: six blocks of one entry a joint, then the depth bias b and the depth offset m.
   enum Block { kOffset, kForward, kBackward, kHalfBand, kDrift, kPlay, kBlocks };
   Eigen::Index block(Block b) const { return b * n_; }
   Eigen::Index bias_index() const { return kBlocks * n_; }
+  Eigen::Index offset_index() const { return kBlocks * n_ + 1; }
+  Eigen::Index states() const { return kBlocks * n_ + 2; }
   Eigen::MatrixXd observation() const;  // n x state: the joints' dependence on the state
   void check_size(const Eigen::VectorXd& v, const char* what) const;
   void check_measurement(const Eigen::VectorXd& z, const Eigen::MatrixXd& noise, const Eigen::VectorXd& g) const;
 
   Eigen::Index n_;
   Eigen::VectorXd counted_, forward_, backward_;  // c, U+, U-
-  Eigen::VectorXd x_;  // o, f+, f-, h, d, p (n each), b
+  Eigen::VectorXd x_;  // o, f+, f-, h, d, p (n each), b, m
   Eigen::MatrixXd P_;
   std::vector<bool> wraps_;
   std::vector<DriveErrorModel> drives_;

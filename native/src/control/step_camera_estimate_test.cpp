@@ -201,6 +201,40 @@ TEST(StepCameraEstimate, LearnsTheDrivesErrorsAcrossTheSightAndKeepsTheDepth) {
   EXPECT_NEAR(e.reversal()[1], half_backlash[1], 0.001);
 }
 
+// A planar marker's depth is read with its tilt: g has a rotation too (0.5 deg per mm here), and
+// the camera's rotations, precise, say what b is. Its translations also read 40 um deeper than
+// that at every pose (where it was registered they read true): a persistent offset m, learnt,
+// that must not go into the joints along the line of sight.
+TEST(StepCameraEstimate, TheTranslationsDepthOffsetIsLearntNotTakenForTheJoints) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> within(-1.0, 1.0);
+  const Eigen::Vector3d g(0.6, 0.8, 0.5), translations(0.6, 0.8, 0.0);
+  const double offset = 0.040;
+  Eigen::Matrix3d noise = 0.002 * 0.002 * kAcross * kAcross.transpose() + 0.014 * 0.014 * kDepth * kDepth.transpose();
+  noise(2, 2) = 0.005 * 0.005;
+  {
+    const Eigen::Vector3d home(10, 20, 30);
+    StepCameraEstimate e = at_home();
+    Eigen::Vector3d truth = home;
+    double along = 0;
+    for (int set_point = 0; set_point < 40; ++set_point) {
+      const Eigen::Vector3d goal(home[0] + within(rng), home[1] + within(rng), 30 + within(rng));
+      const Eigen::Vector3d travel = goal - e.joints();
+      e.advance_to(1.2 * (set_point + 1));  // a set-point a second or so: the drift's uncertainty grows
+      e.carry(travel);
+      truth += travel;  // the drives true and steady: only the camera's errors are in play
+      e.let_depth_bias_change();
+      const double bias = 0.050 * normal(rng);
+      const Eigen::Vector3d z = truth + bias * g + offset * translations + 0.002 * normal(rng) * kAcross;
+      e.fuse(z, noise, g, Eigen::VectorXd(translations));
+      along = (e.joints() - truth).head<2>().dot(kDepth.head<2>());
+    }
+    EXPECT_LT(std::abs(along), 0.003);
+    EXPECT_NEAR(e.depth_offset_mm(), offset, 0.01);
+  }
+}
+
 // A restart takes the measurement at the sigmas given; the same measurement again then changes
 // nothing. At a new set-point the bias is less known.
 TEST(StepCameraEstimate, ARestartTakesTheMeasurement) {

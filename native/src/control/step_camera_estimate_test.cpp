@@ -213,26 +213,24 @@ TEST(StepCameraEstimate, TheTranslationsDepthOffsetIsLearntNotTakenForTheJoints)
   const double offset = 0.040;
   Eigen::Matrix3d noise = 0.002 * 0.002 * kAcross * kAcross.transpose() + 0.014 * 0.014 * kDepth * kDepth.transpose();
   noise(2, 2) = 0.005 * 0.005;
-  {
-    const Eigen::Vector3d home(10, 20, 30);
-    StepCameraEstimate e = at_home();
-    Eigen::Vector3d truth = home;
-    double along = 0;
-    for (int set_point = 0; set_point < 40; ++set_point) {
-      const Eigen::Vector3d goal(home[0] + within(rng), home[1] + within(rng), 30 + within(rng));
-      const Eigen::Vector3d travel = goal - e.joints();
-      e.advance_to(1.2 * (set_point + 1));  // a set-point a second or so: the drift's uncertainty grows
-      e.carry(travel);
-      truth += travel;  // the drives true and steady: only the camera's errors are in play
-      e.let_depth_bias_change();
-      const double bias = 0.050 * normal(rng);
-      const Eigen::Vector3d z = truth + bias * g + offset * translations + 0.002 * normal(rng) * kAcross;
-      e.fuse(z, noise, g, Eigen::VectorXd(translations));
-      along = (e.joints() - truth).head<2>().dot(kDepth.head<2>());
-    }
-    EXPECT_LT(std::abs(along), 0.003);
-    EXPECT_NEAR(e.depth_offset_mm(), offset, 0.01);
+  const Eigen::Vector3d home(10, 20, 30);
+  StepCameraEstimate e = at_home();
+  Eigen::Vector3d truth = home;
+  double along = 0;
+  for (int set_point = 0; set_point < 40; ++set_point) {
+    const Eigen::Vector3d goal(home[0] + within(rng), home[1] + within(rng), 30 + within(rng));
+    const Eigen::Vector3d travel = goal - e.joints();
+    e.advance_to(1.2 * (set_point + 1));  // a set-point a second or so: the drift's uncertainty grows
+    e.carry(travel);
+    truth += travel;  // the drives true and steady: only the camera's errors are in play
+    e.let_depth_bias_change();
+    const double bias = 0.050 * normal(rng);
+    const Eigen::Vector3d z = truth + bias * g + offset * translations + 0.002 * normal(rng) * kAcross;
+    e.fuse(z, noise, g, Eigen::VectorXd(translations));
+    along = (e.joints() - truth).head<2>().dot(kDepth.head<2>());
   }
+  EXPECT_LT(std::abs(along), 0.003);
+  EXPECT_NEAR(e.depth_offset_mm(), offset, 0.01);
 }
 
 // A restart takes the measurement at the sigmas given; the same measurement again then changes

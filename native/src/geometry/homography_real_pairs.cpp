@@ -31,6 +31,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <ctime>
 #include <fstream>
 #include <functional>
@@ -42,7 +43,6 @@
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
-#include <sys/stat.h>
 #include <vector>
 
 #include "features/matcher.hpp"
@@ -433,7 +433,9 @@ int main(int argc, char** argv) {
     dets.push_back(make_detector(name));
     if (!dets.back()) return usage();
   }
-  if (!cache.empty()) mkdir(cache.c_str(), 0755);
+  std::error_code made;  // a cache under a folder not made yet (out/ on a fresh clone) is made with it
+  if (!cache.empty()) std::filesystem::create_directories(cache, made);
+  if (made) std::fprintf(stderr, "--cache %s: %s (matches not kept)\n", cache.c_str(), made.message().c_str());
   cv::setNumThreads(1);
   const std::vector<Method> ms = methods();
   std::printf("== Oxford pairs %s, real matches, threshold %.0f px: symmetric transfer error against the true H "

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Fidelity over a family of cameras the twin was not tuned on: analogue IR cameras whose
 response, exposure, vignetting, blur, line jitter, interlacing, fixed-pattern and temporal noise
-and compression are drawn from ranges a real one could have (CAMERA_RANGES). For each camera:
+and compression are drawn from ranges a real one could have (semtwin/camera_family.py). For each camera:
 single frames at home, mapped with the defaults and no registration (the bias the set-up does
 not know, split along the line of sight and across it, and the reported 1 sigma against the
 scatter); then the same camera registered on its home frames and a 0.5 mm move of each stage
@@ -30,24 +30,10 @@ import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
 from semtwin import _native, conventions, live, trajectories  # noqa: E402
+from semtwin.camera_family import CAMERA_RANGES, draw_camera  # noqa: E402
 
 SETUP = os.path.join(ROOT, "scenes", "hitachi_s4500.json")
-# (low, high) of each parameter of the camera model (semtwin.simulate_ir_capture).
-CAMERA_RANGES = {
-    "gamma": (0.35, 0.6), "knee": (0.7, 1.0), "knee_slope": (0.3, 0.7), "black_level": (0.0, 0.05),
-    "gain": (0.75, 1.25), "vignetting": (0.0, 0.25), "blur_sigma_px": (0.4, 1.0), "blur_along_lines_px": (0.0, 0.6),
-    "line_jitter_px": (0.0, 0.2), "interlace_offset_px": (-0.3, 0.3), "fixed_pattern_gain": (0.0, 0.02),
-    "shot_noise": (0.002, 0.008), "read_noise": (0.003, 0.012),
-}
 MOVES = {"stage.x": 0.5, "stage.y": 0.5, "stage.z": 0.5}
-
-
-def draw_camera(rng):
-    c = {k: float(rng.uniform(lo, hi)) for k, (lo, hi) in CAMERA_RANGES.items()}
-    c["jpeg_quality"] = int(rng.choice([0, 0, 75, 90]))
-    c["pattern_seed"] = int(rng.integers(1, 1 << 30))
-    return c
-
 
 
 def cycles_scenes(positions, folder, samples):

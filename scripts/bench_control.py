@@ -23,6 +23,7 @@ sys.path.insert(0, os.path.join(ROOT, "blender_addon"))
 import numpy as np  # noqa: E402
 
 from semtwin import _native, control  # noqa: E402
+from semtwin.camera_family import describe, draw_camera  # noqa: E402
 
 SETUP = os.path.join(ROOT, "scenes", "hitachi_s4500_motorised.json")
 STAGE = ("stage.x", "stage.y", "stage.z", "stage.tilt", "stage.rz")
@@ -65,6 +66,9 @@ def main():
                         "rotation 20 deg/s): fewer frames, each a render, per move")
     p.add_argument("--depth-bias-sigma-mm", type=float, default=None,
                    help="the mapping's depth bias the loop weighs its steps against (default: the controller's)")
+    p.add_argument("--camera-seed", type=int, default=None,
+                   help="the simulated camera drawn from the camera family the set-up does not describe "
+                        "(semtwin/camera_family.py) with this seed (default: the simulated camera's own model)")
     p.add_argument("--out", default=os.path.join(ROOT, "out", "bench_control"))
     p.add_argument("--summarise", metavar="CONTROL_CSV", default=None,
                    help="only print the table and summary of an earlier (perhaps interrupted) run's control.csv")
@@ -78,11 +82,16 @@ def main():
     setpoints, tried = random_setpoints(setup, args.count, args.seed, 0.05)
     print(f"{len(setpoints)} set-points ({tried} drawn, the others collide or are not reachable without collision)",
           flush=True)
+    camera = None
+    if args.camera_seed is not None:
+        camera = draw_camera(np.random.default_rng(args.camera_seed))
+        camera["seed"] = args.camera_seed * 7919 + 1  # its temporal noise
+        print(f"camera {args.camera_seed} of the family: {describe(camera)}", flush=True)
     started = time.perf_counter()
     station = control.open_station(SETUP, plant=f"sim:{args.plant_seed}", log_path=os.path.join(args.out, "control.log"),
                                    settle_frames=args.settle_frames, register_frames=max(16, args.settle_frames),
                                    tolerance_mm=args.tolerance_mm, tolerance_deg=args.tolerance_deg,
-                                   speed_scale=args.speed_scale,
+                                   speed_scale=args.speed_scale, camera_model=camera,
                                    **({} if args.depth_bias_sigma_mm is None else
                                       {"depth_bias_sigma_mm": args.depth_bias_sigma_mm}))
     print(f"station made (first reference, camera registered at home) in {time.perf_counter() - started:.0f} s", flush=True)
@@ -120,7 +129,7 @@ def main():
     summary = summarise(rows)
     summary["wall_s_total"] = time.perf_counter() - started
     with open(os.path.join(args.out, "bench_control.json"), "w", encoding="utf-8") as f:
-        json.dump({"args": vars(args), "summary": summary, "rows": rows}, f, indent=1)
+        json.dump({"args": vars(args), "camera_model": camera, "summary": summary, "rows": rows}, f, indent=1)
     print_summary(summary)
 
 

@@ -4,10 +4,14 @@
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
+#include <map>
+#include <string>
+
 #include "bindings.hpp"
 #include "control/station.hpp"
 #include "core/error.hpp"
 #include "joint_values.hpp"
+#include "sensor/ir_camera_model.hpp"
 
 namespace py = pybind11;
 
@@ -19,6 +23,41 @@ using namespace semtwin::control;
 py::object named_or_none(const KinematicTree& tree, const std::optional<Configuration>& q) {
   if (!q || q->size() != tree.dof()) return py::none();
   return py::cast(named(tree, *q));
+}
+
+// The simulated camera's model from {name: value}, names as simulate_ir_capture's arguments; the
+// names not given keep `base`'s values. An unknown name or a value of the wrong type is refused.
+IrCameraModel camera_model(const py::dict& given, IrCameraModel m) {
+  const std::map<std::string, double*> reals = {
+      {"blur_sigma_px", &m.blur_sigma_px}, {"vignetting", &m.vignetting}, {"gain", &m.gain},
+      {"black_level", &m.black_level}, {"shot_noise", &m.shot_noise}, {"read_noise", &m.read_noise},
+      {"line_jitter_px", &m.line_jitter_px}, {"gamma", &m.gamma}, {"blur_along_lines_px", &m.blur_along_lines_px},
+      {"fixed_pattern_gain", &m.fixed_pattern_gain}, {"interlace_offset_px", &m.interlace_offset_px},
+      {"knee", &m.knee}, {"knee_slope", &m.knee_slope}};
+  for (const auto& [key, value] : given) {
+    const std::string name = py::str(key);
+    try {
+      if (const auto r = reals.find(name); r != reals.end()) {
+        *r->second = value.cast<double>();
+      } else if (name == "jpeg_quality") {
+        m.jpeg_quality = value.cast<int>();
+      } else if (name == "pattern_seed" || name == "seed") {
+        (name == "seed" ? m.seed : m.pattern_seed) = value.cast<std::uint64_t>();
+      } else {
+        throw InvalidInput("Station: camera_model has no parameter '" + name +
+                           "' (expected simulate_ir_capture's: gamma, vignetting, blur_sigma_px, ...)");
+      }
+    } catch (const py::cast_error&) {
+      throw InvalidInput("Station: camera_model['" + name + "'] is not a number");
+    }
+  }
+  // Checked now, on a blank frame, rather than at the first frame of a move.
+  try {
+    simulate_ir_capture(cv::Mat(4, 4, CV_32F, cv::Scalar(0.5f)), m);
+  } catch (const InvalidInput& e) {
+    throw InvalidInput(std::string("Station: camera_model: ") + e.what());
+  }
+  return m;
 }
 
 py::dict result_dict(const KinematicTree& tree, const StationResult& s) {
@@ -152,8 +191,14 @@ void bind_control(py::module_& m) {
                        double tolerance_deg, int max_moves, int timeout_frames, int settle_frames,
                        bool watch_while_moving, double max_lost_s, double max_low_confidence_s, double clearance_mm,
                        bool dead_reckoning, bool fast_painter, int register_frames, double speed_scale,
-                       double depth_bias_sigma_mm) {
+                       double depth_bias_sigma_mm, const std::optional<py::dict>& camera_model_given) {
              StationOptions o;
+             if (camera_model_given) {
+               if (plant.rfind("sim", 0) != 0)
+                 throw InvalidInput("Station: camera_model is the simulated plant's camera; plant '" + plant +
+                                    "' has a real one");
+               o.sim_camera.camera = camera_model(*camera_model_given, o.sim_camera.camera);
+             }
              o.plant = plant;
              o.camera = camera;
              o.control.log_path = log_path;
@@ -192,10 +237,13 @@ void bind_control(py::module_& m) {
            py::arg("clearance_mm") = ControlOptions{}.clearance_mm, py::arg("dead_reckoning") = true,
            py::arg("fast_painter") = false, py::arg("register_frames") = MeasurementOptions{}.register_frames,
            py::arg("speed_scale") = 1.0, py::arg("depth_bias_sigma_mm") = ControlOptions{}.depth_bias_sigma_mm,
+           py::arg("camera_model") = py::none(),
            "plant: sim, sim:SEED, tcp:HOST:PORT, serial:PATH[:BAUD] (a real one needs camera, a frame source); start: "
            "where the stage is (home for joints not named); fast_painter: the simulated camera renders coarser (tests); "
            "speed_scale multiplies every actuator's steps per second; depth_bias_sigma_mm: the mapping's depth bias "
-           "along the line of sight that the loop weighs the steps against (1 sigma, and its change between set-points).")
+           "along the line of sight that the loop weighs the steps against (1 sigma, and its change between set-points); "
+           "camera_model: the simulated camera's parameters ({name: value}, simulate_ir_capture's names; the others "
+           "keep the simulated camera's defaults), e.g. a camera drawn from a family the set-up does not describe.")
       .def("go_to", [](Station& s, const JointValues& values) {
         StationResult r;
         {

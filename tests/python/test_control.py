@@ -92,3 +92,23 @@ def test_actuators_say_how_far_a_counted_move_may_end_from_its_steps():
         _native.parse_setup(text.replace('"travel_error": 0.01', '"travel_error": 1.5', 1))
     with pytest.raises(ValueError, match="reversal_error_steps.*must be a number of steps, 0 or more"):
         _native.parse_setup(text.replace('"reversal_error_steps": 20', '"reversal_error_steps": -1', 1))
+
+
+def test_the_simulated_camera_takes_a_model_from_the_camera_family():
+    from semtwin.camera_family import CAMERA_RANGES, draw_camera
+    import numpy as np
+
+    camera = draw_camera(np.random.default_rng(4))
+    assert all(lo <= camera[k] <= hi for k, (lo, hi) in CAMERA_RANGES.items())
+    assert camera == draw_camera(np.random.default_rng(4))  # a seed names one camera
+    station = control.open_station(MOTORISED, plant="sim:2", camera_model=camera, fast_painter=True,
+                                   register_frames=2)
+    assert station.state()["phase"] == "idle"  # registered at home, nothing commanded
+    with pytest.raises(ValueError, match="camera_model has no parameter 'gama'"):
+        control.open_station(MOTORISED, plant="sim:2", camera_model={"gama": 0.5})
+    with pytest.raises(ValueError, match=r"camera_model\['gamma'\] is not a number"):
+        control.open_station(MOTORISED, plant="sim:2", camera_model={"gamma": "bright"})
+    with pytest.raises(ValueError, match="camera_model: simulate_ir_capture: vignetting must lie in"):
+        control.open_station(MOTORISED, plant="sim:2", camera_model={"vignetting": 2.0})
+    with pytest.raises(ValueError, match="plant 'tcp:127.0.0.1:9' has a real one"):
+        control.open_station(MOTORISED, plant="tcp:127.0.0.1:9", camera_model={"gamma": 0.5})

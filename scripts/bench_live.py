@@ -8,8 +8,9 @@ the truth while moving and at rest (a second or more after a stop).
     /usr/bin/python3 scripts/bench_live.py [--seconds 10] [--rate 50] [--seed 0] [--camera NAME]
                                            [--frames-dir DIR] [--out DIR]
 
---camera picks the camera model the frames pass through (see CAMERAS): the frames are rendered
-once per (seed, camera) into --frames-dir and reused. Rendering 500 frames takes 5-10 minutes on 2
+--camera picks the camera model the frames pass through (see CAMERAS), --painter how they are
+rendered (trajectories.PAINTERS): the frames are rendered once per (seed, camera, painter) into
+--frames-dir and reused. Rendering 500 frames takes 5-10 minutes on 2
 cores; the replay itself takes the trajectory's length."""
 
 import argparse
@@ -45,16 +46,20 @@ def main():
     p.add_argument("--camera", choices=sorted(CAMERAS), default="reference")
     p.add_argument("--register", type=float, default=0.0, metavar="SECONDS",
                    help="the first SECONDS (the stage at rest at home) register the camera, as an operator would")
+    p.add_argument("--painter", choices=sorted(trajectories.PAINTERS), default="coarse",
+                   help="how the frames are rendered: coarse (the default, its sampling noise frozen into each "
+                        "render, a bias that changes from stop to stop) or fine (about 3 times the cost)")
     p.add_argument("--frames-dir", default=None, help="where the frames are (made there if missing)")
     p.add_argument("--out", default=os.path.join(ROOT, "out", "bench_live"))
     args = p.parse_args()
     setup = _native.load_setup(SETUP)
-    frames_dir = args.frames_dir or os.path.join(args.out, f"frames_{args.camera}_seed{args.seed}_{args.seconds:g}s")
+    frames_dir = args.frames_dir or os.path.join(args.out, f"frames_{args.camera}_seed{args.seed}_{args.seconds:g}s"
+                                                    + ("" if args.painter == "coarse" else f"_{args.painter}"))
     times, truth, moving = trajectories.hand_knob_trajectory(setup, args.seconds, args.rate, seed=args.seed)
     if not os.path.exists(os.path.join(frames_dir, "truth.csv")):
         started = time.perf_counter()
         trajectories.render_frames(setup, truth, frames_dir, seed=args.seed, camera=CAMERAS[args.camera],
-                                   say=lambda t: print(t, flush=True))
+                                   say=lambda t: print(t, flush=True), painter=args.painter)
         print(f"{len(truth)} frames rendered in {time.perf_counter() - started:.0f} s", flush=True)
     track_csv = os.path.join(args.out, f"track_{args.camera}_seed{args.seed}.csv")
     register_frames = int(round(args.register * args.rate))

@@ -85,20 +85,36 @@ def _ramped_distance(t, duration, ramp):
 # The painter: the twin's renderer with other settings than its references (coarser grid, fewer
 # light and bounce samples, a wider box, so the background shows), then the camera model.
 PAINTER = dict(pixel_samples=3, light_samples=2, bounce_samples=2, threads=2)
+# A painter whose own noise stays below the camera's. The coarse one freezes its sampling noise
+# into each render: frames of one pose share it, so a stage at rest is mapped with a bias that
+# changes from one stop to the next (measured, bench_live seed 3: the mean depth of 16 frames at
+# each of its five stops, against a reference at the truth, spread over -89..-195 um with PAINTER,
+# -98..-145 um with this one, the frames' own scatter giving +-15 um). A real camera has no such
+# noise. About 3 times PAINTER's cost a render.
+FINE_PAINTER = dict(pixel_samples=4, light_samples=4, bounce_samples=4, bounce_rotation=True, threads=2)
+PAINTERS = {"coarse": PAINTER, "fine": FINE_PAINTER}
 CAMERA = dict(blur_sigma_px=0.7, vignetting=0.2, black_level=0.02, shot_noise=0.004, read_noise=0.008,
               line_jitter_px=0.15, gamma=1 / 2.2)
 
 
-def render_frames(setup, configurations, out_dir, seed=0, camera=None, margin_px=90, say=None):
+def render_frames(setup, configurations, out_dir, seed=0, camera=None, margin_px=90, say=None, painter="coarse"):
     """Writes frame_NNNN.png (8-bit, the camera model on, its own noise per frame) for each
-    configuration and truth.csv; returns the frame paths."""
+    configuration and truth.csv; returns the frame paths. painter: a name of PAINTERS or the
+    IrRenderer's options. A configuration equal to the one before reuses its render (the renderer
+    is deterministic); each frame still has its own camera noise."""
     os.makedirs(out_dir, exist_ok=True)
-    painter = _native.IrRenderer(setup, **PAINTER)
+    if isinstance(painter, str) and painter not in PAINTERS:
+        raise ValueError(f"painter {painter!r}: expected one of {', '.join(sorted(PAINTERS))} or IrRenderer options")
+    options = PAINTERS[painter] if isinstance(painter, str) else painter
+    painter = _native.IrRenderer(setup, **options)
     model = dict(CAMERA, **(camera or {}))
     paths = []
+    previous, linear = None, None
     for i, c in enumerate(configurations):
-        image, _, box = painter.render(c, region=_grown_box(painter, c, margin_px, setup))
-        linear = conventions.linear_from_srgb(image)
+        if c != previous:
+            image, _, box = painter.render(c, region=_grown_box(painter, c, margin_px, setup))
+            linear = conventions.linear_from_srgb(image)
+            previous = dict(c)
         frame = _native.simulate_ir_capture(linear, seed=seed * 100000 + i + 1, **model)
         path = os.path.join(out_dir, f"frame_{i:04d}.png")
         import cv2

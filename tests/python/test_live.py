@@ -5,11 +5,12 @@ import os
 import shutil
 import time
 
+import cv2
 import numpy as np
 import pytest
 
 import semtwin
-from semtwin import _native, live, trajectories
+from semtwin import _native, conventions, live, trajectories
 
 from conftest import DATA, ROOT
 
@@ -202,3 +203,25 @@ def test_a_reference_off_in_tilt_no_longer_pulls_the_mapped_tilt_towards_it():
     assert pull.shape == (5, 5) and 0.1 < pull[tilt, tilt] < 0.3, pull
     assert abs(uncorrected["stage.tilt"]) >= 0.25, uncorrected  # a step off
     assert abs(corrected["stage.tilt"]) < 0.1, corrected
+
+
+def test_frames_of_a_still_pose_share_one_render_and_differ_by_the_cameras_noise(tmp_path):
+    setup = semtwin.load_setup(SETUP)
+    home = _native.KinematicTree(setup).home()
+    moved = dict(home, **{"stage.x": home["stage.x"] + 0.2})
+    paths = trajectories.render_frames(setup, [home, dict(home), moved], str(tmp_path), seed=3)
+    a, b, c = (cv2.imread(p, cv2.IMREAD_GRAYSCALE) for p in paths)
+    # The second frame is the first's render (reused) through the camera with its own noise seed:
+    # exactly what a fresh render of that pose gives.
+    painter = _native.IrRenderer(setup, **trajectories.PAINTER)
+    image, _, _ = painter.render(home, region=painter.marker_box(home, 90))
+    fresh = _native.simulate_ir_capture(conventions.linear_from_srgb(image), seed=3 * 100000 + 2, **trajectories.CAMERA)
+    assert np.array_equal(b, fresh)
+    assert not np.array_equal(a, b)
+    # The moved pose is another scene: its edges differ well beyond the noise (9 x 9 means).
+    smooth = lambda x, y: np.abs(cv2.blur(x.astype(np.float32) - y.astype(np.float32), (9, 9))).max()
+    assert smooth(a, c) > 2 * smooth(a, b)
+    with open(os.path.join(str(tmp_path), "truth.csv"), encoding="utf-8") as f:
+        assert len(list(csv.reader(f))) == 4
+    with pytest.raises(ValueError, match="painter 'glossy': expected one of coarse, fine"):
+        trajectories.render_frames(setup, [home], str(tmp_path / "x"), painter="glossy")

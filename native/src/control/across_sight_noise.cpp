@@ -9,16 +9,20 @@
 
 namespace semtwin::control {
 
-AcrossSightNoise::AcrossSightNoise(std::vector<bool> prismatic, double prior_weight, double forgetting, double floor)
+AcrossSightNoise::AcrossSightNoise(std::vector<bool> prismatic, double floor_mm, double prior_weight,
+                                   double forgetting, double floor)
     : prismatic_(std::move(prismatic)),
       forgetting_(forgetting),
       floor_(floor),
+      floor_mm_(floor_mm),
       sum_ratio_(prior_weight),
       sum_weight_(prior_weight) {
   if (!(prior_weight > 0) || !std::isfinite(prior_weight))
     throw InvalidInput("AcrossSightNoise: the prior's weight must be positive");
   if (!(forgetting > 0 && forgetting <= 1)) throw InvalidInput("AcrossSightNoise: forgetting must be in (0, 1]");
   if (!(floor > 0 && floor <= 1)) throw InvalidInput("AcrossSightNoise: the floor must be in (0, 1]");
+  if (!(floor_mm >= 0) || !std::isfinite(floor_mm))
+    throw InvalidInput("AcrossSightNoise: the floor in mm must be finite and not negative");
 }
 
 void AcrossSightNoise::check(const Eigen::MatrixXd& c, const Eigen::VectorXd& g) const {
@@ -61,7 +65,7 @@ Eigen::MatrixXd AcrossSightNoise::scaled(const Eigen::MatrixXd& claimed, const E
   Eigen::MatrixXd Q;
   if (!across(g, &Q)) return claimed;
   const Eigen::MatrixXd D = Eigen::MatrixXd::Identity(g.size(), g.size()) - (1 - std::sqrt(scale())) * Q;
-  return D * claimed * D.transpose();
+  return D * claimed * D.transpose() + floor_mm_ * floor_mm_ * Q;
 }
 
 }  // namespace semtwin::control

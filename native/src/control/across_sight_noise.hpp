@@ -25,12 +25,14 @@ namespace semtwin::control {
 
 class AcrossSightNoise {
  public:
-  // prismatic: the joints in mm (the translations, where the line of sight lies); prior_weight:
-  // how many measurements the claim counts for; forgetting in (0, 1]: each older measurement's
-  // weight is multiplied by it; floor in (0, 1]: the smallest variance ratio ever applied.
-  // InvalidInput on values out of range.
-  explicit AcrossSightNoise(std::vector<bool> prismatic, double prior_weight = 2.0, double forgetting = 0.9,
-                            double floor = 1e-3);
+  // prismatic: the joints in mm (the translations, where the line of sight lies); floor_mm >= 0:
+  // a 1 sigma (mm) added across the line of sight whatever was learnt (the camera's error there
+  // that its disagreements with the estimate do not show: the estimate, taught by the camera,
+  // shares part of it); prior_weight: how many measurements the claim counts for; forgetting in
+  // (0, 1]: each older measurement's weight is multiplied by it; floor in (0, 1]: the smallest
+  // variance ratio ever applied. InvalidInput on values out of range.
+  explicit AcrossSightNoise(std::vector<bool> prismatic, double floor_mm = 0, double prior_weight = 2.0,
+                            double forgetting = 0.9, double floor = 1e-3);
 
   // A measurement's disagreement with the estimate (angles the short way round), the covariance
   // the mapping gave it and the depth direction g. Ignored when g has no translation.
@@ -39,7 +41,7 @@ class AcrossSightNoise {
   double scale() const;
   int count() const { return count_; }
   // `claimed` with its translations' part across g scaled by scale() (D C D^T, D = g g^T + sqrt(s) Q
-  // on the translations, the identity elsewhere: still a covariance).
+  // on the translations, the identity elsewhere: still a covariance), plus floor_mm^2 Q.
   Eigen::MatrixXd scaled(const Eigen::MatrixXd& claimed, const Eigen::VectorXd& g) const;
 
  private:
@@ -48,7 +50,7 @@ class AcrossSightNoise {
   void check(const Eigen::MatrixXd& c, const Eigen::VectorXd& g) const;
 
   std::vector<bool> prismatic_;
-  double forgetting_, floor_;
+  double forgetting_, floor_, floor_mm_;
   double sum_ratio_, sum_weight_;  // the prior (ratio 1) and the ratios, older ones forgotten
   int count_ = 0;
 };

@@ -72,9 +72,26 @@ TEST(AcrossSightNoise, IgnoresADirectionWithoutTranslationsAndRefusesBadInput) {
   EXPECT_THROW(n.add(Eigen::Vector3d::Zero(), claimed(), kDepth), InvalidInput);
   EXPECT_THROW(n.add(Eigen::Vector4d::Constant(NAN), claimed(), kDepth), InvalidInput);
   EXPECT_THROW(n.scaled(Eigen::Matrix3d::Identity(), kDepth), InvalidInput);
-  EXPECT_THROW(AcrossSightNoise({true}, 0.0), InvalidInput);
-  EXPECT_THROW(AcrossSightNoise({true}, 2.0, 1.5), InvalidInput);
-  EXPECT_THROW(AcrossSightNoise({true}, 2.0, 0.9, 0.0), InvalidInput);
+  EXPECT_THROW(AcrossSightNoise({true}, 0.0, 0.0), InvalidInput);
+  EXPECT_THROW(AcrossSightNoise({true}, 0.0, 2.0, 1.5), InvalidInput);
+  EXPECT_THROW(AcrossSightNoise({true}, 0.0, 2.0, 0.9, 0.0), InvalidInput);
+  EXPECT_THROW(AcrossSightNoise({true}, -0.001), InvalidInput);
+}
+
+// The floor: across the line of sight the scaled covariance never falls below floor_mm, however
+// well the disagreements agree; along it and on the rotation nothing is added.
+TEST(AcrossSightNoise, AFloorAcrossTheLineOfSightStaysWhateverIsLearnt) {
+  AcrossSightNoise n({true, true, true, false}, 0.003);
+  for (int i = 0; i < 200; ++i) n.add(0.0001 * kAcrossXY, claimed(), kDepth);  // 0.1 um: learnt down to the ratio's floor
+  const Eigen::Matrix4d s = n.scaled(claimed(), kDepth);
+  const Eigen::Vector3d g = kDepth.head<3>().normalized();
+  const Eigen::Vector3d across = kAcrossXY.head<3>(), other(0, 0, 1);
+  const double learnt2 = 0.05 * 0.05 * n.scale();
+  EXPECT_NEAR(across.dot(s.topLeftCorner<3, 3>() * across), learnt2 + 0.003 * 0.003, 1e-15);
+  EXPECT_NEAR(other.dot(s.topLeftCorner<3, 3>() * other), learnt2 + 0.003 * 0.003, 1e-15);
+  EXPECT_NEAR(std::sqrt(g.dot(s.topLeftCorner<3, 3>() * g)), 0.05, 1e-12);
+  EXPECT_NEAR(std::sqrt(s(3, 3)), 0.03, 1e-12);
+  EXPECT_GT(std::sqrt(across.dot(s.topLeftCorner<3, 3>() * across)), 0.003);
 }
 
 }  // namespace

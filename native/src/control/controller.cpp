@@ -112,7 +112,7 @@ Controller::Controller(const Setup& setup, Actuators& actuators, FrameGrabber& c
   std::vector<bool> prismatic;
   for (int i : closed_) prismatic.push_back(tree_.joint(i).type == JointType::Prismatic);
   bias_direction_.emplace(prismatic, options_.depth_bias_sigma_mm * options_.depth_bias_sigma_mm);
-  across_noise_.emplace(prismatic);
+  across_noise_.emplace(prismatic, options_.camera_across_floor_mm);
   state_.goal = state_.estimate = estimate_;
   state_.error = Eigen::VectorXd::Zero(tree_.dof());
   log_.write(actuators_.now_s(), "start", "",

@@ -50,6 +50,9 @@ struct ControlOptions {
   // average out, and how much it changes from one set-point to the next (tens of um within a
   // millimetre and a few degrees of home; docs/control.md).
   double depth_bias_sigma_mm = 0.05;
+  // The camera's still measurements err across the line of sight by at least this (1 sigma, mm),
+  // whatever their disagreements with the estimate say (AcrossSightNoise's floor_mm).
+  double camera_across_floor_mm = 0.003;
   // The longest segment of a move (each within the reach of a reference rendered at its end, so
   // that every frame on the way is tracked); only the last segment is settled and measured.
   double segment_mm = 0.6;

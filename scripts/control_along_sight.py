@@ -11,6 +11,7 @@ camera, from the kinematics at home). With --plant-seed, also the simulated plan
 import argparse
 import csv
 import os
+import re
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -42,6 +43,7 @@ def main():
     p.add_argument("--plant-seed", type=int, default=None)
     p.add_argument("--block", type=int, default=10)
     p.add_argument("--setup", default=SETUP)
+    p.add_argument("--log", default=None, help="the run's control.log: the camera's stills against the truth")
     args = p.parse_args()
     setup = _native.load_setup(args.setup)
     kin = _native.KinematicTree(setup)
@@ -65,6 +67,40 @@ def main():
         drift = np.array([(plant.truth[j] - before[j]) / 100.0 * 1000 for j in TRANSLATIONS]) @ g
         print(f"plant sim:{args.plant_seed} drifts {drift:+.3f} um/s along g; unseen by each block's mid-time (um):",
               " ".join(f"{-drift * elapsed[k:k + args.block].mean():+.1f}" for k in blocks))
+
+    if args.log:
+        stills_against_truth(args.log, rows, g, args.block)
+
+
+def last_stills(log_path):
+    """Each set-point's last still measurement ({joint: value}) from a control.log, in order."""
+    stills, last = [], None
+    with open(log_path, encoding="utf-8") as f:
+        for line in f:
+            fields = line.rstrip("\n").split("\t")
+            if len(fields) < 5:
+                continue
+            if fields[2] == "measure" and "=" in fields[4]:
+                last = {k: float(v) for k, v in re.findall(r"(\S+)=(-?[\d.]+)", fields[4])}
+            elif fields[2] == "result":
+                stills.append(last)
+    return stills
+
+
+def stills_against_truth(log_path, rows, g, block):
+    try:
+        stills = last_stills(log_path)
+    except OSError as e:
+        raise SystemExit(f"{log_path}: {e}")
+    pairs = [(s, r) for s, r in zip(stills, rows) if s and all(j in s for j in TRANSLATIONS)]
+    if not pairs:
+        raise SystemExit(f"{log_path}: no still measurements with the stage's translations")
+    d = np.array([[s[j] - float(r["true." + j]) for j in TRANSLATIONS] for s, r in pairs]) * 1000
+    along = d @ g
+    across = np.linalg.norm(d - np.outer(along, g), axis=1)
+    print(f"the camera's last still of each of {len(pairs)} set-points minus its final truth: along g per block (um):",
+          " ".join(f"{along[k:k + block].mean():+.0f}" for k in range(0, len(pairs), block)),
+          f"(sd {along.std():.0f}); across g: median {np.median(across):.1f} um, RMS {np.sqrt(np.mean(across ** 2)):.1f} um")
 
 
 if __name__ == "__main__":

@@ -111,6 +111,9 @@ Controller::Controller(const Setup& setup, Actuators& actuators, FrameGrabber& c
   estimator_.emplace(q, variance, wraps, drives, options_.depth_bias_sigma_mm, actuators_.now_s());
   std::vector<bool> prismatic;
   for (int i : closed_) prismatic.push_back(tree_.joint(i).type == JointType::Prismatic);
+  closed_prismatic_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(closed_.size()));
+  for (std::size_t k = 0; k < prismatic.size(); ++k)
+    if (prismatic[k]) closed_prismatic_[static_cast<Eigen::Index>(k)] = 1;
   bias_direction_.emplace(prismatic, options_.depth_bias_sigma_mm * options_.depth_bias_sigma_mm);
   across_noise_.emplace(prismatic, options_.camera_across_floor_mm);
   state_.goal = state_.estimate = estimate_;
@@ -564,10 +567,7 @@ void Controller::fuse(const Measurement& m) {
   // The camera's translations read deeper than its rotations say by an offset the same at every
   // pose (median +22 and +33 um on two benchmark runs): with b alone the rotations set b and that
   // offset went into the joints along the line of sight, up to 12 um by the 50th set-point.
-  Eigen::VectorXd translation_depth = along;
-  for (std::size_t k = 0; k < closed_.size(); ++k)
-    if (tree_.joint(closed_[k]).type != JointType::Prismatic) translation_depth[static_cast<Eigen::Index>(k)] = 0;
-  estimator_->fuse(z, noise, along, translation_depth);
+  estimator_->fuse(z, noise, along, along.cwiseProduct(closed_prismatic_));
   take_estimate();
   log_.write(actuators_.now_s(), "estimate", "",
              "camera and steps weighed: " + joints_text(tree_, estimate_, closed_) + " (1 sigma " +

@@ -182,6 +182,7 @@ class Controller {
   CollisionWorld world_;
   CameraMeasurement eyes_;
   std::vector<int> closed_, open_;  // configuration indices
+  Eigen::VectorXd closed_prismatic_;  // 1 for each closed-loop joint in mm, 0 for an angle
   std::vector<int> axis_of_;        // configuration index -> actuators().axes() index, -1 if not actuated
   Configuration estimate_, last_setpoint_;
   std::optional<StepCameraEstimate> estimator_;  // of estimate_[closed_]: the drives' errors, the camera's depth bias

@@ -17,11 +17,10 @@ import json
 import math
 import os
 import re
-import tempfile
 
 import numpy as np
 
-from . import _native
+from . import _native, safe_writes
 
 KINDS = ("intrinsics", "extrinsics", "response")
 
@@ -204,24 +203,7 @@ def response(frames, exposures):
 
 def write_json(path, doc):
     """Writes doc to path whole or not at all (a temporary file renamed over it)."""
-    path = os.path.abspath(path)
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    _replace_atomically(path, json.dumps(doc, indent=1) + "\n", ".calibration_")
-    return path
-
-
-def _replace_atomically(path, text, prefix):
-    """Writes text to path through a temporary file beside it renamed over it: a reader sees the
-    old file or the new one, never a part; on failure the temporary file is removed."""
-    fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=".json", dir=os.path.dirname(path))
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+    return safe_writes.replace_atomically(path, json.dumps(doc, indent=1) + "\n")
 
 
 def rpy_deg_from_rotation(R):
@@ -312,5 +294,5 @@ def apply_to_setup(setup_path, record, out_path=None):
         written = np.asarray(kin.chamber_from_camera(kin.home()))
         if not np.allclose(written, record["chamber_from_camera"], atol=1e-6):
             raise ValueError("the set-up written would not put the camera where the calibration found it")
-    _replace_atomically(out_path, text, ".setup_")
+    safe_writes.replace_atomically(out_path, text)
     return out_path

@@ -20,6 +20,7 @@ import sys
 
 import numpy as np
 
+from . import safe_writes
 from .cli_checks import check_arguments
 from .joint_args import parse_joint_assignments
 
@@ -360,10 +361,17 @@ def main(argv=None):
         for block in list(store):
             if block.users == 0:
                 store.remove(block)
+    # Ctrl-C, kill and a closed terminal end a run through its `finally` blocks: the rows and
+    # keyframes so far are published (safe_writes), never half a file.
+    safe_writes.raise_on_termination()
     try:
         check_arguments(args)
         args.run(args)
     except ValueError as error:  # bad input: say what was wrong, no traceback
         print(f"semtwin: error: {error}", file=sys.stderr, flush=True)
         return 2
+    except KeyboardInterrupt as interrupt:
+        print(f"semtwin: interrupted ({interrupt.args[0] if interrupt.args else 'SIGINT'}): what was mapped "
+              f"so far is written", file=sys.stderr, flush=True)
+        return safe_writes.exit_status(interrupt)
     return 0

@@ -10,7 +10,7 @@ import csv
 import math
 import os
 
-from . import _native
+from . import _native, safe_writes
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 MOTORISED_SETUP = os.path.join(ROOT, "scenes", "hitachi_s4500_motorised.json")
@@ -99,14 +99,12 @@ def run_control(setup_path, plant, targets_path, out_path, log_path=None, say=pr
     say(f"control: {len(targets)} set-points on {plant}; closed loop on {', '.join(station.closed_loop_joints)}; "
         f"log {log_path}")
     results = []
-    with open(out_path, "w", newline="", encoding="utf-8") as f:
-        w = csv.writer(f)
-        w.writerow(csv_columns(joints))
+    # Row by row into control.csv.partial, published as control.csv however the run ends.
+    with safe_writes.CsvRows(out_path, csv_columns(joints)) as rows:
         for i, values in enumerate(targets):
             r = station.go_to(values)
             results.append(r)
-            w.writerow(csv_row(i, r, joints))
-            f.flush()
+            rows.writerow(csv_row(i, r, joints))
             say(f"  {i}: {r['status']}" + (f" ({r['reason']})" if r["reason"] else "")
                 + f", {r['steps']} steps, {r['frames']} frames")
     say(f"control.csv: {out_path}")

@@ -2,17 +2,15 @@
 frames in, one CSV row per frame out. The Blender side (semtwin.blender.map_run) adds the rig,
 the reference render and keyframes on top of this."""
 
-import csv
 import json
 import math
-import os
 import sys
 import time
 
 import cv2
 import numpy as np
 
-from . import _native
+from . import _native, safe_writes
 from .frames import FrameError, frames
 
 CSV_TAIL = ("reprojection_px", "matches", "inliers")
@@ -86,18 +84,14 @@ class Progress:
 class TrackWriter:
     """track.csv: frame,status,<the joints that carry the marker>,reprojection_px,matches,inliers,
     time_s,latency_ms,message,sigma.<joint>... A lost frame writes no joint values (the twin kept
-    its last good state), and its message says why. Refuses an unwritable path with ValueError."""
+    its last good state), and its message says why. Refuses an unwritable path with ValueError.
+    The rows go to track.csv.partial as they come and close() publishes them as track.csv
+    (safe_writes.RowFile): an interrupted run keeps the rows so far and never half a file."""
 
     def __init__(self, path, joint_names):
         self.joint_names = list(joint_names)
-        try:
-            os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-            self.file = open(path, "w", newline="", encoding="utf-8")
-        except OSError as error:
-            raise ValueError(f"{path}: cannot write the track there ({error.strerror})") from None
-        self.csv = csv.writer(self.file)
-        self.csv.writerow(["frame", "status", *self.joint_names, *CSV_TAIL, *CSV_LIVE,
-                           *(f"sigma.{j}" for j in self.joint_names)])
+        self.file = safe_writes.CsvRows(path, ["frame", "status", *self.joint_names, *CSV_TAIL, *CSV_LIVE,
+                                               *(f"sigma.{j}" for j in self.joint_names)])
 
     def write(self, frame, result):
         lost = result["status"] == "lost"
@@ -105,11 +99,10 @@ class TrackWriter:
         sigma = result.get("sigma") or {}
         sigmas = ["" if lost or j not in sigma else f"{sigma[j]:.6f}" for j in self.joint_names]
         time_s, latency = result.get("time_s"), result.get("latency_ms")
-        self.csv.writerow([frame, result["status"], *joints,
-                           "" if lost else f"{result['reprojection_px']:.4f}", result["matches"], result["inliers"],
-                           "" if time_s is None else f"{time_s:.4f}", "" if latency is None else f"{latency:.2f}",
-                           result.get("message", ""), *sigmas])
-        self.file.flush()
+        self.file.writerow([frame, result["status"], *joints,
+                            "" if lost else f"{result['reprojection_px']:.4f}", result["matches"], result["inliers"],
+                            "" if time_s is None else f"{time_s:.4f}", "" if latency is None else f"{latency:.2f}",
+                            result.get("message", ""), *sigmas])
 
     def close(self):
         self.file.close()

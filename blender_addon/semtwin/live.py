@@ -83,13 +83,19 @@ def follow(setup_path, source, out_csv, rate=None, duration=None, start=None, sm
                 break
             time.sleep(0.01)
     finally:
+        # However the loop ended (the source's end, an error, Ctrl-C): the frames already mapped
+        # are written and handed on, and the track is published with them.
         engine.stop()
-        for r in engine.drain():
-            writer.write(r["frame"], r)
-            tally.add(r)
-            if keep_results:
-                results.append(r)
-        writer.close()
+        try:
+            for r in engine.drain():
+                writer.write(r["frame"], r)
+                tally.add(r)
+                if keep_results:
+                    results.append(r)
+                if on_result:
+                    on_result(r)
+        finally:
+            writer.close()
         if bar:
             bar.close()
     stats = engine.stats()

@@ -8,7 +8,7 @@ import os
 
 import numpy as np
 
-from . import _native
+from . import _native, safe_writes
 
 PAPER_MOVES = (  # the paper's experiment (a 0.5 mm stage move) and one move of each other stage joint
     ("stage.x +0.5 mm", {"stage.x": 13.0}),
@@ -165,8 +165,8 @@ def run(rig, out_dir, samples, seed=0, say=print):
     say(f"(error: the measured marker displacement against the true one, in the chamber, with the camera "
          f"registered at home; unregistered: without that correction; each position {FRAMES_PER_POSITION} "
          f"captured frames averaged; the paper: 0.4 mm measured for 0.5 mm, 19 deg, 11.6 px)")
-    with open(os.path.join(out_dir, "paper_experiment.json"), "w", encoding="utf-8") as f:
-        json.dump({"seed": seed, "frames_per_position": FRAMES_PER_POSITION, "loop_renders": LOOP_RENDERS,
-                   "settled_takes": SETTLED_TAKES, "capture_repeats": CAPTURE_REPEATS, "twin_repeats": TWIN_REPEATS,
-                   "moves": [dict(move=label, **(row or {"status": "lost"})) for label, row in rows]}, f, indent=1)
+    safe_writes.replace_atomically(os.path.join(out_dir, "paper_experiment.json"), json.dumps(
+        {"seed": seed, "frames_per_position": FRAMES_PER_POSITION, "loop_renders": LOOP_RENDERS,
+         "settled_takes": SETTLED_TAKES, "capture_repeats": CAPTURE_REPEATS, "twin_repeats": TWIN_REPEATS,
+         "moves": [dict(move=label, **(row or {"status": "lost"})) for label, row in rows]}, indent=1))
     return rows

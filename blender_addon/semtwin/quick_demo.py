@@ -13,14 +13,13 @@ precision protocol instead, paper_experiment.py).
    linear radiance), mapped against native references, the camera registered at home.
 """
 
-import csv
 import json
 import os
 import time
 
 import numpy as np
 
-from . import _native, frame_mapping, live, trajectories
+from . import _native, frame_mapping, live, safe_writes, trajectories
 from .paper_experiment import PAPER_MOVES
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -75,8 +74,8 @@ def run(setup_path, out_dir, seed=0, say=print):
 
     stage(f"the paper's experiment: Cycles scenes, {FRAMES} still frames a position, native references")
     paper = paper_experiment(rig, setup, kin, out_dir, seed, stage.note)
-    with open(os.path.join(out_dir, "demo.json"), "w", encoding="utf-8") as f:
-        json.dump({"seed": seed, "trajectory": trajectory, "paper_experiment": paper}, f, indent=1)
+    safe_writes.replace_atomically(os.path.join(out_dir, "demo.json"),
+                                   json.dumps({"seed": seed, "trajectory": trajectory, "paper_experiment": paper}, indent=1))
     say(f"demo finished in {time.perf_counter() - stage.t0:.0f} s; everything is in {out_dir} (demo.json: the tables)")
     return trajectory, paper
 

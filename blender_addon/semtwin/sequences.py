@@ -2,9 +2,9 @@
 rendered by Cycles through the IR camera model, and the truth beside them (`semtwin sequence`,
 tests/blender/test_sequence.py, tests/blender/test_mapping.py)."""
 
-import csv
-
 import numpy as np
+
+from . import safe_writes
 
 
 def stage_trajectory(count, kin):
@@ -36,8 +36,5 @@ def render_captured(rig, joints, path, samples, seed):
 
 def write_truth(path, names, configurations):
     """truth.csv: a row per frame, a column per joint named."""
-    with open(path, "w", newline="", encoding="utf-8") as f:
-        w = csv.writer(f)
-        w.writerow(["frame", *names])
-        for i, q in enumerate(configurations):
-            w.writerow([i, *(f"{q[n]:.6f}" for n in names)])
+    rows = [["frame", *names]] + [[i, *(f"{q[n]:.6f}" for n in names)] for i, q in enumerate(configurations)]
+    safe_writes.replace_atomically(path, safe_writes.csv_text(rows))

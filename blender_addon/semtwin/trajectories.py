@@ -9,7 +9,7 @@ import os
 
 import numpy as np
 
-from . import _native, conventions
+from . import _native, conventions, safe_writes
 
 # Hand-knob speeds (per second) and how long a turn lasts.
 KNOB_SPEED = {"mm": 0.5, "deg": 2.0}
@@ -124,11 +124,8 @@ def render_frames(setup, configurations, out_dir, seed=0, camera=None, margin_px
         if say and (i + 1) % 25 == 0:
             say(f"rendered {i + 1}/{len(configurations)} frames")
     names = list(configurations[0].keys()) if configurations else []
-    with open(os.path.join(out_dir, "truth.csv"), "w", newline="", encoding="utf-8") as f:
-        w = csv.writer(f)
-        w.writerow(["frame", *names])
-        for i, c in enumerate(configurations):
-            w.writerow([i, *(f"{c[n]:.6f}" for n in names)])
+    rows = [["frame", *names]] + [[i, *(f"{c[n]:.6f}" for n in names)] for i, c in enumerate(configurations)]
+    safe_writes.replace_atomically(os.path.join(out_dir, "truth.csv"), safe_writes.csv_text(rows))
     return paths
 
 

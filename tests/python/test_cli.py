@@ -104,3 +104,48 @@ def test_follow_registers_the_camera_on_its_first_frames_at_home(tmp_path):
         assert len(f.readlines()) >= 1 + 10  # live: a frame may be dropped on a busy machine, not the ten
     run = run_semtwin("follow", "--source", str(frames), "--register", "-3", "--out", str(tmp_path / "t.csv"))
     assert run.returncode == 2 and "--register -3: give a number of frames" in run.stderr
+
+
+KEYFRAMES_OF = """
+import bpy, sys
+frames = set()
+for obj in bpy.data.objects:
+    if obj.animation_data and obj.animation_data.action:
+        for curve in obj.animation_data.action.fcurves:
+            if curve.data_path.startswith('["stage.'):
+                frames.update(int(round(k.co[0])) for k in curve.keyframe_points)
+print("KEYFRAMES", ",".join(str(f) for f in sorted(frames)))
+"""
+
+
+def test_an_interrupted_map_keeps_every_row_so_far_and_their_keyframes(tmp_path):
+    import csv
+    import signal
+    import time
+
+    from conftest import DATA
+
+    track, blend = tmp_path / "track.csv", tmp_path / "track.blend"
+    track.write_text("an older track\n")
+    run = subprocess.Popen([SEMTWIN, "map", "--frames", os.path.join(DATA, "live_replay"), "--out", str(track),
+                            "--save-blend", str(blend)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    partial = str(track) + ".partial"
+    for _ in range(600):  # the rows of the first frames (75 in all), then Ctrl-C
+        if os.path.exists(partial) and open(partial, "rb").read().count(b"\n") > 5:
+            break
+        assert track.read_text() == "an older track\n"  # the last good file until the run has its own
+        time.sleep(0.05)
+    run.send_signal(signal.SIGINT)
+    out, err = run.communicate(timeout=120)
+    assert run.returncode == 130, out + err
+    assert "semtwin: interrupted (SIGINT): what was mapped so far is written" in err
+    assert not os.path.exists(partial)
+    with open(track, newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    assert 5 <= len(rows) < 75 and [int(r["frame"]) for r in rows] == list(range(len(rows)))
+    assert all(r["time_s"] for r in rows)  # whole rows: the last column group is there too
+    shown = subprocess.run(["blender", "--background", "--factory-startup", "-noaudio", "--python-exit-code", "1",
+                            str(blend), "--python-expr", KEYFRAMES_OF], capture_output=True, text=True, timeout=120)
+    assert shown.returncode == 0, shown.stdout + shown.stderr
+    keyframes = next(line for line in shown.stdout.splitlines() if line.startswith("KEYFRAMES")).split()[1]
+    assert keyframes == ",".join(str(int(r["frame"]) + 1) for r in rows if r["status"] != "lost")

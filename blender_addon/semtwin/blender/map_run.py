@@ -99,6 +99,7 @@ def run_map_live(setup_path, source, out_csv, save_blend=None, start=None, regis
     setup, kin = rig_module.setup_of(rig)
     start_joints = rig_module.joint_values(rig)
     solved = kin.joints_moving("marker")
+    keyframed = {"last": 0}
 
     def on_result(r):
         index = r["frame"]
@@ -109,18 +110,27 @@ def run_map_live(setup_path, source, out_csv, save_blend=None, start=None, regis
             if save_blend:
                 for j in solved:
                     rig.keyframe_insert(data_path=f'["{j}"]', frame=index + 1)
+                keyframed["last"] = index + 1
         elif r.get("message"):
             say(f"frame {index} ({r['name']}): lost: {r['message']}")
 
-    results, stats = live.follow(setup_path, source, out_csv, rate="fast", start=start_joints, smooth=smooth,
+    try:
+        results, _ = live.follow(setup_path, source, out_csv, rate="fast", start=start_joints, smooth=smooth,
                                  lossless=True, register_frames=int(register), on_result=on_result, say=say,
                                  keep_results=keep_results)
-    if save_blend:
-        scene = bpy.context.scene
-        scene.frame_start, scene.frame_end = 1, max(1, stats["mapped"])
-        bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(save_blend), check_existing=False)
-        say(f"scene with keyframes: {os.path.abspath(save_blend)}")
+    finally:
+        if save_blend:  # an interrupted run too: the keyframes so far
+            save_keyframed_scene(save_blend, keyframed["last"], say)
     return results
+
+
+def save_keyframed_scene(path, last_frame, say):
+    """The scene with the rig's keyframes, its frame range 1..last_frame. Blender writes a .blend
+    under a temporary name and renames it over the old one: never half a file."""
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, max(1, last_frame)
+    bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(path), check_existing=False)
+    say(f"scene with keyframes: {os.path.abspath(path)}")
 
 
 def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=None, max_renders=0,
@@ -181,6 +191,7 @@ def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=
                     rig.keyframe_insert(data_path=f'["{j}"]', frame=index + 1)
         elif result.get("message"):
             say(f"frame {index} ({name}): lost: {result['message']}")
+        state["mapped"] = index + 1
         if debug_dir and frame is not None:
             debug_images.write_frame_images(debug_dir, index, frame, result, setup)
         progress.update(index + 1, result["status"])
@@ -189,13 +200,12 @@ def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=
         results = frame_mapping.map_frames(mapper, source, on_result, render=camera if max_renders > 0 else None,
                                    max_renders=max_renders, average=average, setup=setup, settled_takes=settled_takes)
     finally:
-        writer.close()
-        progress.close()
-    if save_blend:
-        scene = bpy.context.scene
-        scene.frame_start, scene.frame_end = 1, max(1, len(results))
-        bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(save_blend), check_existing=False)
-        say(f"scene with keyframes: {os.path.abspath(save_blend)}")
+        try:
+            writer.close()
+            progress.close()
+        finally:
+            if save_blend:  # an interrupted run too: the keyframes so far
+                save_keyframed_scene(save_blend, state.get("mapped", 0), say)
     say(f"track: {os.path.abspath(out_csv)} ({state['renders']} reference renders)")
     say(frame_mapping.summary_line(results))
     return results

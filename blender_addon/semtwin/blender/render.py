@@ -12,6 +12,7 @@ import numpy as np
 from mathutils import Vector
 
 from . import rig as rig_module
+from .. import safe_writes
 
 PASSES = ("index", "position", "depth")
 _PASS_SOCKETS = {"index": "IndexOB", "position": "Position", "depth": "Depth"}
@@ -186,8 +187,7 @@ def render_ir(out_path, scene=None, bit_depth=8, passes=(), samples=DEFAULT_SAMP
         "lens_distortion": list(setup.camera.distortion) if lens_distorted else None,
     }
     sidecar_path = os.path.join(directory, stem + ".json")
-    with open(sidecar_path, "w", encoding="utf-8") as f:
-        json.dump(sidecar, f, indent=1)
+    safe_writes.replace_atomically(sidecar_path, json.dumps(sidecar, indent=1))
     return {"image": out_path, "passes": pass_paths, "sidecar": sidecar_path, "seconds": seconds, "K": K}
 
 

@@ -297,6 +297,7 @@ ControlResult Controller::go_to(const Configuration& setpoint_in) {
 
 std::optional<std::string> Controller::refusal(const Configuration& setpoint_in, ControlResult& r) {
   if (emergency_) return std::string("emergency stop engaged (reset it first)");
+  if (const std::string lost = log_.file_error(); !lost.empty()) return lost + ": no move without the log";
   if (setpoint_in.size() != tree_.dof())
     return "a set-point of " + std::to_string(setpoint_in.size()) + " values for " + std::to_string(tree_.dof()) +
            " joints";

@@ -70,6 +70,9 @@ GrayImage GrayImage::from_float32(const float* pixels, int width, int height, in
 // The largest frame a file may hold: far above any chamber camera, well below what would exhaust
 // memory when a corrupt header claims an absurd size.
 constexpr long long kMaxImagePixels = 1LL << 25;  // 32 megapixels
+// And the longest side: OpenImageIO decodes in blocks of up to 256 rows whatever the image's
+// height, so a header claiming 10 million by 1 pixels had it allocate 11 GB (found by fuzz_image).
+constexpr int kMaxImageSide = 16384;
 
 GrayImage read_gray_image(const std::string& path) {
   auto input = OIIO::ImageInput::open(path);
@@ -81,6 +84,9 @@ GrayImage read_gray_image(const std::string& path) {
   if (static_cast<long long>(spec.width) * spec.height > kMaxImagePixels)
     throw InvalidInput("image '" + path + "': " + size + " is larger than the " +
                        std::to_string(kMaxImagePixels >> 20) + " megapixels a frame may have");
+  if (spec.width > kMaxImageSide || spec.height > kMaxImageSide)
+    throw InvalidInput("image '" + path + "': " + size + " has a side longer than the " +
+                       std::to_string(kMaxImageSide) + " pixels a frame may have");
   if (spec.depth > 1) throw InvalidInput("image '" + path + "': a volume image (depth " + std::to_string(spec.depth) + ")");
   // Grey needs the first channel, or the first three: ask for no more (OIIO scales integers to [0, 1]).
   const int channels = spec.nchannels >= 3 ? 3 : 1;

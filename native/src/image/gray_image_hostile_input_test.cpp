@@ -51,6 +51,19 @@ TEST(GrayImageHostileInput, HeaderClaimingAHugeSizeIsRefusedBeforeAllocating) {
       << error_of<InvalidInput>(path);
 }
 
+TEST(GrayImageHostileInput, AHeaderClaimingAVeryLongSideIsRefusedBeforeDecoding) {
+  // Under the 32 megapixels, but OpenImageIO would decode it in 256-row blocks: 11 GB for the
+  // 10 747 905 x 1 EXR fuzz_image found (tests/data/hostile/wide_exr_oom.exr).
+  const std::string path = temp_path("wide.exr");
+  write_float_image(path, std::vector<float>(20000, 0.5f), 20000, 1);
+  EXPECT_NE(error_of<InvalidInput>(path).find(path + "': 20000x1 has a side longer than the 16384 pixels"),
+            std::string::npos)
+      << error_of<InvalidInput>(path);
+  const std::string found = std::string(SEMTWIN_TEST_DATA_DIR) + "/hostile/wide_exr_oom.exr";
+  EXPECT_NE(error_of<InvalidInput>(found).find("10747905x1 has a side longer"), std::string::npos)
+      << error_of<InvalidInput>(found);
+}
+
 TEST(GrayImageHostileInput, NotFinitePixelsAreRefusedNamingThePixel) {
   const std::string path = temp_path("nan.exr");
   std::vector<float> pixels(4 * 3, 0.5f);

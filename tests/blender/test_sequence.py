@@ -39,12 +39,13 @@ def test_a_trajectory_through_every_stage_joint_is_followed(tmp_path):
     spans = {n: max(q[n] for q in trajectory) - min(q[n] for q in trajectory) for n in names}
     assert all(span > 0 for span in spans.values()), spans
 
-    # The same Cycles frames mapped twice: against Cycles references (the mapping waits for each),
+    # The same Cycles frames mapped twice: against Cycles references (the mapping waits for each;
+    # 64 samples map these frames as 128 did, within 7 um, at half the render time: docs/live.md),
     # and on the live engine against native ones (`semtwin map`'s default).
     for kind in ("cycles", "native"):
         out = tmp_path / f"track_{kind}.csv"
         if kind == "cycles":
-            results = map_run.run_map(REFERENCE, str(frames), str(out), samples=128)
+            results = map_run.run_map(REFERENCE, str(frames), str(out), samples=64)
         else:
             results = map_run.run_map_live(REFERENCE, str(frames), str(out))
         assert all(r["status"] != "lost" for r in results), [r["message"] for r in results]

@@ -58,6 +58,7 @@ class RowFile:
         self.lines = 0  # lines after the header
         self._size = 0  # bytes of whole lines written
         self._fd = None
+        self._failure = None  # why writing stopped, said again to every later write
         try:
             os.makedirs(os.path.dirname(self.path), exist_ok=True)
             self._fd = os.open(self.partial, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_CLOEXEC, 0o644)
@@ -76,7 +77,7 @@ class RowFile:
 
     def _append(self, line, count):
         if self._fd is None:
-            raise ValueError(f"{self.path}: already closed")
+            raise ValueError(self._failure or f"{self.path}: already closed")
         blob = (line if line.endswith("\n") else line + "\n").encode("utf-8")
         try:
             _write_all(self._fd, blob)
@@ -92,9 +93,10 @@ class RowFile:
                     pass
             if not isinstance(error, OSError):
                 raise
+            self._failure = (f"{self.path}: writing stopped after {self.lines} rows ({error.strerror}); "
+                             f"those rows are kept")
             self.close()
-            raise ValueError(f"{self.path}: writing stopped after {self.lines} rows ({error.strerror}); "
-                             f"those rows are kept") from None
+            raise ValueError(self._failure) from None
         self._counted(blob, count)
 
     def _counted(self, blob, count):

@@ -41,6 +41,18 @@ def start_writer(path, body, limit=None):
     return subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
+FULL_DISK_THEN_MORE = """
+try:
+    for i in range(100_000):
+        rows.writerow([i, "tracked", "a note, with a comma"])
+except ValueError as first:
+    try:
+        rows.writerow([0, "tracked", "after the failure"])
+    except ValueError as again:
+        print("AGAIN", again == first or str(again) == str(first), flush=True)
+    raise
+"""
+
 ENDLESS_ROWS = """
 i = 0
 while True:
@@ -116,6 +128,14 @@ def test_a_full_disk_keeps_the_whole_rows_and_says_how_many(tmp_path):
     assert kept == fitting  # every row that fitted, none cut
     assert f"{path}: writing stopped after {kept} rows" in out and "those rows are kept" in out
     assert not os.path.exists(path + ".partial")
+
+
+def test_a_write_after_the_disk_filled_says_the_same_again(tmp_path):
+    path = str(tmp_path / "track.csv")
+    child = start_writer(path, FULL_DISK_THEN_MORE, limit=5_000)
+    out, _ = child.communicate(timeout=30)
+    assert child.returncode == 2 and "AGAIN True" in out, out
+    assert "those rows are kept" in out and whole_rows(path) > 100
 
 
 def test_a_whole_file_is_replaced_or_left_as_it_was(tmp_path):

@@ -241,7 +241,9 @@ def soak_batch(args, frames, names, box):
         while run.poll() is None:
             try:
                 rss, fds, threads = process_figures(run.pid)
-                rows = sum(1 for _ in open(track_csv)) - 1 if os.path.exists(track_csv) else 0
+                # The rows go to track.csv.partial while the run goes on (safe_writes.RowFile).
+                growing = track_csv + ".partial"
+                rows = sum(1 for _ in open(growing)) - 1 if os.path.exists(growing) else 0
                 samples.append({"seconds": time.perf_counter() - began, "rows": rows, "rss_mb": rss, "fds": fds,
                                 "threads": threads})
                 if len(samples) % 30 == 1:

@@ -7,6 +7,7 @@ mapped. For the live replay benchmark, the UI test and the demo."""
 import csv
 import os
 
+import cv2
 import numpy as np
 
 from . import _native, conventions, safe_writes
@@ -117,8 +118,6 @@ def render_frames(setup, configurations, out_dir, seed=0, camera=None, margin_px
             previous = dict(c)
         frame = _native.simulate_ir_capture(linear, seed=seed * 100000 + i + 1, **model)
         path = os.path.join(out_dir, f"frame_{i:04d}.png")
-        import cv2
-
         cv2.imwrite(path, frame)
         paths.append(path)
         if say and (i + 1) % 25 == 0:

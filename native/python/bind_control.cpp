@@ -51,9 +51,9 @@ IrCameraModel camera_model(const py::dict& given, IrCameraModel m) {
       throw InvalidInput("Station: camera_model['" + name + "'] is not a number");
     }
   }
-  // Checked now, on a blank frame, rather than at the first frame of a move.
+  // Checked now rather than at the first frame of a move.
   try {
-    simulate_ir_capture(cv::Mat(4, 4, CV_32F, cv::Scalar(0.5f)), m);
+    check_camera_model(m);
   } catch (const InvalidInput& e) {
     throw InvalidInput(std::string("Station: camera_model: ") + e.what());
   }

@@ -18,6 +18,12 @@ void check(const cv::Mat& linear, const IrCameraModel& m) {
   if (linear.type() != CV_32FC1)
     throw InvalidInput("simulate_ir_capture: expected a single-channel float32 image of linear radiance");
   if (!cv::checkRange(linear)) throw InvalidInput("simulate_ir_capture: the image holds NaN or infinite pixels");
+  check_camera_model(m);
+}
+
+}  // namespace
+
+void check_camera_model(const IrCameraModel& m) {
   auto in = [](double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; };
   if (!in(m.blur_sigma_px, 0, 20)) throw InvalidInput("simulate_ir_capture: blur_sigma_px must lie in [0, 20]");
   if (!in(m.vignetting, 0, 1)) throw InvalidInput("simulate_ir_capture: vignetting must lie in [0, 1]");
@@ -36,8 +42,6 @@ void check(const cv::Mat& linear, const IrCameraModel& m) {
   if (m.jpeg_quality < 0 || m.jpeg_quality > 100 || (m.jpeg_quality > 0 && m.bit_depth != 8))
     throw InvalidInput("simulate_ir_capture: jpeg_quality must lie in 0-100, and JPEG needs bit_depth 8");
 }
-
-}  // namespace
 
 cv::Mat simulate_ir_capture(const cv::Mat& linear, const IrCameraModel& m) {
   check(linear, m);

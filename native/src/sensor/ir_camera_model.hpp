@@ -41,4 +41,8 @@ struct IrCameraModel {
 // or model parameters out of range.
 cv::Mat simulate_ir_capture(const cv::Mat& linear, const IrCameraModel& model = {});
 
+// The model's parameters against their ranges: InvalidInput naming the first out of range (the
+// same checks simulate_ir_capture makes), for a model taken before its first frame.
+void check_camera_model(const IrCameraModel& model);
+
 }  // namespace semtwin

@@ -99,7 +99,7 @@ def run_map_live(setup_path, source, out_csv, save_blend=None, start=None, regis
     setup, kin = rig_module.setup_of(rig)
     start_joints = rig_module.joint_values(rig)
     solved = kin.joints_moving("marker")
-    keyframed = {"last": 0}
+    seen = {"frames": 0}
 
     def on_result(r):
         index = r["frame"]
@@ -110,9 +110,9 @@ def run_map_live(setup_path, source, out_csv, save_blend=None, start=None, regis
             if save_blend:
                 for j in solved:
                     rig.keyframe_insert(data_path=f'["{j}"]', frame=index + 1)
-                keyframed["last"] = index + 1
         elif r.get("message"):
             say(f"frame {index} ({r['name']}): lost: {r['message']}")
+        seen["frames"] = index + 1
 
     try:
         results, _ = live.follow(setup_path, source, out_csv, rate="fast", start=start_joints, smooth=smooth,
@@ -120,7 +120,7 @@ def run_map_live(setup_path, source, out_csv, save_blend=None, start=None, regis
                                  keep_results=keep_results)
     finally:
         if save_blend:  # an interrupted run too: the keyframes so far
-            save_keyframed_scene(save_blend, keyframed["last"], say)
+            save_keyframed_scene(save_blend, seen["frames"], say)
     return results
 
 

@@ -32,12 +32,7 @@ ControlLog::ControlLog(const std::string& path, std::size_t keep_lines) : path_(
   if (path.empty()) return;
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd_ < 0) throw Error("control log: cannot write '" + path + "' (" + std::strerror(errno) + ")");
-  if (!append_locked("wall_time\tclock_s\tkind\tjoint\tdetail")) {
-    const std::string why = file_error_;
-    ::close(fd_);
-    fd_ = -1;
-    throw Error(why);
-  }
+  if (!append_locked("wall_time\tclock_s\tkind\tjoint\tdetail")) throw Error(file_error_);  // the file is closed
 }
 
 ControlLog::~ControlLog() {

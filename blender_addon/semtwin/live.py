@@ -63,6 +63,18 @@ def follow(setup_path, source, out_csv, rate=None, duration=None, start=None, sm
     bar = frame_mapping.Progress() if progress else None
     results = []
     tally = frame_mapping.Tally()
+
+    def hand_on(finished):
+        for r in finished:
+            writer.write(r["frame"], r)
+            tally.add(r)
+            if keep_results:
+                results.append(r)
+            if on_result:
+                on_result(r)
+            if bar:
+                bar.update(tally.frames, r["status"])
+
     try:
         if register_frames:
             engine.register_at(start or {}, register_frames)
@@ -70,15 +82,7 @@ def follow(setup_path, source, out_csv, rate=None, duration=None, start=None, sm
         began = time.perf_counter()
         while True:
             done = not engine.running
-            for r in engine.drain():
-                writer.write(r["frame"], r)
-                tally.add(r)
-                if keep_results:
-                    results.append(r)
-                if on_result:
-                    on_result(r)
-                if bar:
-                    bar.update(tally.frames, r["status"])
+            hand_on(engine.drain())
             if done or (duration is not None and time.perf_counter() - began >= duration):
                 break
             time.sleep(0.01)
@@ -87,13 +91,7 @@ def follow(setup_path, source, out_csv, rate=None, duration=None, start=None, sm
         # are written and handed on, and the track is published with them.
         engine.stop()
         try:
-            for r in engine.drain():
-                writer.write(r["frame"], r)
-                tally.add(r)
-                if keep_results:
-                    results.append(r)
-                if on_result:
-                    on_result(r)
+            hand_on(engine.drain())
         finally:
             writer.close()
         if bar:

@@ -130,8 +130,15 @@ def test_an_interrupted_map_keeps_every_row_so_far_and_their_keyframes(tmp_path)
     run = subprocess.Popen([SEMTWIN, "map", "--frames", os.path.join(DATA, "live_replay"), "--out", str(track),
                             "--save-blend", str(blend)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     partial = str(track) + ".partial"
+    def rows_so_far():
+        try:
+            with open(partial, "rb") as f:
+                return f.read().count(b"\n") - 1
+        except FileNotFoundError:
+            return 0
+
     for _ in range(600):  # the rows of the first frames (75 in all), then Ctrl-C
-        if os.path.exists(partial) and open(partial, "rb").read().count(b"\n") > 5:
+        if rows_so_far() >= 5:
             break
         assert track.read_text() == "an older track\n"  # the last good file until the run has its own
         time.sleep(0.05)

@@ -371,7 +371,7 @@ def main(argv=None):
         print(f"semtwin: error: {error}", file=sys.stderr, flush=True)
         return 2
     except KeyboardInterrupt as interrupt:
-        print(f"semtwin: interrupted ({interrupt.args[0] if interrupt.args else 'SIGINT'}): what was mapped "
-              f"so far is written", file=sys.stderr, flush=True)
+        print(f"semtwin: interrupted ({interrupt.args[0] if interrupt.args else 'SIGINT'}): the rows so far "
+              f"are written", file=sys.stderr, flush=True)
         return safe_writes.exit_status(interrupt)
     return 0

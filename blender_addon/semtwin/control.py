@@ -9,6 +9,7 @@ No bpy here: `semtwin control`, scripts/bench_control.py and the add-on's Contro
 import csv
 import math
 import os
+import threading
 
 from . import _native, safe_writes
 
@@ -102,13 +103,47 @@ def run_control(setup_path, plant, targets_path, out_path, log_path=None, say=pr
     # Row by row into control.csv.partial, published as control.csv however the run ends.
     with safe_writes.CsvRows(out_path, csv_columns(joints)) as rows:
         for i, values in enumerate(targets):
-            r = station.go_to(values)
+            r, interrupt = go_to_stoppably(station, values)
             results.append(r)
             rows.writerow(csv_row(i, r, joints))
             say(f"  {i}: {r['status']}" + (f" ({r['reason']})" if r["reason"] else "")
                 + f", {r['steps']} steps, {r['frames']} frames")
+            if interrupt:
+                say("control: interrupted: emergency stop engaged; the set-points so far are in control.csv")
+                raise interrupt
     say(f"control.csv: {out_path}")
     return results
+
+
+def go_to_stoppably(station, values):
+    """station.go_to(values) on a worker thread, this (the main) thread waiting on it, so that a
+    KeyboardInterrupt (Ctrl-C, or SIGTERM through safe_writes.raise_on_termination) reaches it at
+    once: the motion is stopped by the emergency stop within a frame, not after the set-point.
+    Returns (the result, the interrupt or None)."""
+    done, finished = {}, threading.Event()
+
+    def move():
+        try:
+            done["result"] = station.go_to(values)
+        except BaseException as error:  # handed to the main thread as it is
+            done["error"] = error
+        finally:
+            finished.set()
+
+    worker = threading.Thread(target=move, name="semtwin-go-to", daemon=True)
+    worker.start()
+    interrupt = None
+    # An Event, not Thread.join(timeout): a join the interrupt breaks into can leave is_alive() False early.
+    while not finished.is_set():
+        try:
+            finished.wait(0.05)
+        except KeyboardInterrupt as pressed:
+            interrupt = interrupt or pressed
+            station.emergency_stop()
+    worker.join()
+    if "error" in done:
+        raise done["error"]
+    return done["result"], interrupt
 
 
 def joint_error(setup, name, value):

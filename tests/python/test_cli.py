@@ -145,7 +145,7 @@ def test_an_interrupted_map_keeps_every_row_so_far_and_their_keyframes(tmp_path)
     run.send_signal(signal.SIGINT)
     out, err = run.communicate(timeout=120)
     assert run.returncode == 130, out + err
-    assert "semtwin: interrupted (SIGINT): what was mapped so far is written" in err
+    assert "semtwin: interrupted (SIGINT): the rows so far are written" in err
     assert not os.path.exists(partial)
     with open(track, newline="", encoding="utf-8") as f:
         rows = list(csv.DictReader(f))

@@ -47,6 +47,38 @@ def test_control_verb_writes_control_csv_and_log(tmp_path):
     assert all(line.split("\t")[0].endswith("Z") for line in log[1:])
 
 
+def test_an_interrupted_control_run_stops_the_motion_at_once_and_keeps_its_rows(tmp_path):
+    """SIGTERM (or Ctrl-C) while a set-point is being driven: the emergency stop ends the move at
+    the next frame instead of after the set-point, the row says so, and control.csv is published
+    with the rows so far (as `semtwin control`, which installs the same handlers)."""
+    import signal
+    import threading
+
+    from semtwin import safe_writes
+
+    targets = tmp_path / "targets.csv"
+    targets.write_text("stage.y\n12.6\n12.7\n12.8\n")
+    out = tmp_path / "control.csv"
+
+    def say(line):
+        if "set-points on" in line:  # the first set-point is about to be driven
+            threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGTERM)).start()
+
+    handlers = {n: signal.getsignal(n) for n in safe_writes.TERMINATION_SIGNALS}
+    try:
+        safe_writes.raise_on_termination()
+        with pytest.raises(KeyboardInterrupt, match="SIGTERM"):
+            control.run_control(MOTORISED, "sim:4", str(targets), str(out), say=say, settle_frames=4,
+                                tolerance_mm=0.02, tolerance_deg=0.2)
+    finally:
+        for n, h in handlers.items():
+            signal.signal(n, h)
+    rows = list(csv.DictReader(out.open()))
+    assert 1 <= len(rows) < 3, rows
+    assert rows[-1]["status"] == "stopped" and "emergency" in rows[-1]["reason"], rows[-1]
+    assert not os.path.exists(str(out) + ".partial")
+
+
 def test_bad_targets_are_refused_before_anything_moves(tmp_path):
     targets = tmp_path / "targets.csv"
     targets.write_text("stage.x,stage.q\n12,1\n")

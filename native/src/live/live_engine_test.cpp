@@ -161,6 +161,15 @@ TEST(ScratchDir, IsNamedAfterThisProcess) {
   EXPECT_EQ(d.filename().string(), "semtwin_live_folder_test_" + std::to_string(long(::getpid())));
 }
 
+// The folder replay's rate. Under AddressSanitizer (scripts/check_sanitizers builds at -O1) a
+// frame's mapping takes some 20 times as long as in a release build and outlasted 25 Hz's 40 ms,
+// so frames were dropped (docs/reliability.md); a frame a second keeps the test's "none dropped".
+#if defined(__SANITIZE_ADDRESS__)
+constexpr double kFolderReplayHz = 1;
+#else
+constexpr double kFolderReplayHz = 25;
+#endif
+
 TEST(LiveEngine, ReplaysAFolderAtItsRateAndSaysWhenItEnds) {
   const Scene s;
   const fs::path dir = scratch_dir("semtwin_live_folder_test");
@@ -177,21 +186,21 @@ TEST(LiveEngine, ReplaysAFolderAtItsRateAndSaysWhenItEnds) {
   }
   std::ofstream(dir / "frame_999.png") << "not a png";  // truncated on the way
   LiveOptions o;
-  o.replay_rate_hz = 25;
+  o.replay_rate_hz = kFolderReplayHz;
   LiveEngine engine(s.setup, s.tree.home(), o);
   engine.start(dir.string());
-  ASSERT_TRUE(engine.wait_until_done(30));
+  ASSERT_TRUE(engine.wait_until_done(30 + 13 / kFolderReplayHz));
   engine.stop();
   const LiveStats stats = engine.stats();
   EXPECT_TRUE(stats.source_ended);
   EXPECT_EQ(stats.received, 13u);
-  EXPECT_EQ(stats.dropped, 0u);  // 40 ms between frames: far more than a frame's mapping
+  EXPECT_EQ(stats.dropped, 0u);  // 40 ms between frames (a second under ASan): far more than a frame's mapping
   const auto results = engine.drain();
   ASSERT_EQ(results.size(), 13u);
   EXPECT_EQ(results.back().frame.status, mapping::FrameStatus::lost);
   EXPECT_NE(results.back().frame.message.find("frame_999.png"), std::string::npos) << results.back().frame.message;
   // Paced: 13 frames at 25 Hz span about half a second.
-  EXPECT_GT(results.back().arrival_s - results.front().arrival_s, 0.4);
+  EXPECT_GT(results.back().arrival_s - results.front().arrival_s, 0.8 * 12 / kFolderReplayHz);
   fs::remove_all(dir);
 }
 

@@ -89,10 +89,17 @@ class RowFile:
             else:
                 try:
                     os.ftruncate(self._fd, self._size)
+                    os.lseek(self._fd, self._size, os.SEEK_SET)  # the next line goes where this one began
                 except OSError:
                     pass
             if not isinstance(error, OSError):
                 raise
+            if not count:  # not even the header: nothing worth publishing over the last good file
+                os.close(self._fd)
+                self._fd = None
+                _remove_quietly(self.partial)
+                raise ValueError(f"{self.path}: cannot write there ({error.strerror}); the file there is left "
+                                 f"as it was") from None
             self._failure = (f"{self.path}: writing stopped after {self.lines} rows ({error.strerror}); "
                              f"those rows are kept")
             self.close()

@@ -138,6 +138,34 @@ def test_a_write_after_the_disk_filled_says_the_same_again(tmp_path):
     assert "those rows are kept" in out and whole_rows(path) > 100
 
 
+def test_a_disk_too_full_for_the_header_leaves_the_last_good_file(tmp_path):
+    path = tmp_path / "track.csv"
+    path.write_bytes(OLD_TRACK.encode())
+    child = start_writer(str(path), ENDLESS_ROWS, limit=10)  # the header is 19 bytes
+    out, _ = child.communicate(timeout=30)
+    assert child.returncode == 2 and "cannot write there" in out and "left as it was" in out, out
+    assert path.read_bytes().decode() == OLD_TRACK
+    assert sorted(os.listdir(tmp_path)) == ["track.csv"]
+
+
+def test_a_row_cut_by_an_interrupt_is_taken_back_and_the_next_goes_in_its_place(tmp_path, monkeypatch):
+    rows = safe_writes.CsvRows(str(tmp_path / "track.csv"), ["frame", "status", "note"])
+    rows.writerow([0, "tracked", "a note, with a comma"])
+    real_write = os.write
+
+    def write_half_then_interrupt(fd, data):
+        real_write(fd, bytes(data[:5]))
+        raise KeyboardInterrupt("SIGINT")
+
+    monkeypatch.setattr(safe_writes.os, "write", write_half_then_interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        rows.writerow([1, "tracked", "a note, with a comma"])
+    monkeypatch.setattr(safe_writes.os, "write", real_write)
+    rows.writerow([1, "tracked", "a note, with a comma"])  # the run's cleanup goes on writing
+    rows.close()
+    assert whole_rows(str(tmp_path / "track.csv")) == 2  # no half row, no hole
+
+
 def test_a_whole_file_is_replaced_or_left_as_it_was(tmp_path):
     path = tmp_path / "setup.json"
     path.write_text('{"old": true}\n')

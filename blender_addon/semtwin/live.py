@@ -6,7 +6,7 @@ a timer (semtwin.blender.follow)."""
 import os
 import time
 
-from . import _native, frame_mapping
+from . import _native, frame_mapping, safe_writes
 
 # What `--rate` may say besides a number: the recording's own rate (a video's; else the set-up's
 # camera rate), the set-up's camera rate, or as fast as the mapper takes the frames.
@@ -66,12 +66,13 @@ def follow(setup_path, source, out_csv, rate=None, duration=None, start=None, sm
 
     def hand_on(finished):
         for r in finished:
-            writer.write(r["frame"], r)
-            tally.add(r)
-            if keep_results:
-                results.append(r)
-            if on_result:
-                on_result(r)
+            with safe_writes.whole():  # its row and what on_result makes of it (keyframes), or neither
+                writer.write(r["frame"], r)
+                tally.add(r)
+                if keep_results:
+                    results.append(r)
+                if on_result:
+                    on_result(r)
             if bar:
                 bar.update(tally.frames, r["status"])
 

@@ -155,20 +155,47 @@ class CsvRows(RowFile):
 TERMINATION_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
+# raise_on_termination's state: whether its interrupt was raised, how deep in whole() blocks the
+# main thread is, and a signal that came inside one.
+_termination = {"raised": False, "depth": 0, "pending": None}
+
+
 def raise_on_termination():
     """The first SIGINT, SIGTERM or SIGHUP raises KeyboardInterrupt (its argument the signal's
     name) in the main thread, so that a run's `finally` blocks publish what it has written; later
-    ones are ignored while that is done (SIGKILL still ends the process). Blender in the
-    background installs no handler of Python's, and SIGTERM's default ends the process at once."""
-    state = {"raised": False}
+    ones are ignored while that is done (SIGKILL still ends the process). Inside a whole() block
+    it is raised when the block ends. Blender in the background installs no handler of Python's,
+    and SIGTERM's default ends the process at once."""
+    _termination.update(raised=False, depth=0, pending=None)
 
     def interrupt(number, _frame):
-        if not state["raised"]:
-            state["raised"] = True
-            raise KeyboardInterrupt(signal.Signals(number).name)
+        if _termination["raised"] or _termination["pending"]:
+            return
+        if _termination["depth"]:
+            _termination["pending"] = signal.Signals(number).name
+            return
+        _termination["raised"] = True
+        raise KeyboardInterrupt(signal.Signals(number).name)
 
     for number in TERMINATION_SIGNALS:
         signal.signal(number, interrupt)
+
+
+class whole:
+    """A block that raise_on_termination's interrupt does not cut in two (a frame's row and its
+    keyframes, say): a signal that comes inside it is raised as the block ends."""
+
+    def __enter__(self):
+        _termination["depth"] += 1
+        return self
+
+    def __exit__(self, *exc):
+        _termination["depth"] -= 1
+        if _termination["depth"] == 0 and _termination["pending"] and not _termination["raised"]:
+            name, _termination["pending"] = _termination["pending"], None
+            _termination["raised"] = True
+            raise KeyboardInterrupt(name)
+        return False
 
 
 def exit_status(interrupt):

@@ -166,6 +166,25 @@ def test_a_row_cut_by_an_interrupt_is_taken_back_and_the_next_goes_in_its_place(
     assert whole_rows(str(tmp_path / "track.csv")) == 2  # no half row, no hole
 
 
+def test_a_signal_inside_a_whole_block_is_raised_when_it_ends(tmp_path):
+    handlers = {n: signal.getsignal(n) for n in safe_writes.TERMINATION_SIGNALS}
+    done = []
+    try:
+        safe_writes.raise_on_termination()
+        with pytest.raises(KeyboardInterrupt, match="SIGTERM"):
+            with safe_writes.whole():
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(0.05)  # the handler has run by now: it must not have raised here
+                done.append("the row")
+                done.append("its keyframes")
+        assert done == ["the row", "its keyframes"]
+        os.kill(os.getpid(), signal.SIGTERM)  # a second signal while the first is handled: ignored
+        time.sleep(0.05)
+    finally:
+        for n, h in handlers.items():
+            signal.signal(n, h)
+
+
 def test_a_whole_file_is_replaced_or_left_as_it_was(tmp_path):
     path = tmp_path / "setup.json"
     path.write_text('{"old": true}\n')

@@ -10,7 +10,7 @@ import bpy
 import cv2
 import numpy as np
 
-from .. import _native, debug_images, frame_mapping, live
+from .. import _native, debug_images, frame_mapping, live, safe_writes
 from .._native import SMALL_MARKER_HESSIAN_THRESHOLD
 from ..registration import CameraRegistration
 from . import render as render_module
@@ -196,8 +196,12 @@ def run_map(setup_path, source, out_csv, save_blend=None, debug_dir=None, start=
             debug_images.write_frame_images(debug_dir, index, frame, result, setup)
         progress.update(index + 1, result["status"])
 
+    def on_result_whole(*args):
+        with safe_writes.whole():  # a frame's row and its keyframes, or neither
+            on_result(*args)
+
     try:
-        results = frame_mapping.map_frames(mapper, source, on_result, render=camera if max_renders > 0 else None,
+        results = frame_mapping.map_frames(mapper, source, on_result_whole, render=camera if max_renders > 0 else None,
                                    max_renders=max_renders, average=average, setup=setup, settled_takes=settled_takes)
     finally:
         try:

@@ -34,6 +34,7 @@ import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
 import semtwin  # noqa: E402
+from semtwin import safe_writes  # noqa: E402
 
 SETUP = os.path.join(ROOT, "scenes", "hitachi_s4500.json")
 REPLAY = os.path.join(ROOT, "tests", "data", "live_replay")
@@ -242,7 +243,7 @@ def soak_batch(args, frames, names, box):
             try:
                 rss, fds, threads = process_figures(run.pid)
                 # The rows go to track.csv.partial while the run goes on (safe_writes.RowFile).
-                growing = track_csv + ".partial"
+                growing = track_csv + safe_writes.PARTIAL_SUFFIX
                 rows = sum(1 for _ in open(growing)) - 1 if os.path.exists(growing) else 0
                 samples.append({"seconds": time.perf_counter() - began, "rows": rows, "rss_mb": rss, "fds": fds,
                                 "threads": threads})

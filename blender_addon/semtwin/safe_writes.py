@@ -67,10 +67,6 @@ class RowFile:
         if header is not None:
             self._append(header, count=False)
 
-    @property
-    def closed(self):
-        return self._fd is None
-
     def write_line(self, line):
         """Appends one line (a newline is added if missing)."""
         self._append(line, count=True)

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "control/coarse_camera_for_tests.hpp"
 #include "control/simulated_camera.hpp"
 #include "control/simulated_plant.hpp"
 #include "setup/setup.hpp"
@@ -19,11 +20,7 @@ TEST(CameraMeasurement, LaterStillsAreMappedWithTheRegistrationsResponse) {
   const KinematicTree tree(setup);
   const Configuration start = tree.home();
   SimulatedPlant plant(setup, start);
-  SimulatedCameraOptions camera_options;
-  camera_options.painter.pixel_samples = 2;
-  camera_options.painter.light_samples = 1;
-  camera_options.painter.bounce_samples = 1;
-  camera_options.moving_painter = camera_options.painter;
+  const SimulatedCameraOptions camera_options = coarse_camera_for_tests();
   SimulatedCamera camera(setup, plant, camera_options);
   MeasurementOptions o;
   o.register_frames = 8;

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "control/controller.hpp"
+#include "control/coarse_camera_for_tests.hpp"
 #include "control/simulated_camera.hpp"
 #include "control/simulated_plant.hpp"
 #include "core/error.hpp"
@@ -112,11 +113,7 @@ TEST(ControlLog, AStationThatCannotKeepItsLogRefusesToMove) {
   const semtwin::Setup setup = load_setup(std::string(SEMTWIN_SOURCE_DIR) + "/scenes/hitachi_s4500_motorised.json");
   const KinematicTree tree(setup);
   SimulatedPlant plant(setup, tree.home());
-  SimulatedCameraOptions camera_options;
-  camera_options.painter.pixel_samples = 2;
-  camera_options.painter.light_samples = 1;
-  camera_options.painter.bounce_samples = 1;
-  camera_options.moving_painter = camera_options.painter;
+  const SimulatedCameraOptions camera_options = coarse_camera_for_tests();
   SimulatedCamera camera(setup, plant, camera_options);
   ControlOptions o;
   o.log_path = temp_path("station.log");

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "control/coarse_camera_for_tests.hpp"
 #include "control/simulated_camera.hpp"
 #include "control/simulated_plant.hpp"
 #include "core/error.hpp"
@@ -36,17 +37,8 @@ semtwin::Setup setup_with_pin() {
   return s;
 }
 
-// Coarser renders than the defaults on both sides (the painter's frames, the references): these
+// References coarser than the defaults, as the camera's frames (coarse_camera_for_tests): these
 // tests are about the loop's decisions, docs/control.md measures its precision.
-SimulatedCameraOptions cheap_camera() {
-  SimulatedCameraOptions o;
-  o.painter.pixel_samples = 2;
-  o.painter.light_samples = 1;
-  o.painter.bounce_samples = 1;
-  o.moving_painter = o.painter;
-  return o;
-}
-
 ControlOptions options(const std::string& log) {
   ControlOptions o;
   o.log_path = log;
@@ -72,7 +64,7 @@ TEST(Controller, StopsAtTheLimitersConfigurationAndNamesThePair) {
   const KinematicTree tree(setup);
   const Configuration start = tree.home();
   SimulatedPlant plant(setup, start);
-  SimulatedCamera camera(setup, plant, cheap_camera());
+  SimulatedCamera camera(setup, plant, coarse_camera_for_tests());
   const std::string log = temp_path("obstacle.log");
   Controller c(setup, plant, camera, start, options(log));
   const int rz = tree.joint_index("stage.rz");
@@ -132,7 +124,7 @@ TEST(Controller, StopsWithinOneFrameWhenTheMarkerIsCovered) {
   const KinematicTree tree(setup);
   const Configuration start = tree.home();
   SimulatedPlant plant(setup, start);
-  SimulatedCamera camera(setup, plant, cheap_camera());
+  SimulatedCamera camera(setup, plant, coarse_camera_for_tests());
   ControlOptions o = options(temp_path("covered.log"));
   Controller c(setup, plant, camera, start, o);
   Configuration sp = start;
